@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.22)
+project(lcgi VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(LCGI_NATIVE "Compile for this machine's instruction set (-march=native)" ON)
+option(LCGI_WERROR "Treat warnings as errors" OFF)
+option(LCGI_BUILD_APP "Build the lcgi command" ON)
+option(LCGI_SANITIZE "Sanitizers to enable, e.g. address,undefined or thread" "")
+
+include(cmake/Dependencies.cmake)
+add_subdirectory(src/lcgi)
+if(LCGI_BUILD_APP)
+  add_subdirectory(src/lcgi/app)
+endif()
+
+if(PROJECT_IS_TOP_LEVEL)
+  include(CTest)
+  if(BUILD_TESTING)
+    add_subdirectory(tests)
+  endif()
+endif()
+
+include(cmake/Install.cmake)

@@ -1,0 +1,110 @@
+#include "lcgi/scene/scene.h"
+
+#include <cstring>
+#include <string>
+
+#include "lcgi/util/error.h"
+#include "lcgi/util/rng.h"
+
+namespace lcgi {
+
+Bounds3 Scene::Bounds() const {
+  Bounds3 b;
+  for (const Vec3& p : positions) b.Extend(p);
+  return b;
+}
+
+Vec3 Scene::GeometricNormal(uint32_t t) const {
+  const Triangle& tri = triangles[t];
+  const Vec3 p0 = positions[tri.v[0]], p1 = positions[tri.v[1]], p2 = positions[tri.v[2]];
+  return Normalize(Cross(p1 - p0, p2 - p0));
+}
+
+Vec3 Scene::ShadingNormal(uint32_t t, float u, float v) const {
+  const Vec3 ng = GeometricNormal(t);
+  if (normals.empty()) return ng;
+  const Triangle& tri = triangles[t];
+  Vec3 n = Normalize(normals[tri.v[0]] * (1 - u - v) + normals[tri.v[1]] * u + normals[tri.v[2]] * v);
+  if (!IsFinite(n) || LengthSquared(n) == 0) return ng;
+  return Dot(n, ng) < 0 ? -n : n;
+}
+
+float Scene::TriangleArea(uint32_t t) const {
+  const Triangle& tri = triangles[t];
+  const Vec3 p0 = positions[tri.v[0]], p1 = positions[tri.v[1]], p2 = positions[tri.v[2]];
+  return 0.5f * Length(Cross(p1 - p0, p2 - p0));
+}
+
+namespace {
+uint64_t HashBytes(uint64_t h, const void* data, size_t size) {
+  // FNV-1a over the bytes, then a SplitMix finaliser per chunk of 8 for better avalanche.
+  const auto* bytes = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < size; ++i) h = (h ^ bytes[i]) * 0x100000001b3ull;
+  return Mix64(h);
+}
+}  // namespace
+
+uint64_t Scene::GeometryHash() const {
+  uint64_t h = 0xcbf29ce484222325ull;
+  h = HashBytes(h, positions.data(), positions.size() * sizeof(Vec3));
+  h = HashBytes(h, normals.data(), normals.size() * sizeof(Vec3));
+  h = HashBytes(h, triangles.data(), triangles.size() * sizeof(Triangle));
+  for (const Material& m : materials) {
+    const float values[] = {m.albedo.r, m.albedo.g, m.albedo.b};
+    h = HashBytes(h, values, sizeof(values));
+  }
+  return h;
+}
+
+void Scene::Validate() const {
+  const std::string where = name.empty() ? std::string("scene") : name;
+  if (triangles.empty()) throw Error(where + ": the scene has no triangles");
+  for (size_t i = 0; i < positions.size(); ++i)
+    if (!IsFinite(positions[i]))
+      throw Error(where + ": vertex " + std::to_string(i) + " is not finite (NaN or infinity)");
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    for (uint32_t v : triangles[i].v)
+      if (v >= positions.size())
+        throw Error(where + ": triangle " + std::to_string(i) + " references vertex " +
+                    std::to_string(v) + " of " + std::to_string(positions.size()));
+    if (triangles[i].material >= materials.size())
+      throw Error(where + ": triangle " + std::to_string(i) + " has no material");
+  }
+  for (const Material& m : materials)
+    for (int c = 0; c < 3; ++c)
+      if (!(m.albedo[c] >= 0 && m.albedo[c] <= 1))
+        throw Error(where + ": material '" + m.name + "': albedo must be in [0, 1]");
+  for (size_t i = 0; i < lights.size(); ++i) {
+    const Light& l = lights[i];
+    const std::string field = where + ": lights[" + std::to_string(i) + "]";
+    if (!IsFinite(l.position)) throw Error(field + ".position: not finite");
+    for (int c = 0; c < 3; ++c)
+      if (!(l.intensity[c] >= 0) || !std::isfinite(l.intensity[c]))
+        throw Error(field + ".intensity: must be finite and non-negative");
+    if (l.type == LightType::kSpot && !(std::abs(Length(l.direction) - 1) < 1e-3f))
+      throw Error(field + ".direction: must be a non-zero vector");
+  }
+}
+
+namespace {
+Vec3 RotateAbout(Vec3 v, Vec3 axis, float angle) {
+  // Rodrigues' rotation formula.
+  const Vec3 k = Normalize(axis);
+  const float c = std::cos(angle), s = std::sin(angle);
+  return v * c + Cross(k, v) * s + k * (Dot(k, v) * (1 - c));
+}
+}  // namespace
+
+std::vector<Light> LightsAt(const Scene& scene, float t) {
+  std::vector<Light> lights = scene.lights;
+  const LightAnimation& a = scene.animation;
+  if (!a.enabled || a.light < 0 || a.light >= static_cast<int>(lights.size())) return lights;
+  Light& l = lights[a.light];
+  const float s = 0.5f + 0.5f * std::sin(2 * kPi * t / a.period);
+  l.position = a.from + (a.to - a.from) * s;
+  if (a.turnPeriod != 0)
+    l.direction = Normalize(RotateAbout(a.baseDirection, a.turnAxis, 2 * kPi * t / a.turnPeriod));
+  return lights;
+}
+
+}  // namespace lcgi

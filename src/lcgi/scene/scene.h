@@ -1,0 +1,102 @@
+// The scene model: one static triangle soup with materials, a camera and dynamic real lights.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "lcgi/util/math.h"
+
+namespace lcgi {
+
+/// Arauna-style material: Lambertian diffuse, optional Phong specular and emission.
+struct Material {
+  Rgb albedo{0.8f};     ///< diffuse reflectance rho in [0, 1], RGB (MTL Kd)
+  Rgb specular{0.0f};   ///< Phong specular reflectance in [0, 1] (MTL Ks); 0 = none
+  float shininess = 0;  ///< Phong exponent (MTL Ns)
+  Rgb emission{0.0f};   ///< emitted radiance, W/(m^2 sr), RGB (MTL Ke)
+  std::string name;
+};
+
+/// One triangle: vertex indices (counter-clockwise seen from the front) and a material index.
+struct Triangle {
+  uint32_t v[3] = {0, 0, 0};
+  uint32_t material = 0;
+};
+
+enum class LightType : uint8_t { kPoint, kSpot };
+
+/// A real light. Point: I(w) = intensity. Spot: I(w) = intensity * max(0, dot(w, direction))
+/// (the thesis' 180-degree cosine fall-off), optionally cut off outside a narrower cone.
+struct Light {
+  LightType type = LightType::kPoint;
+  Vec3 position{0, 0, 0};
+  Vec3 direction{0, -1, 0};  ///< spot axis, unit length
+  Rgb intensity{1.0f};       ///< radiant intensity (on the axis for a spot), W/sr, RGB
+  float cosCutoff = -1;      ///< spot only: no emission where dot(w, axis) < cosCutoff; -1 = none
+  /// Radiant intensity towards unit direction w, W/sr, RGB.
+  [[nodiscard]] Rgb IntensityTowards(Vec3 w) const {
+    if (type == LightType::kPoint) return intensity;
+    const float c = Dot(w, direction);
+    return (c > 0 && c >= cosCutoff) ? intensity * c : Rgb{};
+  }
+  /// Total emitted power, W, RGB: 4 pi I for a point light, pi I0 for a 180-degree cosine spot.
+  [[nodiscard]] Rgb Power() const {
+    if (type == LightType::kPoint) return intensity * (4 * kPi);
+    const float c = std::max(0.0f, cosCutoff);
+    return intensity * (kPi * (1 - c * c));
+  }
+};
+
+/// The thesis' light path (§5.1): position follows sin between two points, direction turns
+/// about an axis. Pose at time t (seconds): p = mix(from, to, 0.5 + 0.5 sin(2 pi t / period)),
+/// direction = baseDirection rotated by 2 pi t / turnPeriod about turnAxis.
+struct LightAnimation {
+  bool enabled = false;
+  int light = 0;                 ///< index of the animated light
+  Vec3 from{0, 0, 0}, to{0, 0, 0};
+  float period = 10;             ///< s, of the position's sine
+  Vec3 turnAxis{0, 1, 0};
+  float turnPeriod = 10;         ///< s, of one full turn of the direction; 0 = no turn
+  Vec3 baseDirection{0, -1, 0};
+};
+
+/// Pinhole camera: pixel (i, j) looks through ((i+0.5)/W, (j+0.5)/H), row 0 at the top.
+struct Camera {
+  Vec3 position{0, 0, 5};
+  Vec3 target{0, 0, 0};
+  Vec3 up{0, 1, 0};
+  float fovYDeg = 45;  ///< vertical field of view, degrees
+};
+
+/// A static triangle scene. Positions and normals are in world space.
+struct Scene {
+  std::string name;                   ///< scene name or file, for messages
+  std::vector<Vec3> positions;        ///< vertex positions
+  std::vector<Vec3> normals;          ///< per-vertex shading normals; empty = flat shading
+  std::vector<Triangle> triangles;
+  std::vector<Material> materials;
+  std::vector<Light> lights;
+  LightAnimation animation;
+  Camera camera;
+
+  [[nodiscard]] Bounds3 Bounds() const;
+  /// Geometric (unit) normal of triangle t, from its winding.
+  [[nodiscard]] Vec3 GeometricNormal(uint32_t t) const;
+  /// Shading normal of triangle t at barycentrics (u, v) (Embree convention: p = (1-u-v) p0 +
+  /// u p1 + v p2), facing the same side as the geometric normal.
+  [[nodiscard]] Vec3 ShadingNormal(uint32_t t, float u, float v) const;
+  /// Surface area of triangle t, m^2.
+  [[nodiscard]] float TriangleArea(uint32_t t) const;
+  /// 64-bit hash of everything that affects the pre-process: geometry, materials (not lights,
+  /// not the camera).
+  [[nodiscard]] uint64_t GeometryHash() const;
+  /// Checks the scene is usable (finite positions, valid indices, albedo in range,
+  /// non-negative intensities); throws Error naming the first problem.
+  void Validate() const;
+};
+
+/// The pose of the animated light at time t (seconds); the other lights unchanged.
+[[nodiscard]] std::vector<Light> LightsAt(const Scene& scene, float t);
+
+}  // namespace lcgi
