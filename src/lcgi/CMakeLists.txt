@@ -12,3 +12,18 @@ target_link_libraries(lcgi PUBLIC TBB::tbb
           roaring::roaring)
 target_compile_options(lcgi PRIVATE ${LCGI_WARNINGS} ${LCGI_ARCH_FLAGS})
 set_target_properties(lcgi PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Built-in scenes: scenes/*.json embedded as string literals at build time (the JSON files stay the
+# one source), and the default mesh folder (<project root>/../shared/meshes) for "$MESH_DIR/" paths.
+file(GLOB LCGI_SCENE_JSON CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenes/*.json)
+set(LCGI_BUILTIN_SCENES_CPP ${CMAKE_CURRENT_BINARY_DIR}/builtinscenes_data.cpp)
+add_custom_command(
+  OUTPUT ${LCGI_BUILTIN_SCENES_CPP}
+  COMMAND ${CMAKE_COMMAND} -DSCENES_DIR=${PROJECT_SOURCE_DIR}/scenes
+          -DOUTPUT=${LCGI_BUILTIN_SCENES_CPP} -P ${CMAKE_CURRENT_SOURCE_DIR}/scene/embedscenes.cmake
+  DEPENDS ${LCGI_SCENE_JSON} ${CMAKE_CURRENT_SOURCE_DIR}/scene/embedscenes.cmake
+  COMMENT "Embedding scenes/*.json"
+  VERBATIM)
+target_sources(lcgi PRIVATE ${LCGI_BUILTIN_SCENES_CPP})
+target_compile_definitions(lcgi PRIVATE
+  LCGI_DEFAULT_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes")

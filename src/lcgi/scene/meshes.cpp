@@ -1,0 +1,132 @@
+#include "lcgi/scene/meshes.h"
+
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <assimp/Importer.hpp>
+#include <filesystem>
+#include <string>
+
+#include "lcgi/util/error.h"
+
+namespace lcgi {
+
+namespace {
+
+/// Reads the colour `key` of material `m` into `out` if present; false if absent.
+bool GetColour(const aiMaterial& m, const char* key, unsigned type, unsigned index, Rgb& out) {
+  aiColor4D c;
+  if (m.Get(key, type, index, c) != AI_SUCCESS) return false;
+  out = Rgb{c.r, c.g, c.b};
+  return true;
+}
+
+Material ConvertMaterial(const aiMaterial& m, const std::string& path, unsigned index) {
+  Material out;
+  aiString name;
+  out.name = m.Get(AI_MATKEY_NAME, name) == AI_SUCCESS && name.length > 0
+                 ? std::string(name.C_Str())
+                 : "material" + std::to_string(index);
+  // Diffuse colour: MTL Kd; glTF's base colour factor where there is no diffuse colour.
+  if (!GetColour(m, AI_MATKEY_COLOR_DIFFUSE, out.albedo))
+    GetColour(m, AI_MATKEY_BASE_COLOR, out.albedo);
+  GetColour(m, AI_MATKEY_COLOR_SPECULAR, out.specular);
+  GetColour(m, AI_MATKEY_COLOR_EMISSIVE, out.emission);
+  float shininess = 0;
+  if (m.Get(AI_MATKEY_SHININESS, shininess) == AI_SUCCESS) out.shininess = shininess;
+  const std::string where = path + ": material '" + out.name + "': ";
+  for (int c = 0; c < 3; ++c) {
+    if (!(out.albedo[c] >= 0 && out.albedo[c] <= 1))
+      throw Error(where + "diffuse colour (Kd) must be in [0, 1], got " +
+                  std::to_string(out.albedo[c]));
+    if (!(out.specular[c] >= 0 && out.specular[c] <= 1))
+      throw Error(where + "specular colour (Ks) must be in [0, 1], got " +
+                  std::to_string(out.specular[c]));
+    if (!(out.emission[c] >= 0) || !std::isfinite(out.emission[c]))
+      throw Error(where + "emission (Ke) must be finite and non-negative");
+  }
+  if (!(out.shininess >= 0) || !std::isfinite(out.shininess))
+    throw Error(where + "shininess (Ns) must be finite and non-negative");
+  // Specular without an exponent means nothing; treat as no specular.
+  if (out.shininess == 0) out.specular = Rgb{};
+  return out;
+}
+
+void AppendNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,
+                const std::string& path, MeshFile& out) {
+  const aiMatrix4x4 world = parent * node.mTransformation;
+  aiMatrix3x3 normalMatrix(world);
+  normalMatrix.Inverse().Transpose();
+  const bool mirrors = aiMatrix3x3(world).Determinant() < 0;
+  for (unsigned k = 0; k < node.mNumMeshes; ++k) {
+    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[k]];
+    if (!(mesh.mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;  // points, lines
+    const auto base = static_cast<uint32_t>(out.mesh.positions.size());
+    for (unsigned i = 0; i < mesh.mNumVertices; ++i) {
+      const aiVector3D p = world * mesh.mVertices[i];
+      const Vec3 v{p.x, p.y, p.z};
+      if (!IsFinite(v) ||
+          !IsFinite(Vec3{mesh.mVertices[i].x, mesh.mVertices[i].y, mesh.mVertices[i].z}))
+        throw Error(path + ": a vertex of mesh '" + std::string(mesh.mName.C_Str()) +
+                    "' is not a finite number (NaN or infinity)");
+      out.mesh.positions.push_back(v);
+      Vec3 n{0, 0, 0};
+      if (mesh.mNormals) {
+        const aiVector3D t = normalMatrix * mesh.mNormals[i];
+        n = Normalize(Vec3{t.x, t.y, t.z});
+        if (!IsFinite(n)) n = Vec3{0, 0, 0};  // the scene falls back to the face normal
+      }
+      out.mesh.normals.push_back(n);
+    }
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      std::array<uint32_t, 3> t = {base + face.mIndices[0], base + face.mIndices[1],
+                                   base + face.mIndices[2]};
+      if (mirrors) std::swap(t[1], t[2]);
+      out.mesh.triangles.push_back(t);
+      out.mesh.slots.push_back(mesh.mMaterialIndex);
+    }
+  }
+  for (unsigned c = 0; c < node.mNumChildren; ++c)
+    AppendNode(scene, *node.mChildren[c], world, path, out);
+}
+
+}  // namespace
+
+MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw Error(path + ": mesh file not found");
+  if (std::filesystem::is_directory(path, ec)) throw Error(path + ": is a folder, not a mesh file");
+  Assimp::Importer importer;
+  importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, options.smoothingAngleDeg);
+  // Keep every triangle (no degenerate or duplicate removal) so counts match the file.
+  const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals |
+                         aiProcess_JoinIdenticalVertices | aiProcess_SortByPType;
+  const aiScene* scene = importer.ReadFile(path, flags);
+  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
+    std::string why = importer.GetErrorString();
+    while (!why.empty() && (why.back() == '\n' || why.back() == '\r')) why.pop_back();
+    for (char& c : why)
+      if (c == '\n' || c == '\r') c = ' ';
+    throw Error(path + ": cannot read the mesh file" + (why.empty() ? "" : ": " + why));
+  }
+  MeshFile out;
+  for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
+    const aiMaterial& m = *scene->mMaterials[i];
+    aiString name;
+    const bool placeholder = m.Get(AI_MATKEY_NAME, name) == AI_SUCCESS &&
+                             std::string(name.C_Str()) == AI_DEFAULT_MATERIAL_NAME;
+    out.materials.push_back(ConvertMaterial(m, path, i));
+    out.isDefault.push_back(placeholder);
+  }
+  AppendNode(*scene, *scene->mRootNode, aiMatrix4x4(), path, out);
+  if (out.mesh.triangles.empty()) throw Error(path + ": the mesh file holds no triangles");
+  if (out.materials.empty()) {
+    out.materials.push_back(Material{});
+    out.isDefault.push_back(true);
+  }
+  return out;
+}
+
+}  // namespace lcgi
