@@ -53,7 +53,7 @@ Material ConvertMaterial(const aiMaterial& m, const std::string& path, unsigned 
 }
 
 void AppendNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,
-                const std::string& path, MeshFile& out) {
+                const std::string& path, float smoothingAngleDeg, MeshFile& out) {
   const aiMatrix4x4 world = parent * node.mTransformation;
   aiMatrix3x3 normalMatrix(world);
   normalMatrix.Inverse().Transpose();
@@ -62,6 +62,7 @@ void AppendNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& par
     const aiMesh& mesh = *scene.mMeshes[node.mMeshes[k]];
     if (!(mesh.mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;  // points, lines
     const auto base = static_cast<uint32_t>(out.mesh.positions.size());
+    const size_t firstTriangle = out.mesh.triangles.size();
     for (unsigned i = 0; i < mesh.mNumVertices; ++i) {
       const aiVector3D p = world * mesh.mVertices[i];
       const Vec3 v{p.x, p.y, p.z};
@@ -87,9 +88,10 @@ void AppendNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& par
       out.mesh.triangles.push_back(t);
       out.mesh.slots.push_back(mesh.mMaterialIndex);
     }
+    if (!mesh.mNormals) out.mesh.GenerateSmoothNormals(firstTriangle, smoothingAngleDeg);
   }
   for (unsigned c = 0; c < node.mNumChildren; ++c)
-    AppendNode(scene, *node.mChildren[c], world, path, out);
+    AppendNode(scene, *node.mChildren[c], world, path, smoothingAngleDeg, out);
 }
 
 }  // namespace
@@ -99,10 +101,11 @@ MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
   if (!std::filesystem::exists(path, ec)) throw Error(path + ": mesh file not found");
   if (std::filesystem::is_directory(path, ec)) throw Error(path + ": is a folder, not a mesh file");
   Assimp::Importer importer;
-  importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, options.smoothingAngleDeg);
   // Keep every triangle (no degenerate or duplicate removal) so counts match the file.
-  const unsigned flags = aiProcess_Triangulate | aiProcess_GenSmoothNormals |
-                         aiProcess_JoinIdenticalVertices | aiProcess_SortByPType;
+  // Missing normals are generated here (TriMesh::GenerateSmoothNormals), not by assimp, whose
+  // generator mishandles meshes that share vertices between faces (as its PLY reader makes).
+  const unsigned flags =
+      aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType;
   const aiScene* scene = importer.ReadFile(path, flags);
   if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
     std::string why = importer.GetErrorString();
@@ -115,12 +118,13 @@ MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
   for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
     const aiMaterial& m = *scene->mMaterials[i];
     aiString name;
-    const bool placeholder = m.Get(AI_MATKEY_NAME, name) == AI_SUCCESS &&
+    // assimp's stand-in where the file has no material: "DefaultMaterial" or no name (PLY).
+    const bool placeholder = m.Get(AI_MATKEY_NAME, name) != AI_SUCCESS || name.length == 0 ||
                              std::string(name.C_Str()) == AI_DEFAULT_MATERIAL_NAME;
     out.materials.push_back(ConvertMaterial(m, path, i));
     out.isDefault.push_back(placeholder);
   }
-  AppendNode(*scene, *scene->mRootNode, aiMatrix4x4(), path, out);
+  AppendNode(*scene, *scene->mRootNode, aiMatrix4x4(), path, options.smoothingAngleDeg, out);
   if (out.mesh.triangles.empty()) throw Error(path + ": the mesh file holds no triangles");
   if (out.materials.empty()) {
     out.materials.push_back(Material{});

@@ -24,7 +24,8 @@ Vec3 Scene::ShadingNormal(uint32_t t, float u, float v) const {
   const Vec3 ng = GeometricNormal(t);
   if (normals.empty()) return ng;
   const Triangle& tri = triangles[t];
-  Vec3 n = Normalize(normals[tri.v[0]] * (1 - u - v) + normals[tri.v[1]] * u + normals[tri.v[2]] * v);
+  Vec3 n =
+      Normalize(normals[tri.v[0]] * (1 - u - v) + normals[tri.v[1]] * u + normals[tri.v[2]] * v);
   if (!IsFinite(n) || LengthSquared(n) == 0) return ng;
   return Dot(n, ng) < 0 ? -n : n;
 }

@@ -53,11 +53,11 @@ struct Light {
 /// direction = baseDirection rotated by 2 pi t / turnPeriod about turnAxis.
 struct LightAnimation {
   bool enabled = false;
-  int light = 0;                 ///< index of the animated light
+  int light = 0;  ///< index of the animated light
   Vec3 from{0, 0, 0}, to{0, 0, 0};
-  float period = 10;             ///< s, of the position's sine
+  float period = 10;  ///< s, of the position's sine
   Vec3 turnAxis{0, 1, 0};
-  float turnPeriod = 10;         ///< s, of one full turn of the direction; 0 = no turn
+  float turnPeriod = 10;  ///< s, of one full turn of the direction; 0 = no turn
   Vec3 baseDirection{0, -1, 0};
 };
 
@@ -71,9 +71,9 @@ struct Camera {
 
 /// A static triangle scene. Positions and normals are in world space.
 struct Scene {
-  std::string name;                   ///< scene name or file, for messages
-  std::vector<Vec3> positions;        ///< vertex positions
-  std::vector<Vec3> normals;          ///< per-vertex shading normals; empty = flat shading
+  std::string name;             ///< scene name or file, for messages
+  std::vector<Vec3> positions;  ///< vertex positions
+  std::vector<Vec3> normals;    ///< per-vertex shading normals; empty = flat shading
   std::vector<Triangle> triangles;
   std::vector<Material> materials;
   std::vector<Light> lights;

@@ -2,8 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <map>
+#include <tuple>
+#include <unordered_map>
 #include <utility>
+
+#include "lcgi/util/rng.h"
 
 namespace lcgi {
 
@@ -38,6 +44,58 @@ void TriMesh::ApplyTransform(const Transform& t) {
   for (Vec3& n : normals) n = t.Normal(n);
   if (t.Mirrors())
     for (auto& tri : triangles) std::swap(tri[1], tri[2]);
+}
+
+void TriMesh::GenerateSmoothNormals(size_t firstTriangle, float maxAngleDeg) {
+  if (firstTriangle >= triangles.size()) return;
+  const float cosMax = std::cos(std::clamp(maxAngleDeg, 0.0f, 180.0f) * kPi / 180) - 1e-6f;
+  const size_t count = triangles.size() - firstTriangle;
+  uint32_t firstVertex = std::numeric_limits<uint32_t>::max();
+  for (size_t t = firstTriangle; t < triangles.size(); ++t)
+    for (uint32_t v : triangles[t]) firstVertex = std::min(firstVertex, v);
+  // Faces around each distinct position.
+  std::vector<Vec3> area(count), unit(count);
+  std::unordered_map<uint64_t, std::vector<uint32_t>> around;
+  auto key = [](Vec3 p) {
+    uint32_t b[3];
+    std::memcpy(b, &p, sizeof(b));
+    return Mix64(Mix64(b[0] + (uint64_t{b[1]} << 32)) ^ b[2]);
+  };
+  std::vector<uint64_t> vertexKey(positions.size() - firstVertex);
+  for (size_t v = firstVertex; v < positions.size(); ++v)
+    vertexKey[v - firstVertex] = key(positions[v]);
+  for (size_t i = 0; i < count; ++i) {
+    const auto& t = triangles[firstTriangle + i];
+    area[i] = Cross(positions[t[1]] - positions[t[0]], positions[t[2]] - positions[t[0]]);
+    unit[i] = Normalize(area[i]);
+    for (uint32_t v : t) {
+      auto& faces = around[vertexKey[v - firstVertex]];
+      if (faces.empty() || faces.back() != i) faces.push_back(static_cast<uint32_t>(i));
+    }
+  }
+  // Per corner: the sum over the faces within the angle; equal sums share a vertex.
+  std::vector<Vec3> newPositions(positions.begin(), positions.begin() + firstVertex);
+  std::vector<Vec3> newNormals(normals.begin(), normals.begin() + firstVertex);
+  std::map<std::tuple<uint32_t, float, float, float>, uint32_t> made;
+  for (size_t i = 0; i < count; ++i) {
+    auto& t = triangles[firstTriangle + i];
+    for (uint32_t& v : t) {
+      Vec3 sum{0, 0, 0};
+      for (uint32_t f : around[vertexKey[v - firstVertex]])
+        if (f == i || Dot(unit[f], unit[i]) >= cosMax) sum += area[f];
+      Vec3 n = Normalize(sum);
+      if (!(LengthSquared(n) > 0)) n = unit[i];
+      auto [it, inserted] =
+          made.try_emplace({v, n.x, n.y, n.z}, static_cast<uint32_t>(newPositions.size()));
+      if (inserted) {
+        newPositions.push_back(positions[v]);
+        newNormals.push_back(n);
+      }
+      v = it->second;
+    }
+  }
+  positions = std::move(newPositions);
+  normals = std::move(newNormals);
 }
 
 TriMesh MakeBox(Vec3 lower, Vec3 upper, bool inward, uint8_t omitFaces) {
@@ -115,7 +173,7 @@ TriMesh MakeSphere(Vec3 centre, float radius, int subdivisions, bool inward) {
 
 TriMesh MakeDodecahedron(Vec3 centre, float radius) {
   // Vertices (+-1, +-1, +-1), (0, +-1/phi, +-phi), (+-1/phi, +-phi, 0), (+-phi, 0, +-1/phi);
-  // face normals point to the vertices of the dual icosahedron (0, +-1, +-phi) and cyclic.
+  // face normals point to the vertices of the dual icosahedron (+-1, 0, +-phi) and cyclic.
   const float phi = (1 + std::sqrt(5.0f)) / 2, iphi = 1 / phi;
   std::vector<Vec3> v;
   for (int i = 0; i < 8; ++i)
@@ -130,7 +188,7 @@ TriMesh MakeDodecahedron(Vec3 centre, float radius) {
   TriMesh mesh;
   for (int i = 0; i < 4; ++i) {
     const float a = (i & 1) ? 1.0f : -1.0f, b = (i & 2) ? phi : -phi;
-    for (const Vec3 n : {Vec3{0, a, b}, Vec3{a, b, 0}, Vec3{b, 0, a}}) {
+    for (const Vec3 n : {Vec3{a, 0, b}, Vec3{b, a, 0}, Vec3{0, b, a}}) {
       const Vec3 axis = Normalize(n);
       float best = -kInfinity;
       for (const Vec3& p : v) best = std::max(best, Dot(p, axis));

@@ -25,6 +25,11 @@ struct TriMesh {
   void AddFlatQuad(Vec3 a, Vec3 b, Vec3 c, Vec3 d, Vec3 outward);
   /// Applies `t` to positions and normals, flipping windings if it mirrors.
   void ApplyTransform(const Transform& t);
+  /// Replaces the normals of triangles [firstTriangle, end) (whose vertices no earlier triangle
+  /// uses) by smooth ones: each corner averages the area-weighted normals of the faces around
+  /// its position that differ from its own face by at most `maxAngleDeg`; corners across a
+  /// sharper crease get their own vertex.
+  void GenerateSmoothNormals(size_t firstTriangle, float maxAngleDeg);
 };
 
 /// The six faces of a box, as bits for MakeBox's `omitFaces`.

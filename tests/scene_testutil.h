@@ -1,0 +1,41 @@
+// Helpers of the scene tests: a fresh temporary folder and file writing.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace lcgi::test {
+
+/// A new empty folder under the gtest temporary folder, named after the running test.
+inline std::filesystem::path FreshTempDir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) /
+      (std::string("lcgi_") + info->test_suite_name() + "_" + info->name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+/// Writes `text` to `path` (binary, as is) and returns the path as a string.
+inline std::string WriteFile(const std::filesystem::path& path, const std::string& text) {
+  std::filesystem::create_directories(path.parent_path());
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  return path.string();
+}
+
+/// The folder holding the Stanford meshes next to the project, or "" when absent.
+inline std::string StanfordMeshDir() {
+  const std::filesystem::path dir =
+      std::filesystem::path(LCGI_SOURCE_DIR) / ".." / "shared" / "meshes";
+  return std::filesystem::exists(dir / "dragon_20k.ply") &&
+                 std::filesystem::exists(dir / "buddha_100k.ply")
+             ? dir.lexically_normal().string()
+             : std::string();
+}
+
+}  // namespace lcgi::test
