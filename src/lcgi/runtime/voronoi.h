@@ -1,0 +1,68 @@
+// Voronoi cell areas of sites on the unit sphere and in a disc: the solid-angle measure behind
+// the VPL energy update (thesis §3.4, after Laine et al. 2007, "Incremental Instant Radiosity").
+// Both use Qhull (reentrant libqhull_r): on the sphere the Delaunay triangulation is the convex
+// hull of the unit vectors, in the plane it is Qhull's lifted-paraboloid Delaunay ('d').
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "lcgi/util/math.h"
+
+namespace lcgi {
+
+/// A point in the plane, double precision.
+struct Point2 {
+  double x = 0, y = 0;
+};
+
+/// How a set of cell areas was computed.
+enum class VoronoiMethod : uint8_t {
+  kNone,      ///< no sites
+  kExact,     ///< closed form (one site, or all sites on one circle of the sphere)
+  kQhull,     ///< Qhull with its default facet merging
+  kJoggle,    ///< Qhull with joggled input ('QJ'), after the default run failed
+  kSampling,  ///< dense stratified samples assigned to their nearest site (last resort)
+};
+
+/// Options of the Voronoi area computations.
+struct VoronoiOptions {
+  /// Samples of the dense nearest-site assignment used when Qhull fails (the count is lowered
+  /// for very many sites so that samples x sites stays below about 2e8).
+  int fallbackSamples = 1 << 18;
+  /// For tests: skip Qhull and use the dense sampling assignment.
+  bool forceSampling = false;
+};
+
+/// Cell areas and how they were obtained.
+struct VoronoiAreas {
+  std::vector<double> area;  ///< per input site; sr on the sphere, units^2 in the disc
+  VoronoiMethod method = VoronoiMethod::kNone;
+};
+
+/// Areas (sr) of the spherical Voronoi cells of the given directions (normalised here; zero or
+/// non-finite directions get area 0). The areas sum to 4 pi whenever there is a valid site.
+/// Voronoi vertices are the outward facet normals of the convex hull of the unit vectors; a
+/// cell's area is a fan of spherical triangles around its site (Van Oosterom and Strackee 1983).
+/// Exact duplicates share nothing: one of them gets the cell, the others 0.
+[[nodiscard]] VoronoiAreas SphereVoronoiAreas(std::span<const Vec3> directions,
+                                              const VoronoiOptions& options = {});
+
+/// Areas of the Voronoi cells of the given points clipped to the disc of the given radius about
+/// the origin (exact circle-polygon intersection). Far ghost sites (radius 4x) bound every cell
+/// and never claim disc area, so the areas sum to pi radius^2 whenever there is a valid site.
+/// Sites outside the disc are allowed (their cells are clipped like any other).
+[[nodiscard]] VoronoiAreas DiscVoronoiAreas(std::span<const Point2> points, double radius,
+                                            const VoronoiOptions& options = {});
+
+/// Area of the intersection of a simple polygon (either orientation, vertices in order) with
+/// the disc of the given radius about the origin; positive.
+[[nodiscard]] double CirclePolygonArea(std::span<const Point2> polygon, double radius);
+
+/// Stratified unit directions over the whole sphere: the spherical Fibonacci lattice of n points.
+[[nodiscard]] Vec3 FibonacciSphere(int i, int n);
+/// Stratified points in the disc of the given radius: Vogel's sunflower spiral of n points.
+[[nodiscard]] Point2 SunflowerDisc(int i, int n, double radius);
+
+}  // namespace lcgi

@@ -1,0 +1,294 @@
+// VPL intensity updater: visibility from the light times the Voronoi cell of directions (thesis
+// §3.4, Laine et al. 2007).
+#include "lcgi/runtime/vplenergy.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "lcgi/runtime/pointgrid.h"
+
+namespace lcgi {
+
+namespace {
+
+constexpr int kRayBlock = 256;  // rays per occlusion stream call
+
+// Marks the VPLs that are sites of the light: facing it, in front of a spot (inside its cut-off
+// cone), and unoccluded (shadow ray from the VPL, offset along its normal, to the light).
+std::vector<uint8_t> SiteMask(const RayTracer& tracer, std::span<const Vpl> vpls,
+                              const Light& light, const Frame& frame) {
+  const float eps = RayEpsilon(tracer.scene());
+  std::vector<uint8_t> site(vpls.size(), 0);
+  const size_t n = vpls.size();
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, kRayBlock), [&](const auto& r) {
+    Ray rays[kRayBlock];
+    size_t index[kRayBlock];
+    int count = 0;
+    for (size_t i = r.begin(); i < r.end(); ++i) {
+      const Vpl& v = vpls[i];
+      const Vec3 toLight = light.position - v.position;
+      if (!(Dot(v.normal, toLight) > 0)) continue;  // faces away (or degenerate)
+      if (light.type == LightType::kSpot) {
+        const float c = -Dot(toLight, frame.z);  // dot(axis, y - l)
+        const float len = Length(toLight);
+        if (!(c > 0) || c < light.cosCutoff * len) continue;
+      }
+      const Vec3 org = v.position + v.normal * eps;
+      const Vec3 d = light.position - org;
+      const float dist = Length(d);
+      if (!(dist > eps)) {
+        site[i] = 1;  // touching the light: nothing can be in between
+        continue;
+      }
+      Ray& ray = rays[count];
+      ray = Ray{};
+      ray.org = org;
+      ray.dir = d / dist;
+      ray.tnear = 0;
+      ray.tfar = dist - eps;
+      index[count++] = i;
+    }
+    tracer.OccludedStream(std::span<Ray>(rays, count));
+    for (int k = 0; k < count; ++k)
+      if (rays[k].tfar >= 0) site[index[k]] = 1;
+  });
+  return site;
+}
+
+// Hit (1) or miss (0) of rays from the light along the given directions.
+std::vector<uint8_t> TraceFromLight(const RayTracer& tracer, Vec3 origin,
+                                    std::span<const Vec3> dirs) {
+  std::vector<uint8_t> hit(dirs.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, dirs.size(), kRayBlock), [&](const auto& r) {
+    Ray rays[kRayBlock];
+    int count = 0;
+    for (size_t j = r.begin(); j < r.end(); ++j) {
+      Ray& ray = rays[count++];
+      ray = Ray{};
+      ray.org = origin;
+      ray.dir = dirs[j];
+      ray.tnear = 0;
+      ray.tfar = kInfinity;
+    }
+    tracer.OccludedStream(std::span<Ray>(rays, count));
+    for (int k = 0; k < count; ++k) hit[r.begin() + k] = rays[k].tfar < 0;
+  });
+  return hit;
+}
+
+// The light's emission domain as a grid of cells: the six faces of a cube map (point light) or
+// one square over the disc (spot; samples outside the disc are invalid).
+struct Domain {
+  bool spot = false;
+  Frame frame;
+  double discRadius = 1;
+  int faces = 6;
+  int n = 1;  // cells per face side
+
+  // Direction at continuous grid coordinates (a, b) in [0, n]^2 of face f; false outside.
+  bool Direction(int f, double a, double b, Vec3& dir) const {
+    const double s = -1 + 2 * a / n, t = -1 + 2 * b / n;
+    if (spot) {
+      const double x = discRadius * s, y = discRadius * t;
+      if (x * x + y * y > discRadius * discRadius) return false;
+      const double z = std::sqrt(std::max(0.0, 1 - x * x - y * y));
+      dir =
+          frame.ToWorld(Vec3(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)));
+      return true;
+    }
+    Vec3 v;
+    const int k = f / 2;
+    v[k] = (f & 1) ? -1.0f : 1.0f;
+    v[(k + 1) % 3] = static_cast<float>(s);
+    v[(k + 2) % 3] = static_cast<float>(t);
+    dir = Normalize(v);
+    return true;
+  }
+};
+
+struct EscapeSamples {
+  std::vector<Vec3> escape;  // directions that hit nothing: sites whose power is discarded
+  std::vector<Vec3> hit;     // hitting directions next to escaping ones: their cells' power
+                             // goes back to the nearest VPL site
+};
+
+// Escape sites (see the header): a coarse grid of samples over the domain; a cell whose centre
+// and corners disagree (it straddles a silhouette) is refined into refine^2 sub-samples, and
+// both its misses (escape sites) and hits (returned to the VPLs) become sites. The VPL/escape
+// boundary then lies between hit and miss samples of the fine spacing, with no bias towards
+// either side, while the interior of an escaping region needs only the coarse sites.
+EscapeSamples FindEscapes(const RayTracer& tracer, const Light& light, const Domain& d,
+                          int refine) {
+  const int n = d.n, nc = n + 1;
+  std::vector<Vec3> dirs;
+  std::vector<int32_t> corner(static_cast<size_t>(d.faces) * nc * nc, -1);
+  std::vector<int32_t> centre(static_cast<size_t>(d.faces) * n * n, -1);
+  for (int f = 0; f < d.faces; ++f)
+    for (int j = 0; j <= n; ++j)
+      for (int i = 0; i <= n; ++i) {
+        Vec3 dir;
+        if (d.Direction(f, i, j, dir)) {
+          corner[(static_cast<size_t>(f) * nc + j) * nc + i] = static_cast<int32_t>(dirs.size());
+          dirs.push_back(dir);
+        }
+        if (i < n && j < n && d.Direction(f, i + 0.5, j + 0.5, dir)) {
+          centre[(static_cast<size_t>(f) * n + j) * n + i] = static_cast<int32_t>(dirs.size());
+          dirs.push_back(dir);
+        }
+      }
+  const std::vector<uint8_t> hit = TraceFromLight(tracer, light.position, dirs);
+  EscapeSamples out;
+  std::vector<Vec3> fine;
+  std::vector<uint8_t> fineKeepsHits;
+  for (int f = 0; f < d.faces; ++f)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const size_t c0 = (static_cast<size_t>(f) * nc + j) * nc + i;
+        const int32_t samples[5] = {centre[(static_cast<size_t>(f) * n + j) * n + i], corner[c0],
+                                    corner[c0 + 1], corner[c0 + nc], corner[c0 + nc + 1]};
+        bool anyHit = false, anyMiss = false;
+        for (int32_t s : samples)
+          if (s >= 0) (hit[s] ? anyHit : anyMiss) = true;
+        if (!anyMiss) continue;  // all hit (or outside the domain): the VPLs' cells cover it
+        const bool boundary = anyHit;
+        if (!boundary && samples[0] >= 0) {
+          out.escape.push_back(dirs[samples[0]]);
+          continue;
+        }
+        for (int t = 0; t < refine; ++t)
+          for (int s = 0; s < refine; ++s) {
+            Vec3 dir;
+            if (d.Direction(f, i + (s + 0.5) / refine, j + (t + 0.5) / refine, dir)) {
+              fine.push_back(dir);
+              fineKeepsHits.push_back(boundary);
+            }
+          }
+      }
+  const std::vector<uint8_t> fineHit = TraceFromLight(tracer, light.position, fine);
+  for (size_t k = 0; k < fine.size(); ++k) {
+    if (!fineHit[k]) {
+      out.escape.push_back(fine[k]);
+    } else if (fineKeepsHits[k]) {
+      out.hit.push_back(fine[k]);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const Vpl> vpls,
+                                        const Light& light, const VplEnergyOptions& options,
+                                        double* escaped, VplEnergyStats* stats) {
+  std::vector<double> fraction(vpls.size(), 0.0);
+  if (escaped) *escaped = 0;
+  if (!IsFinite(light.position)) return fraction;
+  const bool spot = light.type == LightType::kSpot;
+  Vec3 axis = Normalize(light.direction);
+  if (spot && !(LengthSquared(axis) > 0)) return fraction;
+  if (!spot) axis = Vec3(0, 0, 1);
+  const Frame frame = Frame::FromZ(axis);
+  // Disc radius of a spot's cut-off cone: sin of its half-angle (1 for the 180-degree spot).
+  const double c = std::clamp(static_cast<double>(light.cosCutoff), 0.0, 1.0);
+  const double discRadius = std::sqrt(1 - c * c);
+  if (spot && !(discRadius > 0)) return fraction;
+
+  const std::vector<uint8_t> isSite = SiteMask(tracer, vpls, light, frame);
+  std::vector<uint32_t> siteIndex;
+  for (size_t i = 0; i < vpls.size(); ++i)
+    if (isSite[i]) siteIndex.push_back(static_cast<uint32_t>(i));
+  EscapeSamples escapes;
+  if (options.escapeSamples > 0) {
+    Domain domain;
+    domain.spot = spot;
+    domain.frame = frame;
+    domain.discRadius = discRadius;
+    domain.faces = spot ? 1 : 6;
+    const double perFace =
+        spot ? 4 * options.escapeSamples / std::numbers::pi : options.escapeSamples / 6.0;
+    domain.n = std::max(1, static_cast<int>(std::lround(std::sqrt(perFace))));
+    escapes = FindEscapes(tracer, light, domain, std::max(1, options.escapeRefinement));
+  }
+  const size_t numSites = siteIndex.size(), numEscape = escapes.escape.size();
+  const size_t numAll = numSites + numEscape + escapes.hit.size();
+
+  // Sites in the domain: the VPLs, the escape sites, the hit samples.
+  std::vector<Vec3> dirs(numAll);
+  for (size_t k = 0; k < numSites; ++k)
+    dirs[k] = Normalize(vpls[siteIndex[k]].position - light.position);
+  std::copy(escapes.escape.begin(), escapes.escape.end(), dirs.begin() + numSites);
+  std::copy(escapes.hit.begin(), escapes.hit.end(), dirs.begin() + numSites + numEscape);
+  VoronoiAreas cells;
+  double domainArea = 0;
+  std::vector<Vec3> embedded(numAll);  // the sites as 3D points, for the nearest-site search
+  if (spot) {
+    std::vector<Point2> points(numAll);
+    for (size_t k = 0; k < numAll; ++k) {
+      const Vec3 w = frame.ToLocal(dirs[k]);
+      points[k] = {w.x, w.y};
+      embedded[k] = {w.x, w.y, 0};
+    }
+    cells = DiscVoronoiAreas(points, discRadius, options.voronoi);
+    domainArea = std::numbers::pi * discRadius * discRadius;
+  } else {
+    cells = SphereVoronoiAreas(dirs, options.voronoi);
+    embedded = dirs;
+    domainArea = 4 * std::numbers::pi;
+  }
+  for (size_t k = 0; k < numSites; ++k) fraction[siteIndex[k]] = cells.area[k] / domainArea;
+  double esc = 0;
+  for (size_t k = numSites; k < numSites + numEscape; ++k) esc += cells.area[k] / domainArea;
+  // The hit samples' cells go to the VPL site nearest to them (whose VPL-only cell holds them).
+  if (!escapes.hit.empty()) {
+    const PointGrid grid(std::span<const Vec3>(embedded.data(), numSites), 0);
+    for (size_t k = numSites + numEscape; k < numAll; ++k) {
+      const int nearest = grid.Nearest(embedded[k]);
+      if (nearest >= 0) {
+        fraction[siteIndex[nearest]] += cells.area[k] / domainArea;
+      } else {
+        esc += cells.area[k] / domainArea;  // no VPL site: nobody to give it to
+      }
+    }
+  }
+  if (escaped) *escaped = esc;
+  if (stats) {
+    stats->sites += static_cast<int>(numSites);
+    stats->escapeSites += static_cast<int>(numEscape);
+    stats->hitSamples += static_cast<int>(escapes.hit.size());
+    stats->methods.push_back(cells.method);
+  }
+  return fraction;
+}
+
+std::vector<Rgb> ComputeVplPower(const RayTracer& tracer, std::span<const Vpl> vpls,
+                                 std::span<const Light> lights, const VplEnergyOptions& options,
+                                 VplEnergyStats* stats) {
+  std::vector<Rgb> power(vpls.size());
+  for (const Light& light : lights) {
+    const Rgb emitted = light.Power();
+    if (emitted.IsBlack()) continue;
+    double escaped = 0;
+    const std::vector<double> fraction =
+        LightPowerFractions(tracer, vpls, light, options, &escaped, stats);
+    for (size_t i = 0; i < vpls.size(); ++i)
+      if (fraction[i] > 0) power[i] += emitted * static_cast<float>(fraction[i]);
+    if (stats) {
+      stats->emitted += emitted;
+      stats->escaped += emitted * static_cast<float>(escaped);
+    }
+  }
+  return power;
+}
+
+std::vector<Rgb> VplIntensities(std::span<const Vpl> vpls, std::span<const Rgb> power) {
+  std::vector<Rgb> intensity(vpls.size());
+  const size_t n = std::min(vpls.size(), power.size());
+  for (size_t i = 0; i < n; ++i) intensity[i] = vpls[i].albedo * power[i] * (1 / kPi);
+  return intensity;
+}
+
+}  // namespace lcgi

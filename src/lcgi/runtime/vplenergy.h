@@ -1,0 +1,78 @@
+// VPL intensity updater (thesis §3.4, after Laine et al. 2007, "Incremental Instant Radiosity
+// for Real-Time Indirect Illumination"): each VPL receives the power of the real lights that
+// falls into its Voronoi cell of directions as seen from the light.
+//
+// Per light, the VPLs that see the light (shadow ray) and face it are sites. Their directions
+// from the light are mapped to a 2D domain whose area measures emitted power:
+// - cosine spot (I(w) = I0 max(0, dot(w, axis))): the unit disc of the frame z = axis, by
+//   dropping z (the Nusselt analogue: disc area = cosine-weighted solid angle); a spot with a
+//   cut-off cone cos(theta) >= c uses the disc of radius sqrt(1 - c^2);
+// - point light: the unit sphere (spherical Voronoi cells).
+// A site's share of the light's power is its cell's area over the domain's area.
+//
+// Open scenes: emission that escapes (directions that hit nothing) must not go to the VPLs at
+// the silhouette. About `escapeSamples` directions on a grid over the domain (a cube map for a
+// point light, a square over the disc for a spot) are traced from the light; where a grid cell
+// lies wholly in the escaping region its centre becomes an "escape" site whose cell's power is
+// discarded. Cells whose centre and corners disagree straddle a silhouette and are refined into
+// escapeRefinement^2 sub-samples: their misses become escape sites and their hits become sites
+// whose cells' power is handed back to the nearest VPL site. The boundary between kept and
+// discarded power is thus drawn halfway between hit and miss samples of the fine spacing
+// (4096 samples, refinement 4: about 0.009 rad), without a bias towards either side.
+// Limitations: escaping features thinner than a coarse cell (about 0.035 rad) can be missed,
+// and emission that hits geometry without VPLs (or only back faces) still goes to the nearest
+// VPL site. A closed scene adds no sites at all.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "lcgi/precompute/surfacepoint.h"
+#include "lcgi/rt/raytracer.h"
+#include "lcgi/runtime/voronoi.h"
+#include "lcgi/scene/scene.h"
+
+namespace lcgi {
+
+/// Options of the VPL energy update.
+struct VplEnergyOptions {
+  /// Stratified directions traced per light to detect escaping emission (see the file comment);
+  /// 0 = assume a closed scene (every direction reaches a VPL's neighbourhood).
+  int escapeSamples = 4096;
+  /// Cells of the escape grid that straddle a silhouette are split into this many sub-samples
+  /// per side (see the file comment).
+  int escapeRefinement = 4;
+  /// Voronoi fallback settings (dense sampling when Qhull fails on degenerate input).
+  VoronoiOptions voronoi;
+};
+
+/// What happened in one update, for tests and diagnostics.
+struct VplEnergyStats {
+  int sites = 0;        ///< VPL sites, summed over the lights
+  int escapeSites = 0;  ///< escape sites, summed over the lights
+  int hitSamples = 0;   ///< silhouette samples that hit geometry, summed over the lights
+  Rgb emitted;          ///< total power of the lights, W, RGB
+  Rgb escaped;          ///< power given to escape sites (discarded), W, RGB
+  std::vector<VoronoiMethod> methods;  ///< per light: how the cell areas were computed
+};
+
+/// The fraction of one light's power (0..1) that each VPL receives; fractions of the escape
+/// sites are reported in *escaped. Zero for VPLs that cannot see the light or face away.
+[[nodiscard]] std::vector<double> LightPowerFractions(const RayTracer& tracer,
+                                                      std::span<const Vpl> vpls, const Light& light,
+                                                      const VplEnergyOptions& options = {},
+                                                      double* escaped = nullptr,
+                                                      VplEnergyStats* stats = nullptr);
+
+/// Power Phi_i (W, RGB) each VPL receives from the real lights, summed over the lights.
+[[nodiscard]] std::vector<Rgb> ComputeVplPower(const RayTracer& tracer, std::span<const Vpl> vpls,
+                                               std::span<const Light> lights,
+                                               const VplEnergyOptions& options = {},
+                                               VplEnergyStats* stats = nullptr);
+
+/// Radiant intensity along the normal of each VPL, W/sr, RGB: I_i = albedo_i Phi_i / pi (the
+/// VPL re-emits albedo_i Phi_i as a cosine emitter, I_i(w) = I_i max(0, dot(w, n_i))).
+[[nodiscard]] std::vector<Rgb> VplIntensities(std::span<const Vpl> vpls,
+                                              std::span<const Rgb> power);
+
+}  // namespace lcgi
