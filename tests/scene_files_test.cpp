@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <vector>
 
 #include "lcgi/scene/sceneloader.h"
@@ -265,6 +267,26 @@ TEST(SceneFiles, AnimationMatchesLightAnimation) {
   const std::vector<Light> lights = LightsAt(s, 1.0f);
   EXPECT_NEAR(Length(lights[1].position - a.to), 0, 1e-6f);
   EXPECT_NEAR(Length(LightsAt(s, 2.0f)[1].direction - Vec3{1, 0, 0}), 0, 1e-6f);
+}
+
+TEST(SceneFiles, DocumentedExampleLoads) {
+  // The example of docs/scene-format.md, cut out of the page: the documentation stays true.
+  if (test::StanfordMeshDir().empty()) GTEST_SKIP() << "Stanford meshes absent";
+  std::ifstream in(fs::path(LCGI_SOURCE_DIR) / "docs" / "scene-format.md");
+  std::stringstream page;
+  page << in.rdbuf();
+  const std::string text = page.str();
+  const size_t section = text.find("## Example");
+  ASSERT_NE(section, std::string::npos);
+  const size_t begin = text.find("```json\n", section) + 8, end = text.find("```", begin);
+  const fs::path dir = test::FreshTempDir();
+  SceneLoadOptions options;
+  options.meshDir = test::StanfordMeshDir();
+  const Scene s =
+      LoadScene(test::WriteFile(dir / "example.json", text.substr(begin, end - begin)), options);
+  EXPECT_EQ(s.triangles.size(), 10000u + 12 + 12 + 20 * 64);
+  ASSERT_EQ(s.lights.size(), 1u);
+  EXPECT_TRUE(s.animation.enabled);
 }
 
 }  // namespace
