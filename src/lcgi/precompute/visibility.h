@@ -1,0 +1,75 @@
+// The visibility calculator: one bit per (point, VPL) pair, set when the two face each other and
+// the segment between them is free (thesis §3.5; used as a cluster bound in §4.2.1).
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "lcgi/precompute/progress.h"
+#include "lcgi/precompute/surfacepoint.h"
+#include "lcgi/rt/raytracer.h"
+#include "lcgi/util/bits.h"
+
+namespace lcgi {
+
+/// Smallest cosine (at both ends) for two surface points to count as facing each other. It is a
+/// hair above 0 so that points on the same plane (a VPL on the receiver's own wall), whose exact
+/// cosine is 0 but whose computed one is rounding noise of either sign, are never "facing".
+inline constexpr float kMinFacingCos = 1e-4f;
+
+/// True when x (normal nx) and y (normal ny) face each other: dot(nx, y - x) > 0 and
+/// dot(ny, x - y) > 0, both with the margin kMinFacingCos |y - x|.
+[[nodiscard]] inline bool Facing(Vec3 x, Vec3 nx, Vec3 y, Vec3 ny) {
+  const Vec3 d = y - x;
+  const float margin = kMinFacingCos * Length(d);
+  return Dot(nx, d) > margin && -Dot(ny, d) > margin;
+}
+
+/// The shadow ray between surface points x and y: from x + eps nx to y + eps ny (unit direction,
+/// tfar = the distance), eps = RayEpsilon(scene).
+[[nodiscard]] inline Ray ShadowRay(Vec3 x, Vec3 nx, Vec3 y, Vec3 ny, float eps) {
+  const Vec3 o = x + nx * eps, e = y + ny * eps;
+  const Vec3 d = e - o;
+  const float len = Length(d);
+  Ray r;
+  r.org = o;
+  r.dir = len > 0 ? d / len : Vec3{0, 0, 1};
+  r.tnear = 0;
+  r.tfar = len;
+  return r;
+}
+
+/// How the shadow rays are traced.
+enum class VisibilityMethod : uint8_t {
+  kPackets,  ///< 16 rays from one point to 16 consecutive (leaf-ordered, nearby) VPLs
+  kStream,   ///< one ray stream per point (Embree's rtcOccluded1M)
+};
+
+struct VisibilityOptions {
+  VisibilityMethod method = VisibilityMethod::kPackets;
+  uint32_t rowsPerTask = 4;  ///< points per parallel task
+};
+
+/// What the calculator did.
+struct VisibilityStats {
+  uint64_t pairs = 0;    ///< point-VPL pairs
+  uint64_t rays = 0;     ///< shadow rays traced (facing pairs)
+  uint64_t visible = 0;  ///< bits set
+  double seconds = 0;    ///< wall-clock time
+};
+
+/// Rows = points, columns = VPLs in the order given (the light tree's leaf order, so that a
+/// cluster is a column range). Parallel over points (oneTBB); progress reports stage
+/// "visibility". The bits do not depend on the method or the thread count.
+[[nodiscard]] BitMatrix ComputeVisibility(const RayTracer& tracer,
+                                          std::span<const SurfacePoint> points,
+                                          std::span<const Vpl> vpls,
+                                          const VisibilityOptions& options = {},
+                                          const ProgressFn& progress = {},
+                                          VisibilityStats* stats = nullptr);
+
+/// Columns permuted: column i of the result is column order[i] of m (e.g. to go from the sphere
+/// tree's leaf order to the box tree's). order must be a permutation of [0, m.cols()).
+[[nodiscard]] BitMatrix PermuteColumns(const BitMatrix& m, std::span<const uint32_t> order);
+
+}  // namespace lcgi

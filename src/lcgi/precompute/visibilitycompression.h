@@ -1,0 +1,139 @@
+// Compressed visibility bit matrices with range queries on the compressed form.
+//
+// CompressedVisibility is the thesis' scheme (§3.5, "Compression"): the rows (one per point) are
+// clustered around base vectors within Hamming distance h; each row is stored as a reference to
+// its base plus the XOR delta, and the sparse deltas are bit-block compressed (BC, Johnson 1999
+// via the thesis' Figure 3.6). RoaringVisibility stores the same matrix with CRoaring (Lemire et
+// al.) for comparison, either row by row or as the same base + XOR delta with Roaring deltas.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "lcgi/util/bits.h"
+
+struct roaring_bitmap_s;
+
+namespace lcgi {
+
+struct CompressionOptions {
+  /// h: largest Hamming distance between a row and its base; 0 = automatic (the smallest result
+  /// of a few candidates between cols / 64 and cols / 8).
+  uint32_t maxDistance = 0;
+  /// b: bits per block of the bit-block compression: 8, 16, 32 or 64.
+  uint32_t blockBits = 32;
+};
+
+/// The thesis' compressed visibility.
+///
+/// Delta stream of a row (bits, least significant first, 64-bit little-endian words): empty
+/// when the row equals its base; else the thesis' BC signature of the delta with the blocks'
+/// "any ones" bits gathered up front so a range query can skip the blocks outside it:
+///   - ceil(cols / b) flag bits, bit k set when block k of the delta holds a one;
+///   - for every flagged block in order: its count n of ones as n - 1 one bits and a zero, then
+///     the n positions in the block in increasing order, log2(b) bits each.
+/// The size is exactly that of the thesis' interleaved layout.
+class CompressedVisibility {
+ public:
+  CompressedVisibility() = default;
+
+  /// Compresses m. Lossless: Decode() == m.
+  [[nodiscard]] static CompressedVisibility Compress(const BitMatrix& m,
+                                                     const CompressionOptions& options = {});
+
+  /// The exact matrix.
+  [[nodiscard]] BitMatrix Decode() const;
+  /// Writes row r into words (stride() words).
+  void DecodeRow(uint32_t r, uint64_t* words) const;
+  /// True when any bit of row r in columns [begin, end) is set; no decompression of the row.
+  [[nodiscard]] bool AnyInRange(uint32_t r, uint32_t begin, uint32_t end) const;
+  [[nodiscard]] bool Test(uint32_t r, uint32_t c) const { return AnyInRange(r, c, c + 1); }
+
+  [[nodiscard]] uint32_t rows() const { return rows_; }
+  [[nodiscard]] uint32_t cols() const { return cols_; }
+  [[nodiscard]] uint32_t stride() const { return stride_; }
+  [[nodiscard]] uint32_t baseCount() const { return baseCount_; }
+  [[nodiscard]] uint32_t maxDistance() const { return maxDistance_; }
+  [[nodiscard]] uint32_t blockBits() const { return blockBits_; }
+  /// Bits of all delta streams.
+  [[nodiscard]] uint64_t deltaBits() const { return rowOffset_.empty() ? 0 : rowOffset_.back(); }
+  /// Bytes of the compressed form: bases, per-row base index (4 bytes) and stream offset
+  /// (8 bytes), delta streams.
+  [[nodiscard]] uint64_t SizeInBytes() const;
+  /// Bytes of the uncompressed matrix (rows x stride words).
+  [[nodiscard]] uint64_t RawBytes() const { return uint64_t{rows_} * stride_ * 8; }
+
+  /// Appends the serialised form (layout in docs/cache-format.md) to out.
+  void Serialize(std::vector<uint8_t>& out) const;
+  /// Reads the serialised form, checking every length and every stream (it never reads out of
+  /// bounds and the result decodes); throws Error("<where>: ...") when the bytes are invalid.
+  [[nodiscard]] static CompressedVisibility Deserialize(std::span<const uint8_t> bytes,
+                                                        const std::string& where);
+
+  bool operator==(const CompressedVisibility&) const = default;
+
+ private:
+  /// Compression with one h.
+  [[nodiscard]] static CompressedVisibility Build(const BitMatrix& m, uint32_t h,
+                                                  uint32_t blockBits);
+  /// Throws Error("<where>: ...") unless every row's stream is well formed.
+  void Validate(const std::string& where) const;
+
+  uint32_t rows_ = 0, cols_ = 0, stride_ = 0;
+  uint32_t maxDistance_ = 0, blockBits_ = 32, blockShift_ = 5;
+  uint32_t baseCount_ = 0;
+  std::vector<uint64_t> bases_;      ///< baseCount x stride words
+  std::vector<uint32_t> rowBase_;    ///< base of each row
+  std::vector<uint64_t> rowOffset_;  ///< rows + 1 bit offsets into stream_
+  std::vector<uint64_t> stream_;     ///< delta streams, plus one zero word of padding
+};
+
+/// The same matrix with CRoaring bitmaps.
+class RoaringVisibility {
+ public:
+  enum class Mode : uint8_t {
+    kRows,    ///< one run-optimised Roaring bitmap per row
+    kDeltas,  ///< the thesis' clustering (raw base vectors) with Roaring XOR deltas
+  };
+
+  RoaringVisibility() = default;
+  ~RoaringVisibility();
+  RoaringVisibility(RoaringVisibility&& other) noexcept;
+  RoaringVisibility& operator=(RoaringVisibility&& other) noexcept;
+  RoaringVisibility(const RoaringVisibility&) = delete;
+  RoaringVisibility& operator=(const RoaringVisibility&) = delete;
+
+  /// Compresses m (lossless). options are used by kDeltas for the clustering.
+  [[nodiscard]] static RoaringVisibility Compress(const BitMatrix& m, Mode mode,
+                                                  const CompressionOptions& options = {});
+  [[nodiscard]] BitMatrix Decode() const;
+  void DecodeRow(uint32_t r, uint64_t* words) const;
+  [[nodiscard]] bool AnyInRange(uint32_t r, uint32_t begin, uint32_t end) const;
+
+  [[nodiscard]] Mode mode() const { return mode_; }
+  [[nodiscard]] uint32_t rows() const { return rows_; }
+  [[nodiscard]] uint32_t cols() const { return cols_; }
+  /// Bytes of the portable serialisation of all bitmaps, plus the bases and base indices.
+  [[nodiscard]] uint64_t SizeInBytes() const;
+
+ private:
+  void Clear();
+  Mode mode_ = Mode::kRows;
+  uint32_t rows_ = 0, cols_ = 0, stride_ = 0;
+  std::vector<roaring_bitmap_s*> bitmaps_;  ///< one per row (the row, or its delta)
+  std::vector<uint64_t> bases_;             ///< kDeltas: base vectors
+  std::vector<uint32_t> rowBase_;           ///< kDeltas: base of each row
+};
+
+/// The clustering both schemes share (thesis §3.5): for each row in order, the nearest earlier
+/// base vector within Hamming distance maxDistance, or a new base equal to the row. Returns the
+/// base rows (indices of the rows that became bases) and each row's base index.
+struct RowClustering {
+  std::vector<uint32_t> baseRows;  ///< row index of each base
+  std::vector<uint32_t> rowBase;   ///< base index of each row
+};
+[[nodiscard]] RowClustering ClusterRows(const BitMatrix& m, uint32_t maxDistance);
+
+}  // namespace lcgi
