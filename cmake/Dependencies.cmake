@@ -16,6 +16,8 @@ set(LCGI_ARCH_FLAGS "")
 if(LCGI_NATIVE)
   set(LCGI_ARCH_FLAGS -march=native)
 endif()
+# Nothing reads errno after a maths call; without this GCC cannot vectorise loops with sqrt.
+list(APPEND LCGI_ARCH_FLAGS -fno-math-errno)
 if(LCGI_SANITIZE)
   add_compile_options(-fsanitize=${LCGI_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${LCGI_SANITIZE})

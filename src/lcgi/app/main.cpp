@@ -19,6 +19,10 @@ int main(int argc, char** argv) {
   CLI::App app{"lcgi: dynamic indirect illumination for a CPU ray tracer, with Lightcuts"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "lcgi 0.1.0");
+  // Parse errors are one line on stderr, like every other error (`--help` still lists options).
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("lcgi: ") + e.what() + " (see --help)\n";
+  });
   std::vector<Command> commands = Commands();
   std::sort(commands.begin(), commands.end(),
             [](const Command& a, const Command& b) { return a.name < b.name; });

@@ -1,0 +1,165 @@
+// End-to-end tests of `lcgi render` and `lcgi bench rays`: the built command (LCGI_BINARY) is
+// run through the shell; its exit code, stdout, stderr and files are checked.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "lcgi/render/image.h"
+#include "lcgi/render/renderer.h"
+#include "lcgi/rt/raytracer.h"
+#include "lcgi/scene/sceneloader.h"
+
+namespace lcgi {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path ScratchDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("lcgi_cli_render_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+/// Runs `lcgi <args>` in dir, capturing its output.
+Result Lcgi(const fs::path& dir, const std::string& args) {
+  const std::string cmd = "cd '" + dir.string() + "' && '" LCGI_BINARY "' " + args +
+                          " > stdout.txt 2> stderr.txt < /dev/null";
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+  r.out = ReadText(dir / "stdout.txt");
+  r.err = ReadText(dir / "stderr.txt");
+  return r;
+}
+
+int Lines(const std::string& text) {
+  int n = 0;
+  for (char c : text) n += c == '\n';
+  return n;
+}
+
+TEST(CliRender, RendersCornellToPng) {
+  const fs::path dir = ScratchDir("png");
+  const Result r = Lcgi(dir, "render cornell -o x.png");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Image image = ReadImage((dir / "x.png").string());
+  EXPECT_EQ(image.width, 1280);
+  EXPECT_EQ(image.height, 720);
+  int lit = 0;
+  for (const Rgb& p : image.pixels) lit += p.Max() > 0;
+  EXPECT_GT(lit, image.width * image.height / 4);
+  EXPECT_NE(r.out.find("x.png"), std::string::npos) << r.out;
+}
+
+TEST(CliRender, ExrHoldsTheRenderersLinearRadiance) {
+  // The command's --float EXR is the library's render of the same scene, bit for bit.
+  const fs::path dir = ScratchDir("exr");
+  const Result r = Lcgi(dir, "render cornell -o x.exr --float --width 40 --height 30 --spp 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Image got = ReadImage((dir / "x.exr").string());
+  const Scene scene = LoadScene("cornell");
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 40;
+  o.height = 30;
+  o.spp = 2;
+  const Image want = renderer.Render(scene.camera, scene.lights, o);
+  EXPECT_EQ(got.pixels, want.pixels);
+}
+
+TEST(CliRender, BadOptionsFailWithOneLineAndKeepTheOutput) {
+  const fs::path dir = ScratchDir("bad");
+  const std::vector<std::string> cases = {
+      "render no-such-scene -o x.png",
+      "render cornell -o x.png --width 0",
+      "render cornell -o x.png --height 16385",
+      "render cornell -o x.png --spp 0",
+      "render cornell -o x.png --light-pos 1,2",
+      "render cornell -o x.png --fov 500",
+      "render cornell -o x.png --width abc",
+      "render cornell -o x.png --direct-only --indirect-only",
+      "render cornell -o x.png --exposure 1000",
+      "render cornell -o x.jpg",
+      "render cornell -o missing/x.png",
+      "render cornell",
+      "render cornell -o x.png --compare none.exr",
+  };
+  for (const std::string& args : cases) {
+    {
+      std::ofstream(dir / "x.png") << "old";
+      std::ofstream(dir / "x.jpg") << "old";
+    }
+    const Result r = Lcgi(dir, args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_EQ(Lines(r.err), 1) << args << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("lcgi: ", 0), 0u) << args << ": " << r.err;
+    EXPECT_EQ(ReadText(dir / "x.png"), "old") << args;
+    EXPECT_EQ(ReadText(dir / "x.jpg"), "old") << args;
+  }
+  // Nothing but the fixtures and the captured output is left in the folder.
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++entries;
+  EXPECT_EQ(entries, 4);
+}
+
+TEST(CliRender, CompareAcceptsTheSameImageAndRejectsAnother) {
+  const fs::path dir = ScratchDir("compare");
+  ASSERT_EQ(Lcgi(dir, "render cornell -o ref.exr --width 32 --height 24").code, 0);
+  const Result same = Lcgi(dir, "render cornell -o a.exr --width 32 --height 24 --compare ref.exr");
+  EXPECT_EQ(same.code, 0) << same.err;
+  const Result other = Lcgi(dir,
+                            "render cornell -o b.exr --width 32 --height 24 --compare ref.exr "
+                            "--light-intensity 8,8,8");
+  EXPECT_EQ(other.code, 2) << other.out;
+  EXPECT_EQ(Lines(other.err), 1) << other.err;
+}
+
+TEST(CliRender, BenchRaysPrintsJsonLines) {
+  const fs::path dir = ScratchDir("bench");
+  const Result r = Lcgi(dir, "bench rays cornell --width 64 --height 48 --frames 1");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string line;
+  std::vector<nlohmann::json> objects;
+  while (std::getline(lines, line)) objects.push_back(nlohmann::json::parse(line));
+  ASSERT_EQ(objects.size(), 3u) << r.out;
+  EXPECT_EQ(objects[0]["measure"], "primary");
+  EXPECT_EQ(objects[0]["rays_per_frame"], 64 * 48);
+  EXPECT_GT(objects[0]["primary_ratio"].get<double>(), 0);
+  EXPECT_GT(objects[0]["raw_mrays_per_s"].get<double>(), 0);
+  EXPECT_EQ(objects[1]["measure"], "shadow");
+  EXPECT_GT(objects[1]["shadow_ratio"].get<double>(), 0);
+  EXPECT_EQ(objects[2]["measure"], "frame");
+  EXPECT_GT(objects[2]["fps"].get<double>(), 0);
+  const Result bad = Lcgi(dir, "bench rays cornell --frames 0");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_EQ(Lines(bad.err), 1) << bad.err;
+  const Result none = Lcgi(dir, "bench");
+  EXPECT_NE(none.code, 0);
+}
+
+}  // namespace
+}  // namespace lcgi

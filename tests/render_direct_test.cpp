@@ -1,0 +1,408 @@
+// Direct light of the Renderer against values computed independently per pixel: the camera ray
+// of the documented pinhole (scene.h) hits an analytic plane, and the radiance there is
+// rho / pi * I(w) * cos(theta) / d^2 (DESIGN.md, "Radiometry").
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <optional>
+
+#include "lcgi/render/renderer.h"
+#include "lcgi/rt/raytracer.h"
+#include "lcgi/util/error.h"
+
+namespace lcgi {
+namespace {
+
+struct V {
+  double x, y, z;
+};
+V operator+(V a, V b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+V operator-(V a, V b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+V operator*(V a, double s) {
+  return {a.x * s, a.y * s, a.z * s};
+}
+double Dot(V a, V b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+V Cross(V a, V b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+V Unit(V a) {
+  return a * (1 / std::sqrt(Dot(a, a)));
+}
+V ToV(Vec3 a) {
+  return {a.x, a.y, a.z};
+}
+
+constexpr double kPiD = 3.14159265358979323846;
+
+/// Adds an axis-aligned square at height z, half-size h, centred at (cx, cy), facing +z.
+void AddSquare(Scene& scene, float cx, float cy, float z, float h, uint32_t material,
+               bool flip = false) {
+  const auto base = static_cast<uint32_t>(scene.positions.size());
+  scene.positions.push_back({cx - h, cy - h, z});
+  scene.positions.push_back({cx + h, cy - h, z});
+  scene.positions.push_back({cx + h, cy + h, z});
+  scene.positions.push_back({cx - h, cy + h, z});
+  if (flip) {
+    scene.triangles.push_back({{base, base + 2, base + 1}, material});
+    scene.triangles.push_back({{base, base + 3, base + 2}, material});
+  } else {
+    scene.triangles.push_back({{base, base + 1, base + 2}, material});
+    scene.triangles.push_back({{base, base + 2, base + 3}, material});
+  }
+}
+
+/// A large plane z = 0 of albedo rho, seen from above at an angle.
+Scene PlaneScene(bool flip = false) {
+  Scene scene;
+  scene.name = "plane";
+  Material m;
+  m.albedo = Rgb{0.7f, 0.5f, 0.3f};
+  scene.materials.push_back(m);
+  AddSquare(scene, 0, 0, 0, 50, 0, flip);
+  scene.camera.position = {0.4f, -0.9f, 1.6f};
+  scene.camera.target = {0.1f, 0.2f, 0};
+  scene.camera.up = {0, 0, 1};
+  scene.camera.fovYDeg = 50;
+  return scene;
+}
+
+/// The camera ray through image point (sx, sy), from the convention in scene.h / camera.h.
+V CameraDir(const Camera& c, int w, int h, double sx, double sy) {
+  const V f = Unit(ToV(c.target) - ToV(c.position));
+  const V r = Unit(Cross(f, ToV(c.up)));
+  const V u = Cross(r, f);
+  const double t = std::tan(0.5 * c.fovYDeg * kPiD / 180);
+  const double aspect = static_cast<double>(w) / h;
+  return Unit(f + r * ((2 * sx - 1) * t * aspect) + u * ((1 - 2 * sy) * t));
+}
+
+/// Hit of pixel (i, j)'s centre ray on the plane z = 0, if any.
+std::optional<V> PlaneHit(const Camera& c, int w, int h, int i, int j) {
+  const V o = ToV(c.position);
+  const V d = CameraDir(c, w, h, (i + 0.5) / w, (j + 0.5) / h);
+  if (d.z >= 0) return std::nullopt;
+  return o + d * (-o.z / d.z);
+}
+
+/// rho / pi * I(w) * cos(theta) / d^2 at x on the plane (normal +z), per channel.
+V ExpectedDirect(const Light& light, V x, Rgb rho) {
+  const V toL = ToV(light.position) - x;
+  const double d2 = Dot(toL, toL);
+  const V wi = toL * (1 / std::sqrt(d2));
+  const double cosTheta = std::max(0.0, wi.z);
+  double falloff = 1;
+  if (light.type == LightType::kSpot) falloff = std::max(0.0, -Dot(wi, Unit(ToV(light.direction))));
+  const double k = falloff * cosTheta / d2 / kPiD;
+  return {rho.r * light.intensity.r * k, rho.g * light.intensity.g * k,
+          rho.b * light.intensity.b * k};
+}
+
+void ExpectMatches(const Scene& scene, const Light& light, double tolerance) {
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 80;
+  o.height = 60;
+  const Light lights[] = {light};
+  RenderStats stats;
+  const Image image = renderer.Render(scene.camera, lights, o, nullptr, &stats);
+  ASSERT_EQ(image.width, o.width);
+  ASSERT_EQ(image.height, o.height);
+  int checked = 0;
+  for (int j = 0; j < o.height; ++j)
+    for (int i = 0; i < o.width; ++i) {
+      const auto x = PlaneHit(scene.camera, o.width, o.height, i, j);
+      ASSERT_TRUE(x.has_value());
+      const V e = ExpectedDirect(light, *x, scene.materials[0].albedo);
+      const Rgb got = image.At(i, j);
+      const double want[3] = {e.x, e.y, e.z};
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_GT(want[c], 0) << "pixel " << i << "," << j;
+        ASSERT_NEAR(got[c] / want[c], 1.0, tolerance) << "pixel " << i << "," << j << " ch " << c;
+      }
+      ++checked;
+    }
+  EXPECT_EQ(checked, o.width * o.height);
+  EXPECT_EQ(stats.primaryRays, static_cast<uint64_t>(o.width * o.height));
+  EXPECT_EQ(stats.shadowRays, static_cast<uint64_t>(o.width * o.height));
+}
+
+TEST(RenderDirect, PointLightOnPlaneIsRhoIcosOverPiD2) {
+  Light light;
+  light.type = LightType::kPoint;
+  light.position = {0.3f, 0.4f, 1.1f};
+  light.intensity = Rgb{2.0f, 1.0f, 0.5f};
+  ExpectMatches(PlaneScene(), light, 1e-4);
+}
+
+TEST(RenderDirect, TiltedCosineSpotOnPlane) {
+  Light light;
+  light.type = LightType::kSpot;
+  light.position = {-0.2f, 0.5f, 1.2f};
+  light.direction = Normalize(Vec3{0.3f, -0.2f, -1.0f});
+  light.intensity = Rgb{3.0f, 2.0f, 1.0f};
+  ExpectMatches(PlaneScene(), light, 1e-4);
+}
+
+TEST(RenderDirect, BackFaceIsLitTheSame) {
+  // The same plane wound the other way: two-sided lighting gives the same picture.
+  Light light;
+  light.position = {0.3f, 0.4f, 1.1f};
+  light.intensity = Rgb{2.0f, 1.0f, 0.5f};
+  ExpectMatches(PlaneScene(/*flip=*/true), light, 1e-4);
+}
+
+TEST(RenderDirect, LargeBlockerZeroesDirectLightExactly) {
+  // A blocker above the camera, between the plane and the light, covers every shadow ray.
+  Scene scene = PlaneScene();
+  AddSquare(scene, 0, 0, 2.0f, 40, 0);
+  Light light;
+  light.position = {0.3f, 0.4f, 3.0f};
+  light.intensity = Rgb{5.0f};
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 40;
+  o.height = 30;
+  const Light lights[] = {light};
+  const Image image = renderer.Render(scene.camera, lights, o);
+  for (const Rgb& p : image.pixels) {
+    ASSERT_EQ(p.r, 0.0f);
+    ASSERT_EQ(p.g, 0.0f);
+    ASSERT_EQ(p.b, 0.0f);
+  }
+  // Without shadow rays the same pixels are lit, so the zero above is the blocker's doing.
+  o.shadows = false;
+  const Image unshadowed = renderer.Render(scene.camera, lights, o);
+  for (const Rgb& p : unshadowed.pixels) ASSERT_GT(p.r, 0.0f);
+}
+
+TEST(RenderDirect, SmallBlockerCastsTheAnalyticShadow) {
+  // A small square at height zb between the light and the plane; the camera looks from below
+  // it. A plane point is in shadow iff its segment to the light crosses the square.
+  Scene scene = PlaneScene();
+  const float zb = 0.5f, half = 0.25f, cx = 0.2f, cy = 0.3f;
+  AddSquare(scene, cx, cy, zb, half, 0);
+  scene.camera.position = {0.4f, -0.5f, 0.45f};
+  scene.camera.target = {0.2f, 0.3f, 0};
+  Light light;
+  light.position = {0.25f, 0.35f, 1.5f};
+  light.intensity = Rgb{2.0f};
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 96;
+  o.height = 72;
+  const Light lights[] = {light};
+  const Image image = renderer.Render(scene.camera, lights, o);
+  int shadowed = 0, lit = 0;
+  for (int j = 0; j < o.height; ++j)
+    for (int i = 0; i < o.width; ++i) {
+      const auto x = PlaneHit(scene.camera, o.width, o.height, i, j);
+      ASSERT_TRUE(x.has_value());
+      // Where the segment to the light crosses z = zb.
+      const V l = ToV(light.position);
+      const double s = (zb - x->z) / (l.z - x->z);
+      const V q = *x + (l - *x) * s;
+      const double m = std::max(std::abs(q.x - cx), std::abs(q.y - cy));
+      if (std::abs(m - half) < 0.01) continue;  // too close to the shadow's edge to call
+      const Rgb got = image.At(i, j);
+      if (m < half) {
+        ASSERT_EQ(got.r, 0.0f) << i << "," << j;
+        ++shadowed;
+      } else {
+        const V e = ExpectedDirect(light, *x, scene.materials[0].albedo);
+        ASSERT_NEAR(got.r / e.x, 1.0, 1e-4) << i << "," << j;
+        ++lit;
+      }
+    }
+  EXPECT_GT(shadowed, 100);
+  EXPECT_GT(lit, 100);
+}
+
+TEST(RenderDirect, SpecularMatchesNormalisedPhong) {
+  Scene scene = PlaneScene();
+  scene.materials[0].specular = Rgb{0.3f};
+  scene.materials[0].shininess = 20;
+  Light light;
+  light.position = {0.1f, 0.3f, 1.0f};
+  light.intensity = Rgb{1.0f};
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 48;
+  o.height = 36;
+  const Light lights[] = {light};
+  const Image image = renderer.Render(scene.camera, lights, o);
+  const Material& mat = scene.materials[0];
+  double peak = 0;
+  for (int j = 0; j < o.height; ++j)
+    for (int i = 0; i < o.width; ++i) {
+      const V x = *PlaneHit(scene.camera, o.width, o.height, i, j);
+      const V toL = ToV(light.position) - x;
+      const double d2 = Dot(toL, toL);
+      const V wi = toL * (1 / std::sqrt(d2));
+      const V v = Unit(ToV(scene.camera.position) - x);
+      const V r = V{-wi.x, -wi.y, wi.z};  // mirror about +z
+      const double e = light.intensity.r * wi.z / d2;
+      const double spec = mat.specular.r * (mat.shininess + 2) / (2 * kPiD) *
+                          std::pow(std::max(0.0, Dot(r, v)), mat.shininess);
+      const double want = (mat.albedo.r / kPiD + spec) * e;
+      peak = std::max(peak, spec / (mat.albedo.r / kPiD));
+      ASSERT_NEAR(image.At(i, j).r / want, 1.0, 2e-4) << i << "," << j;
+    }
+  EXPECT_GT(peak, 1.0);  // the highlight is in view and dominates somewhere
+}
+
+/// A constant indirect irradiance, W/m^2.
+class ConstantIndirect : public IndirectLight {
+ public:
+  explicit ConstantIndirect(Rgb e) : e_(e) {}
+  Rgb Irradiance(Vec3, Vec3 n) const override { return n.z > 0.99f ? e_ : Rgb{-1e9f}; }
+
+ private:
+  Rgb e_;
+};
+
+TEST(RenderDirect, IndirectPlugAddsRhoEOverPi) {
+  const Scene scene = PlaneScene(/*flip=*/true);  // the plug sees the viewer-facing normal
+  Light light;
+  light.position = {0.3f, 0.4f, 1.1f};
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  const ConstantIndirect indirect(Rgb{1.0f, 2.0f, 3.0f});
+  RenderOptions o;
+  o.width = 32;
+  o.height = 24;
+  const Light lights[] = {light};
+  o.terms = LightingTerms::kIndirectOnly;
+  const Image ind = renderer.Render(scene.camera, lights, o, &indirect);
+  o.terms = LightingTerms::kDirectOnly;
+  const Image dir = renderer.Render(scene.camera, lights, o, &indirect);
+  o.terms = LightingTerms::kAll;
+  const Image all = renderer.Render(scene.camera, lights, o, &indirect);
+  const Rgb rho = scene.materials[0].albedo;
+  for (size_t k = 0; k < ind.pixels.size(); ++k)
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_NEAR(ind.pixels[k][c], rho[c] * (c + 1) / kPiD, 1e-6);
+      ASSERT_NEAR(all.pixels[k][c], dir.pixels[k][c] + ind.pixels[k][c], 1e-6);
+    }
+}
+
+TEST(RenderDirect, EmissionIsSeenDirectly) {
+  Scene scene = PlaneScene();
+  scene.materials[0].emission = Rgb{0.25f, 0.5f, 1.0f};
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 16;
+  o.height = 16;
+  const Image image = renderer.Render(scene.camera, {}, o);
+  for (const Rgb& p : image.pixels) EXPECT_EQ(p, (Rgb{0.25f, 0.5f, 1.0f}));
+}
+
+TEST(RenderDirect, SupersamplingIsStratifiedAndDeterministic) {
+  // An emitting half-plane seen face-on: its edge crosses pixel column 10 at 30% of its width.
+  // Columns 0-9 are covered, 11+ are not; in column 10, 16 samples in 4 x 4 strata put 4 samples
+  // in the covered first stratum column, 0-4 (each with probability 0.2) in the second and
+  // none in the others, so every pixel there is 4/16..8/16 of the emission, 0.3 on average.
+  Scene scene;
+  Material m;
+  m.albedo = Rgb{0.0f};
+  m.emission = Rgb{1.0f};
+  scene.materials.push_back(m);
+  const int w = 32, h = 24;
+  const float aspect = static_cast<float>(w) / h;
+  const float edge = (2 * 10.3f / w - 1) * aspect;  // world x of the edge, camera at z = 1
+  scene.positions = {{-10, -10, 0}, {edge, -10, 0}, {edge, 10, 0}, {-10, 10, 0}};
+  scene.triangles = {{{0, 1, 2}, 0}, {{0, 2, 3}, 0}};
+  scene.camera.position = {0, 0, 1};
+  scene.camera.target = {0, 0, 0};
+  scene.camera.fovYDeg = 90;
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = w;
+  o.height = h;
+  o.spp = 16;
+  const Image a = renderer.Render(scene.camera, {}, o);
+  double mean = 0;
+  for (int j = 0; j < h; ++j) {
+    for (int i = 0; i < w; ++i) {
+      const float v = a.At(i, j).r;
+      if (i < 10) {
+        ASSERT_NEAR(v, 1.0f, 1e-6f) << i << "," << j;
+      } else if (i > 10) {
+        ASSERT_EQ(v, 0.0f) << i << "," << j;
+      }
+    }
+    const float v = a.At(10, j).r;
+    EXPECT_GE(v, 4 / 16.0f - 1e-6f) << j;
+    EXPECT_LE(v, 8 / 16.0f + 1e-6f) << j;
+    mean += v / h;
+  }
+  // 24 rows x 4 Bernoulli(0.2) samples / 16: the standard deviation of the mean is 0.005.
+  EXPECT_NEAR(mean, 0.3, 0.02);
+  EXPECT_EQ(renderer.Render(scene.camera, {}, o).pixels, a.pixels);  // repeatable
+  o.seed = 7;
+  EXPECT_NE(renderer.Render(scene.camera, {}, o).pixels, a.pixels);  // the seed matters
+  o.spp = 1;  // the pixel centre: column 10's centre is outside
+  const Image c = renderer.Render(scene.camera, {}, o);
+  EXPECT_EQ(c.At(10, 5).r, 0.0f);
+  EXPECT_EQ(c.At(9, 5).r, 1.0f);
+}
+
+TEST(RenderDirect, TilesOfEightAndImageEdgesCoverEveryPixel) {
+  const Scene scene = PlaneScene();
+  const Light lights[] = {Light{LightType::kPoint, {0.3f, 0.4f, 1.1f}}};
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 37;  // not a multiple of the tile or packet size
+  o.height = 23;
+  const Image a = renderer.Render(scene.camera, lights, o);
+  o.tileSize = 8;
+  const Image b = renderer.Render(scene.camera, lights, o);
+  EXPECT_EQ(a.pixels, b.pixels);
+  for (const Rgb& p : a.pixels) EXPECT_GT(p.r, 0);
+}
+
+TEST(RenderDirect, CaptureHoldsTheTracedRays) {
+  const Scene scene = PlaneScene();
+  const Light lights[] = {Light{LightType::kPoint, {0.3f, 0.4f, 1.1f}}};
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 40;
+  o.height = 20;
+  const RayCapture capture = renderer.CaptureRays(scene.camera, lights, o);
+  EXPECT_EQ(capture.primary.RayCount(), 800u);
+  EXPECT_EQ(capture.shadow.RayCount(), 800u);
+  EXPECT_EQ(capture.primary.rays.size(), capture.primary.valid.size());
+}
+
+TEST(RenderDirect, BadOptionsThrow) {
+  const Scene scene = PlaneScene();
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 0;
+  EXPECT_THROW((void)renderer.Render(scene.camera, {}, o), Error);
+  o.width = 16385;
+  EXPECT_THROW((void)renderer.Render(scene.camera, {}, o), Error);
+  o.width = 16;
+  o.spp = 0;
+  EXPECT_THROW((void)renderer.Render(scene.camera, {}, o), Error);
+  o.spp = 1;
+  o.tileSize = 12;
+  EXPECT_THROW((void)renderer.Render(scene.camera, {}, o), Error);
+}
+
+}  // namespace
+}  // namespace lcgi
