@@ -139,8 +139,9 @@ TEST(SceneLoading, RotatedMazeHasNoAxisAlignedTriangle) {
 TEST(SceneLoading, Colourful) {
   if (test::StanfordMeshDir().empty()) GTEST_SKIP() << "Stanford meshes absent";
   const Scene s = LoadWithMeshes("colourful");
-  EXPECT_GT(s.triangles.size(), 25000u);
-  EXPECT_LT(s.triangles.size(), 29000u);
+  // About 27k like the thesis': dragon 20000, spiral 6916, room 20, alcoves 20, cubes 60,
+  // dodecahedron 36.
+  EXPECT_EQ(s.triangles.size(), 27052u);
   ASSERT_EQ(s.lights.size(), 1u);
   EXPECT_EQ(s.lights[0].type, LightType::kSpot);
   EXPECT_TRUE(s.animation.enabled);
