@@ -19,6 +19,7 @@ add_subdirectory(src/lcgi)
 if(LCGI_BUILD_APP)
   add_subdirectory(src/lcgi/app)
 endif()
+add_subdirectory(bench)
 
 if(PROJECT_IS_TOP_LEVEL)
   include(CTest)
