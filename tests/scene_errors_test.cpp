@@ -160,7 +160,7 @@ TEST(SceneErrors, MtlColourOutOfRange) {
 
 TEST(SceneErrors, UnknownSceneName) {
   const std::string m = ErrorOf("cornel");
-  ExpectMentions(m, {"cornel: ", "unknown scene", "cornell"});
+  ExpectMentions(m, {"cornel: ", "unknown scene", "did you mean 'cornell'"});
 }
 
 TEST(SceneErrors, MissingSceneFile) {

@@ -33,7 +33,8 @@ using Json = nlohmann::json;
 constexpr int kMaxExtendsDepth = 8;
 constexpr std::string_view kMeshDirPrefix = "$MESH_DIR/";
 
-/// Levenshtein distance, for "did you mean" suggestions.
+}  // namespace
+
 size_t EditDistance(std::string_view a, std::string_view b) {
   std::vector<size_t> row(b.size() + 1);
   for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
@@ -50,6 +51,8 @@ size_t EditDistance(std::string_view a, std::string_view b) {
   }
   return row[b.size()];
 }
+
+namespace {
 
 std::string Join(const std::string& field, std::string_view key) {
   return field.empty() ? std::string(key) : field + "." + std::string(key);
@@ -513,6 +516,8 @@ class SceneBuilder {
       o.thickness = Positive(j, field, "thickness", o.thickness);
       if (const Json* s = Reader::Find(j, "segments_per_turn"))
         o.segmentsPerTurn = r_.Integer(*s, Join(field, "segments_per_turn"), 3, 100000);
+      if (!(o.turns * static_cast<float>(o.segmentsPerTurn) <= 1e7f))
+        r_.Fail(Join(field, "turns"), "turns x segments_per_turn must not exceed 10 million");
       mesh = MakeSpiral(o);
     } else {
       r_.Fail(Join(field, "type"),

@@ -25,6 +25,9 @@ namespace lcgi {
 [[nodiscard]] Scene LoadBuiltinScene(const std::string& name, const SceneLoadOptions& options,
                                      int depth = 0);
 
+/// Levenshtein distance (case-insensitive), for "did you mean" suggestions.
+[[nodiscard]] size_t EditDistance(std::string_view a, std::string_view b);
+
 /// The folder "$MESH_DIR/" paths resolve in: options.meshDir, else $LCGI_MESH_DIR, else
 /// <project root>/../shared/meshes. `source` (optional) receives where it came from.
 [[nodiscard]] std::string MeshFolder(const SceneLoadOptions& options,

@@ -39,7 +39,10 @@ Scene LoadScene(const std::string& nameOrPath, const SceneLoadOptions& options) 
   for (const std::string& n : BuiltinSceneNames()) names += (names.empty() ? "" : ", ") + n;
   if (nameOrPath.find('/') != std::string::npos || nameOrPath.find('.') != std::string::npos)
     throw Error(nameOrPath + ": scene file not found (built-in scenes: " + names + ")");
-  throw Error(nameOrPath + ": unknown scene: neither a built-in scene (" + names +
+  std::string hint;
+  for (const std::string& n : BuiltinSceneNames())
+    if (EditDistance(nameOrPath, n) <= 2) hint = " (did you mean '" + n + "'?)";
+  throw Error(nameOrPath + ": unknown scene" + hint + ": neither a built-in scene (" + names +
               ") nor a JSON scene file");
 }
 
