@@ -1,0 +1,184 @@
+// Cluster error bounds for Lightcuts: an upper bound of M * G = cos+(theta) cos+(phi) / d^2
+// (1/m^2) over every light a cluster may hold, for one receiver (thesis §4.1.2-4.1.3, §4.2.2).
+// Two variants, as compared in the thesis:
+// - sphere: thesis Algorithm 2 in closed form (DESIGN.md "Error bounds"), without acos;
+// - box: Walter et al. 2005 (point-to-AABB distance, re-boxed rotated boxes for cos bounds).
+// Both add the exact plane tests (DESIGN.md "What makes the cuts small and cheap"): the bound is 0
+// when the cluster's box lies behind the receiver's tangent plane, or when the receiver lies
+// behind a cluster whose lights all share one normal.
+// The maths is written once as templates over a lane type (lanes.h): float for one receiver,
+// lanes::F16 for sixteen at once; the functions below are the scalar entry points.
+#pragma once
+
+#include <cstdint>
+
+#include "lcgi/precompute/lighttree.h"
+#include "lcgi/runtime/lanes.h"
+#include "lcgi/util/math.h"
+
+namespace lcgi {
+
+/// Which cluster bound Lightcuts uses.
+enum class Bound : uint8_t {
+  kSphere,  ///< bounding sphere, thesis Algorithm 2 (§4.2.2)
+  kBox,     ///< bounding box, Walter et al. 2005
+};
+
+/// The bounding volumes of a cluster as the bounds read them: one cache line.
+struct alignas(64) ClusterGeometry {
+  Vec3 centre;             ///< bounding sphere centre, m
+  float radius = 0;        ///< bounding sphere radius, m (0 for a single light)
+  Vec3 lower;              ///< bounding box, m
+  float cosHalfAngle = 1;  ///< normal cone: cos beta_C (1: one shared normal, -1: any)
+  Vec3 upper;              ///< m
+  float sinHalfAngle = 0;  ///< sin beta_C (>= 0)
+  Vec3 axis;               ///< normal cone axis (unit)
+  /// Plane test: min over the box of dot(axis, y) when every light has normal == axis (the
+  /// receiver x is behind all lights when dot(axis, x) <= this), else -infinity. m.
+  float behindOffset = -kInfinity;
+};
+static_assert(sizeof(ClusterGeometry) == 64);
+
+/// The bound data of a tree node.
+[[nodiscard]] ClusterGeometry MakeClusterGeometry(const TreeNode& node);
+
+/// Upper bound of M * G over the cluster for a receiver at x with unit normal n, 1/m^2:
+/// infinite when x is inside the bounding sphere (the caller treats a single light exactly).
+[[nodiscard]] float SphereBound(const ClusterGeometry& g, Vec3 x, Vec3 n);
+/// The same with the bounding box (infinite when x is inside the box).
+[[nodiscard]] float BoxBound(const ClusterGeometry& g, Vec3 x, Vec3 n);
+
+namespace bounds {
+
+/// Exact plane tests: true when no light of the cluster can reach the receiver.
+template <class F>
+auto PlaneReject(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
+  using lanes::Max;
+  // max over the box of dot(n, y) <= dot(n, x): the box is behind the tangent plane.
+  const F maxN = Max(nx * g.upper.x, nx * g.lower.x) + Max(ny * g.upper.y, ny * g.lower.y) +
+                 Max(nz * g.upper.z, nz * g.lower.z);
+  const F nDotX = nx * px + ny * py + nz * pz;
+  // dot(m, x) <= min over the box of dot(m, y): x is behind lights that all face along m.
+  const F mDotX = px * g.axis.x + py * g.axis.y + pz * g.axis.z;
+  return (maxN <= nDotX) | (mDotX <= F(g.behindOffset));
+}
+
+/// cos(max(0, phi0 - beta)) clamped at 0, with phi0 given by its cosine (and beta by cos, sin).
+template <class F>
+F ConeCos(F cosPhi0, float cosBeta, float sinBeta) {
+  using lanes::Max;
+  const F sinPhi0 = lanes::Sqrt(Max(F(0.0f), F(1.0f) - cosPhi0 * cosPhi0));
+  return lanes::Select(cosPhi0 >= F(cosBeta), F(1.0f),
+                       Max(F(0.0f), cosPhi0 * cosBeta + sinPhi0 * sinBeta));
+}
+
+/// Thesis Algorithm 2 in closed form (DESIGN.md): alpha = asin(r / D),
+/// theta_min = max(0, angle(n, c) - alpha), phi_min = max(0, angle(m, -c) - alpha - beta),
+/// bound = cos+(theta_min) cos+(phi_min) / (D - r)^2, with c = centre - x; all angles handled
+/// through cos(a - b) = cos a cos b + sin a sin b.
+template <class F>
+F Sphere(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
+  using lanes::Max;
+  using lanes::Min;
+  using lanes::Select;
+  using lanes::Sqrt;
+  const F one(1.0f), zero(0.0f);
+  const F cx = F(g.centre.x) - px, cy = F(g.centre.y) - py, cz = F(g.centre.z) - pz;
+  const F d2 = cx * cx + cy * cy + cz * cz;
+  const F r(g.radius);
+  const auto inside = d2 <= r * r;
+  const F d = Sqrt(d2);
+  const F invD = one / d;
+  const F sinA = Min(one, r * invD);
+  const F cosA = Sqrt(Max(zero, one - sinA * sinA));
+  // Material term: the smallest angle between n and a direction into the sphere.
+  const F cn = (nx * cx + ny * cy + nz * cz) * invD;
+  const F sn = Sqrt(Max(zero, one - cn * cn));
+  const F m = Select(cn >= cosA, one, Max(zero, cn * cosA + sn * sinA));
+  // Geometric term: the smallest angle between the cone and a direction from the sphere to x.
+  const F cm = -(cx * g.axis.x + cy * g.axis.y + cz * g.axis.z) * invD;
+  const F sm = Sqrt(Max(zero, one - cm * cm));
+  const F cosG = cosA * g.cosHalfAngle - sinA * g.sinHalfAngle;  // gamma = alpha + beta
+  const F sinG = sinA * g.cosHalfAngle + cosA * g.sinHalfAngle;
+  const F gnum = Select((sinG < zero) | (cm >= cosG), one, Max(zero, cm * cosG + sm * sinG));
+  const F gap = d - r;
+  const F bound = Select(inside, F(kInfinity), m * gnum / (gap * gap));
+  return Select(PlaneReject(g, px, py, pz, nx, ny, nz), zero, bound);
+}
+
+/// Upper bound of cos(angle(z, v)) over v in the box centred at (lx, ly, lz) with half extents
+/// (hx, hy, hz) in a frame with z as third axis (Walter et al. 2005; negative when the whole box
+/// is below the xy plane).
+template <class F>
+F BoxCos(F lx, F ly, F lz, F hx, F hy, F hz) {
+  using lanes::Abs;
+  using lanes::Max;
+  const F zero(0.0f);
+  const F maxZ = lz + hz;
+  const F minX = Max(zero, Abs(lx) - hx), minY = Max(zero, Abs(ly) - hy);
+  const F maxX = Abs(lx) + hx, maxY = Abs(ly) + hy;
+  const auto up = maxZ > zero;
+  const F rx = lanes::Select(up, minX, maxX), ry = lanes::Select(up, minY, maxY);
+  const F len2 = rx * rx + ry * ry + maxZ * maxZ;
+  return lanes::Select(len2 > zero, maxZ / lanes::Sqrt(len2), F(1.0f));
+}
+
+/// Walter et al. 2005 box bound: 1 / (point-to-box distance)^2 times the rotated-box cosine
+/// bounds of the material term (frame z = n) and of the geometric term (mirrored box x - y in a
+/// frame z = m, then the cone half-angle subtracted).
+template <class F>
+F Box(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
+  using lanes::Abs;
+  using lanes::Max;
+  using lanes::Select;
+  const F zero(0.0f), one(1.0f);
+  const F dx = Max(Max(F(g.lower.x) - px, px - g.upper.x), zero);
+  const F dy = Max(Max(F(g.lower.y) - py, py - g.upper.y), zero);
+  const F dz = Max(Max(F(g.lower.z) - pz, pz - g.upper.z), zero);
+  const F d2 = dx * dx + dy * dy + dz * dz;
+  const float hx = 0.5f * (g.upper.x - g.lower.x), hy = 0.5f * (g.upper.y - g.lower.y),
+              hz = 0.5f * (g.upper.z - g.lower.z);
+  // Box centre relative to x.
+  const F cx = F(0.5f * (g.upper.x + g.lower.x)) - px;
+  const F cy = F(0.5f * (g.upper.y + g.lower.y)) - py;
+  const F cz = F(0.5f * (g.upper.z + g.lower.z)) - pz;
+  // Material term: a frame around n per receiver (Duff et al. 2017), the box re-boxed in it.
+  const F sign = lanes::SignOf(nz);
+  const F a = -one / (sign + nz);
+  const F b = nx * ny * a;
+  const F tx = one + sign * nx * nx * a, ty = sign * b, tz = -sign * nx;  // first axis
+  const F bx = b, by = sign + ny * ny * a, bz = -ny;                      // second axis
+  const F lx = tx * cx + ty * cy + tz * cz, ly = bx * cx + by * cy + bz * cz;
+  const F lz = nx * cx + ny * cy + nz * cz;
+  const F ex = Abs(tx) * hx + Abs(ty) * hy + Abs(tz) * hz;
+  const F ey = Abs(bx) * hx + Abs(by) * hy + Abs(bz) * hz;
+  const F ez = Abs(nx) * hx + Abs(ny) * hy + Abs(nz) * hz;
+  const F m = Max(zero, BoxCos(lx, ly, lz, ex, ey, ez));
+  // Geometric term: v = x - y, frame around the cone axis (the same for all receivers).
+  const Frame f = Frame::FromZ(g.axis);
+  const F gx = -(cx * f.x.x + cy * f.x.y + cz * f.x.z);
+  const F gy = -(cx * f.y.x + cy * f.y.y + cz * f.y.z);
+  const F gz = -(cx * f.z.x + cy * f.z.y + cz * f.z.z);
+  const float fx = std::fabs(f.x.x) * hx + std::fabs(f.x.y) * hy + std::fabs(f.x.z) * hz;
+  const float fy = std::fabs(f.y.x) * hx + std::fabs(f.y.y) * hy + std::fabs(f.y.z) * hz;
+  const float fz = std::fabs(f.z.x) * hx + std::fabs(f.z.y) * hy + std::fabs(f.z.z) * hz;
+  const F cosPhi0 = BoxCos(gx, gy, gz, F(fx), F(fy), F(fz));
+  const F gnum = ConeCos(cosPhi0, g.cosHalfAngle, g.sinHalfAngle);
+  const F bound = Select(d2 <= zero, F(kInfinity), m * gnum / d2);
+  return Select(PlaneReject(g, px, py, pz, nx, ny, nz), zero, bound);
+}
+
+/// M * G of one light at y with normal m for a receiver at x with normal n (1/m^2):
+/// cos+(theta) cos+(phi) / d^2 = max(0, n.(y - x)) max(0, m.(x - y)) / d^4.
+template <class F>
+F LightMG(Vec3 y, Vec3 m, F px, F py, F pz, F nx, F ny, F nz) {
+  using lanes::Max;
+  const F dx = F(y.x) - px, dy = F(y.y) - py, dz = F(y.z) - pz;
+  const F d2 = dx * dx + dy * dy + dz * dz;
+  const F ct = Max(F(0.0f), nx * dx + ny * dy + nz * dz);
+  const F cp = Max(F(0.0f), -(dx * m.x + dy * m.y + dz * m.z));
+  return lanes::Select(d2 > F(0.0f), ct * cp / (d2 * d2), F(0.0f));
+}
+
+}  // namespace bounds
+}  // namespace lcgi

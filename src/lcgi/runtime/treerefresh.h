@@ -1,0 +1,57 @@
+// Per-frame light tree update (thesis §4.1.1, DESIGN.md "Light tree"): the total intensity of
+// every cluster and its representative light, bottom-up from the VPL intensities; plus a hot copy
+// of everything the cut loop reads per node.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "lcgi/precompute/lighttree.h"
+#include "lcgi/precompute/surfacepoint.h"
+#include "lcgi/runtime/bounds.h"
+#include "lcgi/util/math.h"
+
+namespace lcgi {
+
+/// What the cut loop reads of one node: two cache lines, the first for the bound, the second for
+/// the estimate and the traversal.
+struct alignas(64) CutNode {
+  ClusterGeometry geometry;  ///< bounding sphere, box, normal cone, plane-test offset
+  Vec3 repPosition;          ///< representative light position, m
+  uint32_t first = 0;        ///< leaves [first, first + count) in leaf order
+  Vec3 repNormal;            ///< representative light normal (unit)
+  uint32_t count = 0;
+  Rgb intensity;             ///< total intensity of the cluster, W/sr along the normals, RGB
+  float luminance = 0;       ///< intensity.Luminance(), W/sr: the bound's multiplier
+  uint32_t left = kNoChild;  ///< children (node indices), kNoChild for a leaf
+  uint32_t right = kNoChild;
+  uint32_t representative = 0;  ///< leaf index of the representative light
+  uint32_t pad = 0;
+};
+static_assert(sizeof(CutNode) == 128);
+
+/// The per-frame state of the tree.
+struct TreeLighting {
+  /// intensity[k]: the sum of the intensities of node k's leaves, W/sr, RGB.
+  std::vector<Rgb> intensity;
+  /// representative[k]: the leaf (in leaf order) whose position and normal stand for node k.
+  std::vector<uint32_t> representative;
+  /// The hot node array of the cut loop (same indices as LightTree::nodes).
+  std::vector<CutNode> nodes;
+};
+
+/// Refreshes the tree for this frame's VPL intensities (W/sr, RGB, one per leaf, in leaf order;
+/// vplsInLeafOrder[i] = vpls[tree.order[i]]). Bottom-up: a node's intensity is the sum of its
+/// children's; its representative is its left child's when u_node < I_left / (I_left + I_right)
+/// (luminance; 1/2 when both are black), else its right child's: a fixed random number per node
+/// keeps the choice temporally stable. Throws lcgi::Error on mismatched sizes or a negative or
+/// non-finite intensity.
+void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
+                 std::span<const Rgb> leafIntensity, TreeLighting& out);
+
+/// The same, returning a new TreeLighting.
+[[nodiscard]] TreeLighting RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
+                                       std::span<const Rgb> leafIntensity);
+
+}  // namespace lcgi
