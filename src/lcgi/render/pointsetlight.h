@@ -1,0 +1,38 @@
+// Indirect light read back from the point set (thesis §3.3): the renderer's IndirectLight over a
+// PointSet whose per-point irradiance was computed for this frame.
+#pragma once
+
+#include <span>
+
+#include "lcgi/render/indirectlight.h"
+#include "lcgi/runtime/pointset.h"
+
+namespace lcgi {
+
+/// How the irradiance of the point set is read at a shading point.
+enum class Lookup : uint8_t {
+  kInterpolate,  ///< Shepard interpolation (the default)
+  kNearest,      ///< the nearest point's value (the thesis' difference images, §5.3)
+};
+
+/// IndirectLight over a point set and its per-point irradiance (W/m^2, RGB, indexed like the
+/// points the PointSet was built from). The values must stay alive and unchanged while the
+/// renderer runs.
+class PointSetLight final : public IndirectLight {
+ public:
+  PointSetLight(const PointSet& points, std::span<const Rgb> irradiance, Lookup lookup)
+      : points_(points), irradiance_(irradiance), lookup_(lookup) {}
+
+  [[nodiscard]] Rgb Irradiance(Vec3 p, Vec3 n) const override {
+    if (lookup_ == Lookup::kInterpolate) return points_.Interpolate(p, n, irradiance_);
+    const int j = points_.Nearest(p, n);
+    return j < 0 ? Rgb{} : irradiance_[j];
+  }
+
+ private:
+  const PointSet& points_;
+  std::span<const Rgb> irradiance_;
+  Lookup lookup_;
+};
+
+}  // namespace lcgi
