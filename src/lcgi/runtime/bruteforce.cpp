@@ -1,0 +1,235 @@
+// Brute-force VPL sum: a scalar baseline and a SIMD kernel (AVX-512 or AVX2).
+#include "lcgi/runtime/bruteforce.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "lcgi/util/error.h"
+
+#if defined(__AVX512F__) || defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
+namespace lcgi {
+namespace {
+
+constexpr uint32_t kReceiversPerPass = 4;
+
+// VPLs as structure of arrays, padded to a multiple of the lane width with black lights.
+struct SoaVpls {
+  uint32_t count = 0, padded = 0;
+  std::vector<float> x, y, z, nx, ny, nz, r, g, b;
+};
+
+SoaVpls ToSoa(std::span<const Vpl> vpls, std::span<const Rgb> intensity, uint32_t width) {
+  SoaVpls s;
+  s.count = static_cast<uint32_t>(vpls.size());
+  s.padded = (s.count + width - 1) / width * width;
+  for (auto* v : {&s.x, &s.y, &s.z, &s.nx, &s.ny, &s.nz, &s.r, &s.g, &s.b}) v->assign(s.padded, 0);
+  for (uint32_t i = s.count; i < s.padded; ++i) s.x[i] = 1e30f;  // far away, black
+  for (uint32_t i = 0; i < s.count; ++i) {
+    s.x[i] = vpls[i].position.x, s.y[i] = vpls[i].position.y, s.z[i] = vpls[i].position.z;
+    s.nx[i] = vpls[i].normal.x, s.ny[i] = vpls[i].normal.y, s.nz[i] = vpls[i].normal.z;
+    s.r[i] = intensity[i].r, s.g[i] = intensity[i].g, s.b[i] = intensity[i].b;
+  }
+  return s;
+}
+
+// The thesis' baseline: every receiver, every VPL, one bit test each.
+void ScalarRange(std::span<const Vpl> vpls, std::span<const Rgb> intensity,
+                 std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
+                 std::span<Rgb> out, uint32_t begin, uint32_t end) {
+  for (uint32_t j = begin; j < end; ++j) {
+    const Vec3 x = receivers[j].position, n = receivers[j].normal;
+    const BitRow row = visibility.Row(j);
+    Rgb e;
+    for (uint32_t i = 0; i < vpls.size(); ++i) {
+      if (!row.Test(i)) continue;
+      const Vec3 d = vpls[i].position - x;
+      const float d2 = Dot(d, d);
+      const float ct = std::max(0.0f, Dot(n, d));
+      const float cp = std::max(0.0f, -Dot(vpls[i].normal, d));
+      if (d2 > 0) e += intensity[i] * (ct * cp / (d2 * d2));
+    }
+    out[j] = e;
+  }
+}
+
+#if defined(__AVX512F__)
+constexpr uint32_t kWidth = 16;
+
+// (GCC 12's _mm512_reduce_add_ps trips -Wmaybe-uninitialized.)
+inline float Sum16(__m512 v) {
+  alignas(64) float t[16];
+  _mm512_store_ps(t, v);
+  float s = 0;
+  for (float x : t) s += x;
+  return s;
+}
+
+// Four receivers against 16 VPLs per step; the 16 visibility bits of each receiver are its mask.
+void SimdPass(const SoaVpls& s, std::span<const SurfacePoint> receivers, const BitMatrix& vis,
+              std::span<Rgb> out, uint32_t j0, uint32_t nr) {
+  __m512 px[kReceiversPerPass], py[kReceiversPerPass], pz[kReceiversPerPass];
+  __m512 qx[kReceiversPerPass], qy[kReceiversPerPass], qz[kReceiversPerPass];
+  __m512 ar[kReceiversPerPass], ag[kReceiversPerPass], ab[kReceiversPerPass];
+  const uint64_t* rows[kReceiversPerPass];
+  for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
+    const uint32_t j = j0 + std::min(k, nr - 1);
+    px[k] = _mm512_set1_ps(receivers[j].position.x);
+    py[k] = _mm512_set1_ps(receivers[j].position.y);
+    pz[k] = _mm512_set1_ps(receivers[j].position.z);
+    qx[k] = _mm512_set1_ps(receivers[j].normal.x);
+    qy[k] = _mm512_set1_ps(receivers[j].normal.y);
+    qz[k] = _mm512_set1_ps(receivers[j].normal.z);
+    ar[k] = ag[k] = ab[k] = _mm512_setzero_ps();
+    rows[k] = vis.RowWords(j);
+  }
+  const __m512 zero = _mm512_setzero_ps();
+  for (uint32_t i = 0; i < s.padded; i += kWidth) {
+    const uint32_t word = i >> 6, shift = i & 63;
+    __mmask16 m[kReceiversPerPass];
+    uint32_t any = 0;
+    for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
+      m[k] = static_cast<__mmask16>(rows[k][word] >> shift);
+      any |= m[k];
+    }
+    if (any == 0) continue;  // no receiver of the pass sees these 16 VPLs
+    const __m512 vx = _mm512_loadu_ps(&s.x[i]), vy = _mm512_loadu_ps(&s.y[i]),
+                 vz = _mm512_loadu_ps(&s.z[i]);
+    const __m512 mx = _mm512_loadu_ps(&s.nx[i]), my = _mm512_loadu_ps(&s.ny[i]),
+                 mz = _mm512_loadu_ps(&s.nz[i]);
+    const __m512 ir = _mm512_loadu_ps(&s.r[i]), ig = _mm512_loadu_ps(&s.g[i]),
+                 ib = _mm512_loadu_ps(&s.b[i]);
+    for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
+      const __m512 dx = _mm512_sub_ps(vx, px[k]), dy = _mm512_sub_ps(vy, py[k]),
+                   dz = _mm512_sub_ps(vz, pz[k]);
+      const __m512 d2 = _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
+      __m512 ct = _mm512_fmadd_ps(qz[k], dz, _mm512_fmadd_ps(qy[k], dy, _mm512_mul_ps(qx[k], dx)));
+      __m512 cp = _mm512_fmadd_ps(mz, dz, _mm512_fmadd_ps(my, dy, _mm512_mul_ps(mx, dx)));
+      ct = _mm512_maskz_max_ps(0xffff, ct, zero);
+      cp = _mm512_maskz_min_ps(0xffff, cp, zero);  // -cos(phi) |d|, clamped at 0
+      const __m512 w = _mm512_mul_ps(
+          _mm512_mul_ps(ct, cp), _mm512_maskz_rcp14_ps(0xffff, _mm512_mul_ps(d2, d2)));  // negated
+      ar[k] = _mm512_mask3_fnmadd_ps(w, ir, ar[k], m[k]);
+      ag[k] = _mm512_mask3_fnmadd_ps(w, ig, ag[k], m[k]);
+      ab[k] = _mm512_mask3_fnmadd_ps(w, ib, ab[k], m[k]);
+    }
+  }
+  for (uint32_t k = 0; k < nr; ++k) out[j0 + k] = Rgb(Sum16(ar[k]), Sum16(ag[k]), Sum16(ab[k]));
+}
+#elif defined(__AVX2__)
+constexpr uint32_t kWidth = 8;
+
+inline float Sum8(__m256 v) {
+  const __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  const __m128 t = _mm_add_ps(s, _mm_movehl_ps(s, s));
+  return _mm_cvtss_f32(_mm_add_ss(t, _mm_shuffle_ps(t, t, 1)));
+}
+
+void SimdPass(const SoaVpls& s, std::span<const SurfacePoint> receivers, const BitMatrix& vis,
+              std::span<Rgb> out, uint32_t j0, uint32_t nr) {
+  __m256 px[kReceiversPerPass], py[kReceiversPerPass], pz[kReceiversPerPass];
+  __m256 qx[kReceiversPerPass], qy[kReceiversPerPass], qz[kReceiversPerPass];
+  __m256 ar[kReceiversPerPass], ag[kReceiversPerPass], ab[kReceiversPerPass];
+  const uint64_t* rows[kReceiversPerPass];
+  for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
+    const uint32_t j = j0 + std::min(k, nr - 1);
+    px[k] = _mm256_set1_ps(receivers[j].position.x);
+    py[k] = _mm256_set1_ps(receivers[j].position.y);
+    pz[k] = _mm256_set1_ps(receivers[j].position.z);
+    qx[k] = _mm256_set1_ps(receivers[j].normal.x);
+    qy[k] = _mm256_set1_ps(receivers[j].normal.y);
+    qz[k] = _mm256_set1_ps(receivers[j].normal.z);
+    ar[k] = ag[k] = ab[k] = _mm256_setzero_ps();
+    rows[k] = vis.RowWords(j);
+  }
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  for (uint32_t i = 0; i < s.padded; i += kWidth) {
+    const uint32_t word = i >> 6, shift = i & 63;
+    uint32_t m[kReceiversPerPass], any = 0;
+    for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
+      m[k] = static_cast<uint32_t>(rows[k][word] >> shift) & 0xffu;
+      any |= m[k];
+    }
+    if (any == 0) continue;
+    const __m256 vx = _mm256_loadu_ps(&s.x[i]), vy = _mm256_loadu_ps(&s.y[i]),
+                 vz = _mm256_loadu_ps(&s.z[i]);
+    const __m256 mx = _mm256_loadu_ps(&s.nx[i]), my = _mm256_loadu_ps(&s.ny[i]),
+                 mz = _mm256_loadu_ps(&s.nz[i]);
+    const __m256 ir = _mm256_loadu_ps(&s.r[i]), ig = _mm256_loadu_ps(&s.g[i]),
+                 ib = _mm256_loadu_ps(&s.b[i]);
+    for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
+      const __m256 mask = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
+          _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(m[k])), bit), bit));
+      const __m256 dx = _mm256_sub_ps(vx, px[k]), dy = _mm256_sub_ps(vy, py[k]),
+                   dz = _mm256_sub_ps(vz, pz[k]);
+      const __m256 d2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
+      __m256 ct = _mm256_fmadd_ps(qz[k], dz, _mm256_fmadd_ps(qy[k], dy, _mm256_mul_ps(qx[k], dx)));
+      __m256 cp = _mm256_fmadd_ps(mz, dz, _mm256_fmadd_ps(my, dy, _mm256_mul_ps(mx, dx)));
+      ct = _mm256_max_ps(ct, zero);
+      cp = _mm256_min_ps(cp, zero);
+      __m256 w = _mm256_mul_ps(_mm256_mul_ps(ct, cp), _mm256_rcp_ps(_mm256_mul_ps(d2, d2)));
+      w = _mm256_and_ps(w, mask);
+      ar[k] = _mm256_fnmadd_ps(w, ir, ar[k]);
+      ag[k] = _mm256_fnmadd_ps(w, ig, ag[k]);
+      ab[k] = _mm256_fnmadd_ps(w, ib, ab[k]);
+    }
+  }
+  for (uint32_t k = 0; k < nr; ++k) out[j0 + k] = Rgb(Sum8(ar[k]), Sum8(ag[k]), Sum8(ab[k]));
+}
+#endif
+
+}  // namespace
+
+void BruteForceIrradiance(std::span<const Vpl> vpls, std::span<const Rgb> intensity,
+                          std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
+                          std::span<Rgb> out, const BruteForceOptions& options) {
+  if (intensity.size() != vpls.size())
+    throw Error("BruteForceIrradiance: " + std::to_string(intensity.size()) + " intensities for " +
+                std::to_string(vpls.size()) + " VPLs");
+  if (visibility.rows() != receivers.size() || visibility.cols() != vpls.size())
+    throw Error("BruteForceIrradiance: visibility is " + std::to_string(visibility.rows()) + " x " +
+                std::to_string(visibility.cols()) + ", expected " +
+                std::to_string(receivers.size()) + " receivers x " + std::to_string(vpls.size()) +
+                " VPLs");
+  if (out.size() != receivers.size())
+    throw Error("BruteForceIrradiance: output has " + std::to_string(out.size()) + " entries for " +
+                std::to_string(receivers.size()) + " receivers");
+  const auto m = static_cast<uint32_t>(receivers.size());
+  if (m == 0) return;
+#if defined(__AVX512F__) || defined(__AVX2__)
+  if (options.vectorised && !vpls.empty()) {
+    const SoaVpls soa = ToSoa(vpls, intensity, kWidth);
+    const uint32_t passes = (m + kReceiversPerPass - 1) / kReceiversPerPass;
+    auto run = [&](uint32_t p0, uint32_t p1) {
+      for (uint32_t p = p0; p < p1; ++p) {
+        const uint32_t j0 = p * kReceiversPerPass;
+        SimdPass(soa, receivers, visibility, out, j0, std::min(kReceiversPerPass, m - j0));
+      }
+    };
+    if (options.parallel) {
+      tbb::parallel_for(tbb::blocked_range<uint32_t>(0, passes, 8),
+                        [&](const tbb::blocked_range<uint32_t>& r) { run(r.begin(), r.end()); });
+    } else {
+      run(0, passes);
+    }
+    return;
+  }
+#endif
+  if (options.parallel) {
+    tbb::parallel_for(
+        tbb::blocked_range<uint32_t>(0, m, 16), [&](const tbb::blocked_range<uint32_t>& r) {
+          ScalarRange(vpls, intensity, receivers, visibility, out, r.begin(), r.end());
+        });
+  } else {
+    ScalarRange(vpls, intensity, receivers, visibility, out, 0, m);
+  }
+}
+
+}  // namespace lcgi
