@@ -1,0 +1,60 @@
+// Lightcuts (thesis §4.1.1, Algorithm 1; Walter et al. 2005) with the thesis' precomputed
+// visibility bound (§4.2.1) and bounding-sphere or bounding-box cluster bounds (§4.2.2):
+// per receiver, a cut through the light tree whose clusters' error bounds are all below
+// tau times the estimate.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "lcgi/precompute/lighttree.h"
+#include "lcgi/precompute/surfacepoint.h"
+#include "lcgi/runtime/bounds.h"
+#include "lcgi/runtime/treerefresh.h"
+#include "lcgi/util/bits.h"
+#include "lcgi/util/math.h"
+
+namespace lcgi {
+
+/// Lightcuts settings.
+struct CutOptions {
+  float tau = 0.02f;             ///< relative error threshold (of the estimate's luminance)
+  uint32_t maxCut = 1000;        ///< largest cut per receiver (nodes)
+  Bound bound = Bound::kSphere;  ///< cluster bound: bounding spheres (thesis) or boxes (Walter)
+  bool visibilityBound = true;   ///< §4.2.1: skip clusters with no visible light
+  /// Clamp of each light's M * G (1/m^2), 0 = off. When on, every light contributes at most
+  /// I * clamp: this removes the 1/d^2 spikes of VPLs close to the receiver (corners) at the
+  /// price of a bias (energy lost where d is small); the brute force must use the same clamp to
+  /// be compared.
+  float clamp = 0;
+  /// Reuse the cut of the first receiver of each group of 16 spatial neighbours for the whole
+  /// group (evaluated 16 wide), refining per receiver where a bound is violated. Off: every
+  /// receiver builds its cut from the root. The result obeys the same error criterion either way.
+  bool reuseCuts = true;
+  bool parallel = true;  ///< run receiver groups in parallel (oneTBB)
+};
+
+/// What one ComputeIrradiance call did.
+struct CutStats {
+  uint64_t receivers = 0;
+  uint64_t cutNodes = 0;        ///< sum over receivers of the final cut size
+  uint64_t nodesEvaluated = 0;  ///< cluster estimate + bound evaluations (per receiver)
+  [[nodiscard]] double MeanCutSize() const {
+    return receivers ? static_cast<double>(cutNodes) / static_cast<double>(receivers) : 0.0;
+  }
+};
+
+/// out[j] = the Lightcuts estimate of the indirect irradiance at receivers[j], W/m^2, RGB
+/// (E = sum over the cut of I_C M G V of the cluster's representative; DESIGN.md "Radiometry").
+/// lighting: this frame's RefreshTree of tree; visibility: rows = receivers, columns = VPLs in
+/// leaf order, a set bit = visible and facing. Receivers are processed in Morton order.
+/// Throws lcgi::Error on mismatched sizes.
+void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
+                       std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
+                       const CutOptions& options, std::span<Rgb> out, CutStats* stats = nullptr);
+
+/// The receivers' indices sorted by the Morton code of their positions (30 bits over the
+/// receivers' bounding box): the order ComputeIrradiance processes them in.
+[[nodiscard]] std::vector<uint32_t> MortonOrder(std::span<const SurfacePoint> receivers);
+
+}  // namespace lcgi

@@ -1,0 +1,145 @@
+#include "lcgi/runtime/lightcuts.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "lcgi/runtime/bruteforce.h"
+#include "lcgi/runtime/syntheticroom.h"
+#include "lcgi/util/error.h"
+
+namespace lcgi {
+namespace {
+
+// The box room with its tree, this frame's lighting and the brute-force reference.
+struct Fixture {
+  synthetic::BoxRoom room;
+  LightTree tree;
+  std::vector<Vpl> vpls;  // leaf order
+  std::vector<Rgb> intensity;
+  TreeLighting lighting;
+  BitMatrix vis;
+  std::vector<Rgb> reference;
+
+  Fixture(uint32_t nv, uint32_t nr, TreeMetric metric, uint64_t seed = 21)
+      : room(synthetic::MakeBoxRoom(nv, nr, seed)) {
+    tree = BuildLightTree(room.vpls, metric);
+    for (uint32_t i = 0; i < tree.LeafCount(); ++i) {
+      vpls.push_back(room.vpls[tree.order[i]]);
+      intensity.push_back(room.intensity[tree.order[i]]);
+    }
+    lighting = RefreshTree(tree, vpls, intensity);
+    vis = synthetic::FacingVisibility(room.receivers, vpls);
+    reference.resize(nr);
+    BruteForceIrradiance(vpls, intensity, room.receivers, vis, reference, {.vectorised = false});
+  }
+};
+
+struct ErrorStats {
+  double mean = 0, p99 = 0, max = 0;
+};
+
+ErrorStats RelativeErrors(std::span<const Rgb> got, std::span<const Rgb> want) {
+  std::vector<double> e;
+  for (size_t j = 0; j < got.size(); ++j) {
+    const double w = want[j].Luminance();
+    if (w > 0) e.push_back(std::fabs(got[j].Luminance() - w) / w);
+  }
+  std::sort(e.begin(), e.end());
+  ErrorStats s;
+  for (double x : e) s.mean += x;
+  s.mean /= static_cast<double>(e.size());
+  s.p99 = e[static_cast<size_t>(0.99 * static_cast<double>(e.size() - 1))];
+  s.max = e.back();
+  return s;
+}
+
+const Fixture& Room(TreeMetric metric) {
+  static const Fixture sphere(3000, 1500, TreeMetric::kSphere);
+  static const Fixture box(3000, 1500, TreeMetric::kBox);
+  return metric == TreeMetric::kSphere ? sphere : box;
+}
+
+struct CutRun {
+  ErrorStats err;
+  CutStats stats;
+};
+
+CutRun RunCuts(const Fixture& f, const CutOptions& o) {
+  std::vector<Rgb> out(f.room.receivers.size());
+  CutRun r;
+  ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, o, out, &r.stats);
+  r.err = RelativeErrors(out, f.reference);
+  std::printf(
+      "{\"test\":\"lightcuts_vs_brute\",\"bound\":\"%s\",\"tau\":%g,\"reuse\":%d,\"visbound\":%d,"
+      "\"mean_rel_err\":%.5f,\"p99_rel_err\":%.5f,\"max_rel_err\":%.5f,\"mean_cut\":%.1f}\n",
+      o.bound == Bound::kSphere ? "sphere" : "box", o.tau, o.reuseCuts, o.visibilityBound,
+      r.err.mean, r.err.p99, r.err.max, r.stats.MeanCutSize());
+  return r;
+}
+
+TEST(Lightcuts, MatchesBruteForceWithinTau) {
+  for (Bound b : {Bound::kSphere, Bound::kBox}) {
+    const Fixture& f = Room(b == Bound::kSphere ? TreeMetric::kSphere : TreeMetric::kBox);
+    for (bool reuse : {false, true}) {
+      const CutRun r = RunCuts(f, {.tau = 0.02f, .bound = b, .reuseCuts = reuse});
+      EXPECT_LE(r.err.mean, 0.015);
+      EXPECT_LE(r.err.p99, 0.05);
+      EXPECT_LT(r.stats.MeanCutSize(), 3000.0 / 4);
+    }
+  }
+}
+
+TEST(Lightcuts, ErrorFallsAsTauFalls) {
+  for (Bound b : {Bound::kSphere, Bound::kBox}) {
+    const Fixture& f = Room(b == Bound::kSphere ? TreeMetric::kSphere : TreeMetric::kBox);
+    double previous = 1e9, previousCut = 0;
+    for (float tau : {0.2f, 0.05f, 0.01f, 0.002f}) {
+      const CutRun r = RunCuts(f, {.tau = tau, .bound = b});
+      EXPECT_LT(r.err.mean, previous) << "tau " << tau;
+      EXPECT_GT(r.stats.MeanCutSize(), previousCut) << "tau " << tau;
+      previous = r.err.mean;
+      previousCut = r.stats.MeanCutSize();
+    }
+  }
+}
+
+TEST(Lightcuts, TauZeroIsExact) {
+  const Fixture& f = Room(TreeMetric::kSphere);
+  for (bool reuse : {false, true}) {
+    const CutRun r = RunCuts(f, {.tau = 0, .maxCut = 100000, .reuseCuts = reuse});
+    EXPECT_LT(r.err.max, 1e-4);
+  }
+}
+
+TEST(Lightcuts, WithoutVisibilityBoundStillWithinTau) {
+  const Fixture& f = Room(TreeMetric::kSphere);
+  const CutRun with = RunCuts(f, {.tau = 0.02f});
+  const CutRun without = RunCuts(f, {.tau = 0.02f, .visibilityBound = false});
+  EXPECT_LE(without.err.mean, 0.015);
+  EXPECT_GE(without.stats.MeanCutSize(), with.stats.MeanCutSize());
+}
+
+TEST(Lightcuts, MaxCutIsRespected) {
+  const Fixture& f = Room(TreeMetric::kSphere);
+  const CutRun r = RunCuts(f, {.tau = 0.0001f, .maxCut = 20});
+  EXPECT_LE(r.stats.cutNodes, 21 * r.stats.receivers);
+}
+
+TEST(Lightcuts, MismatchedSizesThrow) {
+  const Fixture& f = Room(TreeMetric::kSphere);
+  std::vector<Rgb> out(3);
+  EXPECT_THROW(ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, {}, out), Error);
+}
+
+TEST(Lightcuts, MortonOrderIsAPermutation) {
+  const Fixture& f = Room(TreeMetric::kSphere);
+  std::vector<uint32_t> order = MortonOrder(f.room.receivers);
+  std::sort(order.begin(), order.end());
+  for (uint32_t j = 0; j < order.size(); ++j) ASSERT_EQ(order[j], j);
+}
+
+}  // namespace
+}  // namespace lcgi
