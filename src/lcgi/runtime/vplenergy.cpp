@@ -4,6 +4,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 
 #include <algorithm>
 #include <cmath>
@@ -55,7 +56,7 @@ std::vector<uint8_t> SiteMask(const RayTracer& tracer, std::span<const Vpl> vpls
     tracer.OccludedStream(std::span<Ray>(rays, count));
     for (int k = 0; k < count; ++k)
       if (rays[k].tfar >= 0) site[index[k]] = 1;
-  });
+  }, tbb::simple_partitioner());  // ranges of at most kRayBlock
   return site;
 }
 
@@ -76,7 +77,7 @@ std::vector<uint8_t> TraceFromLight(const RayTracer& tracer, Vec3 origin,
     }
     tracer.OccludedStream(std::span<Ray>(rays, count));
     for (int k = 0; k < count; ++k) hit[r.begin() + k] = rays[k].tfar < 0;
-  });
+  }, tbb::simple_partitioner());  // ranges of at most kRayBlock
   return hit;
 }
 

@@ -1,0 +1,258 @@
+// Point-set lookup: nearest point and Shepard interpolation in a uniform grid (thesis §3.3).
+#include "lcgi/runtime/pointset.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace lcgi {
+
+namespace {
+// Cap on the interpolation grid: cells and list entries (the cell size grows to fit).
+constexpr double kMaxCells = 1 << 22;
+constexpr double kEntriesPerPoint = 48;
+}  // namespace
+
+PointSet::PointSet(std::span<const SurfacePoint> points, const PointSetOptions& options)
+    : options_(options) {
+  const size_t n = points.size();
+  std::vector<Vec3> positions(n);
+  for (size_t j = 0; j < n; ++j) positions[j] = points[j].position;
+  nearest_ = PointGrid(positions, 0);
+  normal_.resize(n);
+  for (size_t j = 0; j < n; ++j) normal_[j] = Normalize(points[j].normal);
+
+  // Interpolation radii: radiusScale times the Poisson radius, or the nearest-neighbour distance.
+  radius_.assign(n, 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const auto& r) {
+    for (size_t j = r.begin(); j < r.end(); ++j) {
+      float base = points[j].radius;
+      if (!(base > 0) || !std::isfinite(base)) {
+        const int k = nearest_.Nearest(positions[j], [&](uint32_t i) {
+          return i != j && LengthSquared(positions[i] - positions[j]) > 0;
+        });
+        base = k >= 0 ? Length(positions[k] - positions[j]) : 1.0f;
+      }
+      radius_[j] = options_.radiusScale * base;
+    }
+  });
+
+  // Records in the nearest grid's (spatially coherent) order; non-finite points are left out.
+  const std::span<const uint32_t> order = nearest_.indices();
+  std::vector<Record> records;
+  records.reserve(order.size());
+  buildIndex_.assign(order.begin(), order.end());
+  recordOf_.assign(n, ~0u);
+  for (size_t k = 0; k < buildIndex_.size(); ++k)
+    recordOf_[buildIndex_[k]] = static_cast<uint32_t>(k);
+  maxRadius_ = 0;
+  minRadius_ = kInfinity;
+  for (uint32_t j : order) {
+    records.push_back(
+        {positions[j], radius_[j], normal_[j], static_cast<uint32_t>(records.size())});
+    maxRadius_ = std::max(maxRadius_, radius_[j]);
+    minRadius_ = std::min(minRadius_, radius_[j]);
+  }
+  start_.assign(2, 0);
+  if (records.empty()) return;
+
+  // Interpolation grid: cell size about the 75th percentile of R, grown until the cells and the
+  // list entries fit their caps.
+  Bounds3 b;
+  for (const Record& rec : records) b.Extend(rec.position);
+  b.lower -= Vec3(maxRadius_);
+  b.upper += Vec3(maxRadius_);
+  std::vector<float> sorted;
+  for (const Record& rec : records) sorted.push_back(rec.radius);
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() * 3 / 4, sorted.end());
+  float cell = std::max(options_.cellScale * sorted[sorted.size() * 3 / 4],
+                        1e-6f * std::max(b.Diagonal(), 1e-20f));
+  const Vec3 extent = b.Extent();
+  auto span = [&](float lo, float hi, float origin, float inv, int dim, int& a0, int& a1) {
+    a0 = std::clamp(static_cast<int>(std::floor((lo - origin) * inv)), 0, dim - 1);
+    a1 = std::clamp(static_cast<int>(std::floor((hi - origin) * inv)), 0, dim - 1);
+  };
+  for (;;) {
+    const float inv = 1 / cell;
+    int dims[3];
+    double cells = 1;
+    for (int a = 0; a < 3; ++a) {
+      dims[a] = static_cast<int>(std::floor(extent[a] * inv)) + 1;
+      cells *= dims[a];
+    }
+    double entries = 0;
+    if (cells <= kMaxCells) {
+      for (const Record& rec : records) {
+        double count = 1;
+        for (int a = 0; a < 3; ++a) {
+          int a0, a1;
+          span(rec.position[a] - rec.radius, rec.position[a] + rec.radius, b.lower[a], inv, dims[a],
+               a0, a1);
+          count *= a1 - a0 + 1;
+        }
+        entries += count;
+      }
+    }
+    if (cells <= kMaxCells &&
+        entries <= std::max(kEntriesPerPoint * static_cast<double>(records.size()), 1e6)) {
+      for (int a = 0; a < 3; ++a) dims_[a] = dims[a];
+      break;
+    }
+    cell *= 1.25f;
+  }
+  cell_ = cell;
+  inv_ = 1 / cell;
+  origin_ = b.lower;
+  const size_t numCells = static_cast<size_t>(dims_[0]) * dims_[1] * dims_[2];
+  start_.assign(numCells + 1, 0);
+  auto forEachCell = [&](const Record& rec, auto&& fn) {
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a)
+      span(rec.position[a] - rec.radius, rec.position[a] + rec.radius, origin_[a], inv_, dims_[a],
+           lo[a], hi[a]);
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x)
+          fn((static_cast<size_t>(z) * dims_[1] + y) * dims_[0] + x);
+  };
+  for (const Record& rec : records) forEachCell(rec, [&](size_t c) { ++start_[c + 1]; });
+  for (size_t c = 0; c < numCells; ++c) start_[c + 1] += start_[c];
+  const size_t numEntries = start_[numCells];
+  for (auto* v : {&entries_.x, &entries_.y, &entries_.z, &entries_.radius, &entries_.nx,
+                  &entries_.ny, &entries_.nz})
+    v->resize(numEntries);
+  entries_.record.resize(numEntries);
+  std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
+  for (const Record& rec : records)
+    forEachCell(rec, [&](size_t c) {
+      const uint32_t e = fill[c]++;
+      entries_.x[e] = rec.position.x, entries_.y[e] = rec.position.y;
+      entries_.z[e] = rec.position.z, entries_.radius[e] = rec.radius;
+      entries_.nx[e] = rec.normal.x, entries_.ny[e] = rec.normal.y, entries_.nz[e] = rec.normal.z;
+      entries_.record[e] = rec.record;
+    });
+}
+
+int64_t PointSet::CellAt(Vec3 p) const {
+  int c[3];
+  for (int a = 0; a < 3; ++a) {
+    const float t = (p[a] - origin_[a]) * inv_;
+    if (!(t >= 0)) return -1;  // also NaN
+    c[a] = static_cast<int>(std::min(t, 2e9f));
+    if (c[a] >= dims_[a]) return -1;
+  }
+  return static_cast<int64_t>((static_cast<size_t>(c[2]) * dims_[1] + c[1]) * dims_[0] + c[0]);
+}
+
+int PointSet::Nearest(Vec3 p, Vec3 n) const {
+  const float minDot = options_.minNormalDot;
+  // The cell's list holds every point j with |p - p_j| < R_j; a point found there closer than
+  // the smallest R is nearer than every point not listed.
+  const int64_t cell = entries_.record.empty() ? -1 : CellAt(p);
+  if (cell >= 0) {
+    const Entries& E = entries_;
+    float best = minRadius_ * minRadius_;
+    int arg = -1;
+    for (uint32_t e = start_[cell]; e < start_[cell + 1]; ++e) {
+      const float dx = E.x[e] - p.x, dy = E.y[e] - p.y, dz = E.z[e] - p.z;
+      const float d2 = dx * dx + dy * dy + dz * dz;
+      const float agree = E.nx[e] * n.x + E.ny[e] * n.y + E.nz[e] * n.z;
+      if (d2 < best && agree > minDot) best = d2, arg = static_cast<int>(E.record[e]);
+    }
+    if (arg >= 0) return static_cast<int>(buildIndex_[arg]);
+  }
+  return nearest_.Nearest(p, [&](uint32_t j) { return Dot(normal_[j], n) > minDot; });
+}
+
+template <typename ValueOf>
+Rgb PointSet::InterpolateWith(Vec3 p, Vec3 n, ValueOf&& valueOf) const {
+  if (entries_.record.empty()) return {};
+  // The one cell holding p lists every point whose ball of radius R may contain p.
+  const int64_t cell = CellAt(p);
+  if (cell >= 0) {
+    const float minDot = options_.minNormalDot, slope = options_.planeSlope;
+    const float exponent = options_.normalExponent;
+    const uint32_t begin = start_[cell], end = start_[cell + 1];
+    const float* __restrict ex = entries_.x.data() + begin;
+    const float* __restrict ey = entries_.y.data() + begin;
+    const float* __restrict ez = entries_.z.data() + begin;
+    const float* __restrict er = entries_.radius.data() + begin;
+    const float* __restrict enx = entries_.nx.data() + begin;
+    const float* __restrict eny = entries_.ny.data() + begin;
+    const float* __restrict enz = entries_.nz.data() + begin;
+    const uint32_t* __restrict rec = entries_.record.data() + begin;
+    // Weights of up to 64 candidates at a time, branch-free (the compiler vectorises this).
+    constexpr uint32_t kBatch = 64;
+    alignas(64) float weight[kBatch];
+    float sumW = 0;
+    Rgb sum;
+    for (size_t b = 0; b < end - begin; b += kBatch) {
+      const size_t count = std::min<size_t>(kBatch, end - begin - b);
+      int anyExact = 0;
+      for (size_t k = 0; k < count; ++k) {
+        const size_t e = b + k;
+        const float dx = ex[e] - p.x, dy = ey[e] - p.y, dz = ez[e] - p.z;
+        const float d2 = dx * dx + dy * dy + dz * dz;
+        const float r = er[e];
+        const float agree = enx[e] * n.x + eny[e] * n.y + enz[e] * n.z;
+        const float dist = std::sqrt(std::max(d2, 1e-30f));
+        const float front = n.x * dx + n.y * dy + n.z * dz;          // dot(n, p_j - p)
+        const float back = enx[e] * dx + eny[e] * dy + enz[e] * dz;  // dot(n_j, p_j - p)
+        // Thin walls: neither may lie behind the other's tangent plane (slope tolerance).
+        const bool ok =
+            (d2 < r * r) & (agree > minDot) & (front >= -slope * dist) & (back <= slope * dist);
+        const float s = (r - dist) / (r * dist);
+        weight[k] = ok ? s * s * agree * agree : 0.0f;
+        anyExact |= (d2 <= 1e-12f * r * r) & (agree > minDot);
+      }
+      if (anyExact) {  // at a point itself: its value, exactly
+        for (size_t k = 0; k < count; ++k) {
+          const size_t e = b + k;
+          const float dx = ex[e] - p.x, dy = ey[e] - p.y, dz = ez[e] - p.z;
+          const float d2 = dx * dx + dy * dy + dz * dz;
+          if (d2 <= 1e-12f * er[e] * er[e] && enx[e] * n.x + eny[e] * n.y + enz[e] * n.z > minDot)
+            return valueOf(rec[e]);
+        }
+      }
+      for (size_t k = 0; k < count; ++k) {
+        if (weight[k] > 0) {
+          // Normal agreement weight dot^2 above; another exponent costs a pow per point.
+          float w = weight[k];
+          if (exponent != 2) {
+            const size_t e = b + k;
+            const float agree = enx[e] * n.x + eny[e] * n.y + enz[e] * n.z;
+            w *= std::pow(agree, exponent - 2);
+          }
+          sumW += w;
+          sum += valueOf(rec[b + k]) * w;
+        }
+      }
+    }
+    if (sumW > 0) return sum / sumW;
+  }
+  // Fallback: the nearest point with an agreeing normal, within fallbackScale * R_max.
+  const float minDot = options_.minNormalDot;
+  const int j = nearest_.Nearest(
+      p, [&](uint32_t i) { return Dot(normal_[i], n) > minDot; },
+      options_.fallbackScale * maxRadius_);
+  return j >= 0 ? valueOf(recordOf_[j]) : Rgb{};
+}
+
+Rgb PointSet::Interpolate(Vec3 p, Vec3 n, std::span<const Rgb> values) const {
+  return InterpolateWith(p, n, [&](uint32_t record) { return values[buildIndex_[record]]; });
+}
+
+void PointSet::SetValues(std::span<const Rgb> values) {
+  values_.assign(buildIndex_.size(), Rgb{});
+  for (size_t k = 0; k < buildIndex_.size(); ++k)
+    if (buildIndex_[k] < values.size()) values_[k] = values[buildIndex_[k]];
+}
+
+Rgb PointSet::Interpolate(Vec3 p, Vec3 n) const {
+  if (values_.size() != buildIndex_.size()) return {};
+  return InterpolateWith(p, n, [&](uint32_t record) { return values_[record]; });
+}
+
+}  // namespace lcgi

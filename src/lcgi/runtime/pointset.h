@@ -1,0 +1,112 @@
+// Point-set lookup (thesis §3.3): the irradiance stored at the sparse point set is read back at
+// any surface position, by nearest point (for difference images, §5.3) or by Shepard
+// interpolation (Shepard 1968, the inverse-distance weights with compact support of Franke and
+// Nielson 1980: w = ((R - d) / (R d))^2), in a uniform 3D grid as in the thesis.
+//
+// Interpolation radius: every point carries the Poisson-disc radius r it was accepted with
+// (SurfacePoint::radius, the minimum distance to its neighbours), so its influence radius is
+// R = radiusScale * r (default 2.5: about 8-12 neighbours of a maximal Poisson-disc set have
+// positive weight). Points without a radius (<= 0) take the distance to their nearest neighbour.
+//
+// Light must not leak through thin walls: a point contributes only when
+// - its normal agrees with the receiver's, dot(n_j, n) > minNormalDot (weighted by
+//   dot(n_j, n)^normalExponent), and
+// - it does not lie behind the receiver's tangent plane, dot(n, p_j - p) >= -planeSlope d, and
+//   the receiver does not lie behind its tangent plane, dot(n_j, p - p_j) >= -planeSlope d
+//   (the slope tolerates curvature: surfaces with curvature radius above about 2 R pass).
+// When no point has a positive weight the nearest point with an agreeing normal (within
+// fallbackScale * R_max) is used, and black when there is none.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "lcgi/precompute/surfacepoint.h"
+#include "lcgi/runtime/pointgrid.h"
+#include "lcgi/util/math.h"
+
+namespace lcgi {
+
+/// Options of the point-set lookup.
+struct PointSetOptions {
+  float radiusScale = 2.5f;   ///< interpolation radius R_j = radiusScale * points[j].radius
+  float minNormalDot = 0.5f;  ///< normals must agree better than this (cos 60 degrees)
+  float normalExponent = 2;   ///< weight factor dot(n_j, n)^normalExponent
+  float planeSlope = 0.25f;   ///< tangent-plane test tolerance (see the file comment)
+  float fallbackScale = 4;    ///< fallback nearest search radius, in units of the largest R
+  /// Interpolation grid cell size, in units of the 75th percentile of R: smaller cells mean
+  /// fewer candidates per query but more list entries (memory).
+  float cellScale = 1.5f;
+};
+
+/// The point set in a uniform grid. Queries are const and thread-safe.
+class PointSet {
+ public:
+  PointSet() = default;
+  explicit PointSet(std::span<const SurfacePoint> points, const PointSetOptions& options = {});
+
+  /// Index of the point nearest to p whose normal agrees with n (dot > minNormalDot), or -1
+  /// when there is none (exact search, not limited in distance).
+  [[nodiscard]] int Nearest(Vec3 p, Vec3 n) const;
+
+  /// Shepard interpolation of per-point values (indexed like the build points; e.g. irradiance,
+  /// W/m^2, RGB) at surface point p with unit normal n. Exactly values[j] at a point j (with an
+  /// agreeing normal).
+  [[nodiscard]] Rgb Interpolate(Vec3 p, Vec3 n, std::span<const Rgb> values) const;
+
+  /// Stores a copy of the per-point values (indexed like the build points) in the grid's order,
+  /// for the faster Interpolate(p, n). Call once per frame, not concurrently with queries.
+  void SetValues(std::span<const Rgb> values);
+  /// Interpolate(p, n, values) with the values last given to SetValues (black before).
+  [[nodiscard]] Rgb Interpolate(Vec3 p, Vec3 n) const;
+
+  /// Number of points.
+  [[nodiscard]] size_t size() const { return buildIndex_.size(); }
+  /// The interpolation radius of point j (build index), m.
+  [[nodiscard]] float InterpolationRadius(size_t j) const { return radius_[j]; }
+  /// Entries of the interpolation grid (each point is listed in every cell its ball overlaps).
+  [[nodiscard]] size_t GridEntries() const { return entries_.record.size(); }
+  /// Cell size of the interpolation grid, m.
+  [[nodiscard]] float cellSize() const { return cell_; }
+  [[nodiscard]] const PointSetOptions& options() const { return options_; }
+
+ private:
+  /// One point as the interpolation reads it.
+  struct Record {
+    Vec3 position;
+    float radius;  ///< interpolation radius R, m
+    Vec3 normal;
+    uint32_t record;  ///< record number: grid order, index of the ordered values
+  };
+  static_assert(sizeof(Record) == 32);
+
+  template <typename ValueOf>
+  Rgb InterpolateWith(Vec3 p, Vec3 n, ValueOf&& valueOf) const;
+  // The cell of the interpolation grid holding p, or -1 outside the grid.
+  [[nodiscard]] int64_t CellAt(Vec3 p) const;
+
+  PointSetOptions options_;
+  std::vector<uint32_t> buildIndex_;  // per record number: build index
+  std::vector<uint32_t> recordOf_;    // per build index: record number (~0u if left out)
+  std::vector<float> radius_;         // per build index
+  std::vector<Vec3> normal_;          // per build index
+  std::vector<Rgb> values_;           // per record number (SetValues)
+  PointGrid nearest_;                 // every point once, for Nearest
+  // Interpolation grid: every point is listed in every cell its ball of radius R overlaps, so a
+  // query reads one cell.
+  Vec3 origin_;
+  float cell_ = 1, inv_ = 1;
+  int dims_[3] = {0, 0, 0};
+  float maxRadius_ = 0, minRadius_ = 0;
+  std::vector<uint32_t> start_;  // per cell + 1
+  /// The cells' lists: copies of the records in structure-of-arrays form (32 bytes per entry),
+  /// so a query streams through contiguous runs and evaluates its candidates without branches
+  /// (vectorised).
+  struct Entries {
+    std::vector<float> x, y, z, radius, nx, ny, nz;
+    std::vector<uint32_t> record;
+  } entries_;
+};
+
+}  // namespace lcgi

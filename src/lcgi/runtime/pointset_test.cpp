@@ -1,0 +1,281 @@
+// Point-set lookup: brute-force nearest, exact values at points, linear fields, thin walls.
+#include "lcgi/runtime/pointset.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <vector>
+
+#include "lcgi/util/rng.h"
+
+namespace lcgi {
+namespace {
+
+Vec3 RandomUnit(Rng& rng) {
+  const float z = 1 - 2 * rng.NextFloat(), r = std::sqrt(std::max(0.0f, 1 - z * z));
+  const float phi = 2 * kPi * rng.NextFloat();
+  return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+// A jittered grid of points (spacing h, jitter 0.3 h) on the square [-1, 1]^2 of a plane through
+// `centre` spanned by the frame's x and y, normal frame.z; Poisson radius 0.4 h (the minimum
+// distance of the jittered grid).
+std::vector<SurfacePoint> PlanePoints(const Frame& frame, Vec3 centre, float h, Rng& rng) {
+  std::vector<SurfacePoint> points;
+  const int n = static_cast<int>(std::lround(2 / h));
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j) {
+      const float u = -1 + i * h + 0.3f * h * (rng.NextFloat() - 0.5f);
+      const float v = -1 + j * h + 0.3f * h * (rng.NextFloat() - 0.5f);
+      SurfacePoint p;
+      p.position = centre + frame.x * u + frame.y * v;
+      p.normal = frame.z;
+      p.albedo = Rgb(0.5f);
+      p.radius = 0.7f * h;
+      points.push_back(p);
+    }
+  return points;
+}
+
+TEST(PointGrid, NearestMatchesBruteForce) {
+  Rng rng(1);
+  std::vector<Vec3> points(2000);
+  for (Vec3& p : points) p = {4 * rng.NextFloat(), rng.NextFloat(), 2 * rng.NextFloat() - 1};
+  points[17] = {kInfinity, 0, 0};  // ignored
+  const PointGrid grid(points, 0);
+  for (int q = 0; q < 3000; ++q) {
+    // Inside, near and far outside the points' box.
+    const float spread = q < 1000 ? 1.0f : (q < 2000 ? 2.0f : 20.0f);
+    const Vec3 p =
+        Vec3(2, 0.5f, 0) +
+        (Vec3(rng.NextFloat(), rng.NextFloat(), rng.NextFloat()) - Vec3(0.5f)) * (4 * spread);
+    const float limit = q % 3 == 0 ? 0.3f : kInfinity;
+    int best = -1;
+    float bestD = limit * limit;
+    for (size_t i = 0; i < points.size(); ++i)
+      if (IsFinite(points[i]) && i % 5 != 0 && LengthSquared(points[i] - p) < bestD)
+        bestD = LengthSquared(points[i] - p), best = static_cast<int>(i);
+    const int got = grid.Nearest(
+        p, [](uint32_t i) { return i % 5 != 0; }, limit);
+    ASSERT_EQ(got >= 0, best >= 0) << q;
+    if (best >= 0) {
+      EXPECT_EQ(LengthSquared(points[got] - p), bestD) << q;
+    }
+  }
+}
+
+TEST(PointSet, NearestMatchesBruteForceWithNormals) {
+  Rng rng(2);
+  std::vector<SurfacePoint> points(3000);
+  for (SurfacePoint& s : points) {
+    s.position = {rng.NextFloat(), rng.NextFloat(), 0.3f * rng.NextFloat()};
+    s.normal = RandomUnit(rng);
+    s.radius = 0.01f;
+  }
+  const PointSet set(points);
+  for (int q = 0; q < 2000; ++q) {
+    const Vec3 p = Vec3(rng.NextFloat(), rng.NextFloat(), rng.NextFloat()) * 1.6f - Vec3(0.3f);
+    const Vec3 n = RandomUnit(rng);
+    int best = -1;
+    float bestD = kInfinity;
+    for (size_t i = 0; i < points.size(); ++i)
+      if (Dot(points[i].normal, n) > set.options().minNormalDot &&
+          LengthSquared(points[i].position - p) < bestD)
+        bestD = LengthSquared(points[i].position - p), best = static_cast<int>(i);
+    const int got = set.Nearest(p, n);
+    ASSERT_GE(got, 0);
+    EXPECT_EQ(LengthSquared(points[got].position - p), bestD) << q;
+    EXPECT_GT(Dot(points[got].normal, n), set.options().minNormalDot);
+    (void)best;
+  }
+}
+
+TEST(PointSet, ExactValueAtEveryPoint) {
+  Rng rng(3);
+  std::vector<SurfacePoint> points(2000);
+  std::vector<Rgb> values(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    points[i].position = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
+    points[i].normal = RandomUnit(rng);
+    points[i].radius = 0.05f;
+    values[i] = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
+  }
+  PointSet set(points);
+  set.SetValues(values);
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Rgb v = set.Interpolate(points[i].position, points[i].normal, values);
+    EXPECT_EQ(v, values[i]) << i;
+    EXPECT_EQ(set.Interpolate(points[i].position, points[i].normal), values[i]) << i;
+    // Elsewhere too, both ways of passing the values agree.
+    const Vec3 q = points[i].position + RandomUnit(rng) * 0.03f;
+    EXPECT_EQ(set.Interpolate(q, points[i].normal, values), set.Interpolate(q, points[i].normal));
+  }
+}
+
+TEST(PointSet, LinearFieldOnAPlaneIsReproduced) {
+  Rng rng(4);
+  const float h = 0.02f;
+  for (const Vec3 normal : {Vec3(0, 0, 1), Normalize(Vec3(0.3f, -0.5f, 0.8f))}) {
+    const Frame frame = Frame::FromZ(normal);
+    const Vec3 centre(0.2f, -0.1f, 0.5f);
+    const std::vector<SurfacePoint> points = PlanePoints(frame, centre, h, rng);
+    // f = 1 + 0.5 u - 0.3 v: gradient 0.58 per m.
+    auto field = [&](Vec3 p) {
+      const Vec3 l = frame.ToLocal(p - centre);
+      return 1 + 0.5f * l.x - 0.3f * l.y;
+    };
+    std::vector<Rgb> values;
+    for (const SurfacePoint& s : points) values.push_back(Rgb(field(s.position)));
+    const PointSet set(points);
+    float worst = 0;
+    for (int q = 0; q < 5000; ++q) {
+      const Vec3 p = centre + frame.x * (1.6f * rng.NextFloat() - 0.8f) +
+                     frame.y * (1.6f * rng.NextFloat() - 0.8f);
+      worst = std::max(worst, std::abs(set.Interpolate(p, normal, values).g - field(p)));
+    }
+    // Shepard interpolation is not linear-exact; its error is a fraction of gradient x spacing.
+    EXPECT_LT(worst, 0.4f * 0.58f * h);
+    std::printf(
+        "{\"test\": \"pointset_linear_field\", \"max_error\": %.2e, \"gradient_x_h\": %.2e}\n",
+        worst, 0.58 * h);
+  }
+}
+
+TEST(PointSet, ThinWallNeverLeaks) {
+  // A 1 mm wall: the bottom face (z = 0, normal -z) is red, the top face (z = 1 mm, normal +z)
+  // is blue. Receivers on either face, anywhere, with tilted normals too, see only their side.
+  Rng rng(5);
+  const float h = 0.02f;
+  std::vector<SurfacePoint> points = PlanePoints(Frame::FromZ({0, 0, -1}), {0, 0, 0}, h, rng);
+  const size_t bottom = points.size();
+  const std::vector<SurfacePoint> top = PlanePoints(Frame::FromZ({0, 0, 1}), {0, 0, 1e-3f}, h, rng);
+  points.insert(points.end(), top.begin(), top.end());
+  std::vector<Rgb> values(points.size());
+  for (size_t i = 0; i < points.size(); ++i) values[i] = i < bottom ? Rgb(1, 0, 0) : Rgb(0, 0, 1);
+  const PointSet set(points);
+  int checked = 0;
+  for (int q = 0; q < 20000; ++q) {
+    const bool onTop = q % 2 == 0;
+    // Anywhere over the wall and a little beyond its edges, on the face or inside the wall.
+    const float depth = q % 4 < 2 ? 4e-4f * rng.NextFloat() : 0.0f;
+    const float z = onTop ? 1e-3f - depth : depth;
+    const Vec3 p(2.2f * rng.NextFloat() - 1.1f, 2.2f * rng.NextFloat() - 1.1f, z);
+    Vec3 n(0, 0, onTop ? 1.0f : -1.0f);
+    if (q % 3 == 0) n = Normalize(n + RandomUnit(rng) * 0.5f);
+    const Rgb v = set.Interpolate(p, n, values);
+    if (onTop) {
+      EXPECT_EQ(v.r, 0) << "red leaked to the top at " << p.x << " " << p.y;
+    } else {
+      EXPECT_EQ(v.b, 0) << "blue leaked to the bottom at " << p.x << " " << p.y;
+    }
+    const int j = set.Nearest(p, n);
+    ASSERT_GE(j, 0);
+    EXPECT_EQ(static_cast<size_t>(j) >= bottom, onTop);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 20000);
+}
+
+TEST(PointSet, FallbackAndEdgeCases) {
+  const PointSet empty(std::span<const SurfacePoint>{});
+  EXPECT_EQ(empty.Nearest({0, 0, 0}, {0, 0, 1}), -1);
+  EXPECT_TRUE(empty.Interpolate({0, 0, 0}, {0, 0, 1}, {}).IsBlack());
+  // Two points without a Poisson radius: R = radiusScale x their distance (1 m).
+  std::vector<SurfacePoint> points(3);
+  points[0].position = {0, 0, 0};
+  points[1].position = {1, 0, 0};
+  points[2].position = {kInfinity, 0, 0};  // ignored
+  for (SurfacePoint& s : points) s.normal = {0, 0, 1};
+  const std::vector<Rgb> values = {Rgb(1), Rgb(3), Rgb(100)};
+  const PointSet set(points);
+  EXPECT_FLOAT_EQ(set.InterpolationRadius(0), set.options().radiusScale);
+  // Halfway: equal weights.
+  EXPECT_NEAR(set.Interpolate({0.5f, 0, 0}, {0, 0, 1}, values).g, 2.0f, 1e-5f);
+  // Beyond every R (2.5 m) but within the fallback radius: the nearest point.
+  EXPECT_EQ(set.Interpolate({-3, 0, 0}, {0, 0, 1}, values), Rgb(1));
+  // Disagreeing normal: nothing (black), never the other side.
+  EXPECT_TRUE(set.Interpolate({0.2f, 0, 0}, {0, 0, -1}, values).IsBlack());
+  EXPECT_EQ(set.Nearest({0.2f, 0, 0}, {0, 0, -1}), -1);
+  // Far away: black.
+  EXPECT_TRUE(set.Interpolate({1000, 0, 0}, {0, 0, 1}, values).IsBlack());
+  EXPECT_EQ(set.Nearest({1000, 0, 0}, {0, 0, 1}), 1);
+}
+
+// Speed for the report (not a pass/fail check): run with --gtest_also_run_disabled_tests.
+TEST(PointSetBench, DISABLED_QueryTimes) {
+  // 100k points on the six walls of a 4 x 3 x 5 room, queries at random wall positions.
+  Rng rng(6);
+  struct Wall {
+    Vec3 origin, e1, e2, normal;
+  };
+  const Wall walls[] = {
+      {{0, 0, 0}, {4, 0, 0}, {0, 0, 5}, {0, 1, 0}}, {{0, 3, 0}, {4, 0, 0}, {0, 0, 5}, {0, -1, 0}},
+      {{0, 0, 0}, {0, 3, 0}, {0, 0, 5}, {1, 0, 0}}, {{4, 0, 0}, {0, 3, 0}, {0, 0, 5}, {-1, 0, 0}},
+      {{0, 0, 0}, {4, 0, 0}, {0, 3, 0}, {0, 0, 1}}, {{0, 0, 5}, {4, 0, 0}, {0, 3, 0}, {0, 0, -1}}};
+  auto sample = [&](Vec3& p, Vec3& n) {
+    const Wall& w = walls[rng.NextBelow(6)];
+    p = w.origin + w.e1 * rng.NextFloat() + w.e2 * rng.NextFloat();
+    n = w.normal;
+  };
+  std::vector<SurfacePoint> points(100000);
+  for (SurfacePoint& s : points) {
+    sample(s.position, s.normal);
+    s.radius = 0.025f;  // 94 m^2 / 100k points: mean spacing about 3 cm
+  }
+  std::vector<Rgb> values(points.size(), Rgb(1));
+  float sink = 0;
+  for (const float cellScale : {1.0f, 1.5f, 2.0f}) {
+    PointSetOptions options;
+    options.cellScale = cellScale;
+    const auto t0 = std::chrono::steady_clock::now();
+    const PointSet set(points, options);
+    const double buildMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    // Random order (cache-unfriendly) and image order (rows of a 1000 x 1000 grid over each wall
+    // in turn, as consecutive pixels would hit it).
+    constexpr int kQueries = 1000000;
+    std::vector<Vec3> qp(kQueries), qn(kQueries);
+    for (int q = 0; q < kQueries; ++q) sample(qp[q], qn[q]);
+    std::vector<Vec3> ip, in;
+    for (const Wall& w : walls)
+      for (int i = 0; i < 408; ++i)
+        for (int j = 0; j < 408; ++j) {
+          ip.push_back(w.origin + w.e1 * ((i + 0.5f) / 408) + w.e2 * ((j + 0.5f) / 408));
+          in.push_back(w.normal);
+        }
+    PointSet ordered(points, options);
+    ordered.SetValues(values);
+    // Thread CPU time: less disturbed by other processes on a shared machine than wall time.
+    auto cpuNow = [] {
+      timespec ts;
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+      return ts.tv_sec * 1e9 + ts.tv_nsec;
+    };
+    auto timeNs = [&](const std::vector<Vec3>& p, const std::vector<Vec3>& n, int mode) {
+      const double t = cpuNow();
+      for (size_t q = 0; q < p.size(); ++q)
+        sink += mode == 0   ? set.Interpolate(p[q], n[q], values).g
+                : mode == 1 ? ordered.Interpolate(p[q], n[q]).g
+                            : static_cast<float>(set.Nearest(p[q], n[q]));
+      return (cpuNow() - t) / static_cast<double>(p.size());
+    };
+    for (const bool coherent : {false, true}) {
+      const double interpNs = coherent ? timeNs(ip, in, 0) : timeNs(qp, qn, 0);
+      const double orderedNs = coherent ? timeNs(ip, in, 1) : timeNs(qp, qn, 1);
+      const double nearestNs = coherent ? timeNs(ip, in, 2) : timeNs(qp, qn, 2);
+      std::printf(
+          "{\"bench\": \"pointset\", \"points\": %zu, \"order\": \"%s\", \"build_ms\": %.1f, "
+          "\"interpolate_ns\": %.1f, \"interpolate_setvalues_ns\": %.1f, \"nearest_ns\": %.1f, "
+          "\"cell_m\": %.3f, \"grid_entries\": %zu, \"threads\": 1}\n",
+          points.size(), coherent ? "image" : "random", buildMs, interpNs, orderedNs, nearestNs,
+          set.cellSize(), set.GridEntries());
+    }
+  }
+  EXPECT_NE(sink, -1.0f);
+}
+
+}  // namespace
+}  // namespace lcgi
