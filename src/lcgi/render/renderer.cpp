@@ -62,7 +62,8 @@ struct FrameContext {
   bool direct;           ///< add emission and direct light
   bool indirectOn;       ///< call the IndirectLight
   int strataX, strataY;  ///< the spp strata grid
-  float invWidth, invHeight, invSpp;
+  float invSpp;
+  Vec3 dirBase, dirStepX, dirStepY;  ///< camera ray direction at pixel position (x, y)
 };
 
 /// Per-tile counters, added to the frame totals once per tile.
@@ -76,7 +77,7 @@ static_assert(sizeof(Renderer::TriangleShading) == 16);
 /// One tile's working set, reused from tile to tile by a thread. Lane i of the tile is lane
 /// i % 16 of packet i / 16; packet k covers the 4 x 4 pixel block number k of the tile in
 /// row-major block order. Per-lane data are structure-of-arrays so the arithmetic vectorises.
-/// About 60 KiB: the primary and shadow packets (2 x 20 KiB) and the lanes (256 x 80 B).
+/// About 60 KiB: the primary and shadow packets (2 x 20 KiB) and the lanes (256 x 88 B).
 struct alignas(64) TileWork {
   RayHit16 primary[kMaxPackets];
   PacketMask valid[kMaxPackets];
@@ -92,13 +93,16 @@ struct alignas(64) TileWork {
   const Material* material[kMaxLanes];
   bool anySpecular = false;  ///< some hit has a material with a Phong term
   // One light's contribution before the shadow test.
-  alignas(64) float factor[kMaxLanes];  ///< falloff * cos(theta) / d^2, 1/m^2
+  alignas(64) float factor[kMaxLanes];   ///< falloff * cos(theta) / d^2, 1/m^2
+  alignas(64) float invDist[kMaxLanes];  ///< 1 / d, 1/m
   alignas(64) float wx[kMaxLanes], wy[kMaxLanes], wz[kMaxLanes];  ///< unit, towards the light
-  alignas(64) float ox[kMaxLanes], oy[kMaxLanes], oz[kMaxLanes];  ///< shadow ray origin
-  alignas(64) float dx[kMaxLanes], dy[kMaxLanes], dz[kMaxLanes];  ///< shadow ray direction
-  alignas(64) float tfar[kMaxLanes];                              ///< shadow ray length
   alignas(64) int32_t lit[kMaxLanes];  ///< -1 when the light reaches the lane unless blocked
-  uint16_t shadowLane[kMaxLanes];      ///< compacted shadow ray k belongs to lane shadowLane[k]
+  /// Compacted shadow ray j belongs to lane shadowLane[j].
+  alignas(64) int32_t shadowLane[kMaxLanes + kPacket];
+  // Hit points and geometric normals of the lanes that need a shadow ray, compacted.
+  alignas(64) float cpx[kMaxLanes + kPacket], cpy[kMaxLanes + kPacket], cpz[kMaxLanes + kPacket];
+  alignas(64) float cgx[kMaxLanes + kPacket], cgy[kMaxLanes + kPacket], cgz[kMaxLanes + kPacket];
+  alignas(64) float cinv[kMaxLanes + kPacket];  ///< compacted invDist
   // Radiance of this sample, W/(m^2 sr).
   alignas(64) float lr[kMaxLanes], lg[kMaxLanes], lb[kMaxLanes];
   // The tile's accumulated pixels, row-major tileSize x tileSize.
@@ -116,50 +120,70 @@ int ActiveCount(const int32_t valid[kPacket]) {
   return n;
 }
 
-/// Camera rays for packet k of the tile at (tx0, ty0) (the pinhole of scene.h, PinholeCamera).
-[[gnu::noinline]] void GeneratePrimary(const FrameContext& f, TileWork& w, int k, int tx0, int ty0,
-                                       int sample) {
+/// Camera rays for packet k of the tile at (tx0, ty0): the pinhole of scene.h, the direction of
+/// image point (px / W, py / H) being dirBase + dirStepX px + dirStepY py (PinholeCamera's
+/// Direction, expanded). Directions are not normalised: Embree does not need it and the hit
+/// point org + t dir is the same; UnpackHits normalises the view direction. Returns the number
+/// of lanes inside the image.
+int GeneratePrimary(const FrameContext& f, TileWork& w, int k, int tx0, int ty0, int sample) {
   const RenderOptions& o = f.options;
   const int blocksPerRow = o.tileSize / kPacketSide;
   const int x0 = tx0 + (k % blocksPerRow) * kPacketSide;
   const int y0 = ty0 + (k / blocksPerRow) * kPacketSide;
   RayHit16& r = w.primary[k];
-  alignas(64) float ox[kPacket], oy[kPacket];
+  alignas(64) float sx[kPacket], sy[kPacket];  // image position in pixels
   if (o.spp == 1) {
-    for (int l = 0; l < kPacket; ++l) ox[l] = 0.5f, oy[l] = 0.5f;
+    for (int l = 0; l < kPacket; ++l) {
+      sx[l] = static_cast<float>(x0 + l % kPacketSide) + 0.5f;
+      sy[l] = static_cast<float>(y0 + l / kPacketSide) + 0.5f;
+    }
   } else {
     // Stratified jitter: sample s sits in stratum (s % strataX, s / strataX) of the pixel, at a
     // random offset in it drawn from a hash of (seed, pixel, sample), so renders repeat exactly.
-    const float cx = static_cast<float>(sample % f.strataX),
-                cy = static_cast<float>(sample / f.strataX);
+    const float cx = static_cast<float>(sample % f.strataX);
+    const float cy = static_cast<float>(sample / f.strataX);
     for (int l = 0; l < kPacket; ++l) {
       const auto px = static_cast<uint64_t>(x0 + l % kPacketSide);
       const auto py = static_cast<uint64_t>(y0 + l / kPacketSide);
       const uint64_t h =
           Mix64((uint64_t{o.seed} << 32) ^ (py << 16 | px) ^ (static_cast<uint64_t>(sample) << 40));
-      ox[l] = (cx + static_cast<float>(h & 0xffffffu) * 0x1p-24f) / static_cast<float>(f.strataX);
-      oy[l] = (cy + static_cast<float>((h >> 24) & 0xffffffu) * 0x1p-24f) /
-              static_cast<float>(f.strataY);
+      const float jx = static_cast<float>(h & 0xffffffu) * 0x1p-24f;
+      const float jy = static_cast<float>((h >> 24) & 0xffffffu) * 0x1p-24f;
+      sx[l] = static_cast<float>(px) + (cx + jx) / static_cast<float>(f.strataX);
+      sy[l] = static_cast<float>(py) + (cy + jy) / static_cast<float>(f.strataY);
     }
   }
-  const PinholeCamera& c = f.camera;
-  const float sx = 2 * c.tanHalfY * c.aspect * f.invWidth, sy = 2 * c.tanHalfY * f.invHeight;
+  const Vec3 b = f.dirBase, ex = f.dirStepX, ey = f.dirStepY, org = f.camera.origin;
   for (int l = 0; l < kPacket; ++l) {
-    // Direction(sx, sy) of PinholeCamera, written out so the 16 lanes vectorise.
-    const float x = (static_cast<float>(x0 + l % kPacketSide) + ox[l]) * sx - c.tanHalfY * c.aspect;
-    const float y = c.tanHalfY - (static_cast<float>(y0 + l / kPacketSide) + oy[l]) * sy;
-    const float dx = c.forward.x + c.right.x * x + c.up.x * y;
-    const float dy = c.forward.y + c.right.y * x + c.up.y * y;
-    const float dz = c.forward.z + c.right.z * x + c.up.z * y;
-    const float inv = 1 / std::sqrt(dx * dx + dy * dy + dz * dz);
-    r.dirX[l] = dx * inv, r.dirY[l] = dy * inv, r.dirZ[l] = dz * inv;
-    r.orgX[l] = c.origin.x, r.orgY[l] = c.origin.y, r.orgZ[l] = c.origin.z;
+    r.dirX[l] = b.x + ex.x * sx[l] + ey.x * sy[l];
+    r.dirY[l] = b.y + ex.y * sx[l] + ey.y * sy[l];
+    r.dirZ[l] = b.z + ex.z * sx[l] + ey.z * sy[l];
+    r.orgX[l] = org.x, r.orgY[l] = org.y, r.orgZ[l] = org.z;
     r.tnear[l] = 0, r.time[l] = 0, r.tfar[l] = kInfinity;
     r.mask[l] = 0xffffffffu, r.id[l] = static_cast<uint32_t>(l), r.flags[l] = 0;
-    r.triangle[l] = kNoHit, r.geometry[l] = kNoHit, r.instance[l] = kNoHit;
-    w.valid[k].lanes[l] =
-        (x0 + l % kPacketSide < o.width && y0 + l / kPacketSide < o.height) ? -1 : 0;
+    r.geometry[l] = kNoHit;  // Embree writes the hit fields only on a hit
   }
+  int32_t* valid = w.valid[k].lanes;
+  if (x0 + kPacketSide <= o.width && y0 + kPacketSide <= o.height) {
+    for (int l = 0; l < kPacket; ++l) valid[l] = -1;
+    return kPacket;
+  }
+  int active = 0;
+  for (int l = 0; l < kPacket; ++l) {
+    const bool inside = x0 + l % kPacketSide < o.width && y0 + l / kPacketSide < o.height;
+    valid[l] = inside ? -1 : 0;
+    active += inside;
+  }
+  return active;
+}
+
+/// Scene::ShadingNormal(t, u, v), inlined, with the triangle's geometric normal ng given.
+inline Vec3 ShadingNormal(const Scene& scene, uint32_t t, Vec3 ng, float u, float v) {
+  const Triangle& tri = scene.triangles[t];
+  const Vec3 n = Normalize(scene.normals[tri.v[0]] * (1 - u - v) + scene.normals[tri.v[1]] * u +
+                           scene.normals[tri.v[2]] * v);
+  if (!IsFinite(n) || LengthSquared(n) == 0) return ng;
+  return Dot(n, ng) < 0 ? -n : n;
 }
 
 /// The surfaces at the primary hits, and the sample's radiance started with emission or the
@@ -171,7 +195,7 @@ void UnpackHits(const FrameContext& f, TileWork& w, int lanes) {
     const RayHit16& r = w.primary[i / kPacket];
     const int l = i % kPacket;
     const uint32_t t = r.triangle[l];
-    const bool hit = w.valid[i / kPacket].lanes[l] && t != kNoHit;
+    const bool hit = w.valid[i / kPacket].lanes[l] && r.geometry[l] != kNoHit;
     w.hit[i] = hit ? -1 : 0;
     if (!hit) {
       w.nx[i] = w.ny[i] = w.gx[i] = w.gy[i] = 0, w.nz[i] = w.gz[i] = 1;
@@ -185,7 +209,7 @@ void UnpackHits(const FrameContext& f, TileWork& w, int lanes) {
     const Vec3 ng = info.ng;  // == Scene::GeometricNormal(t)
     // Scene::ShadingNormal, which is the geometric normal on flat triangles.
     const Vec3 n =
-        (info.material & Renderer::kSmooth) ? f.scene.ShadingNormal(t, r.u[l], r.v[l]) : ng;
+        (info.material & Renderer::kSmooth) ? ShadingNormal(f.scene, t, ng, r.u[l], r.v[l]) : ng;
     w.gx[i] = ng.x, w.gy[i] = ng.y, w.gz[i] = ng.z;
     w.nx[i] = n.x, w.ny[i] = n.y, w.nz[i] = n.z;
     const Material* m = &f.scene.materials[info.material & ~Renderer::kSmooth];
@@ -203,7 +227,8 @@ void UnpackHits(const FrameContext& f, TileWork& w, int lanes) {
       const float dx = r.dirX[l], dy = r.dirY[l], dz = r.dirZ[l];
       const float tf = w.hit[i] ? r.tfar[l] : 0.0f;
       w.px[i] = r.orgX[l] + dx * tf, w.py[i] = r.orgY[l] + dy * tf, w.pz[i] = r.orgZ[l] + dz * tf;
-      w.vx[i] = -dx, w.vy[i] = -dy, w.vz[i] = -dz;
+      const float inv = 1 / std::sqrt(dx * dx + dy * dy + dz * dz);
+      w.vx[i] = -dx * inv, w.vy[i] = -dy * inv, w.vz[i] = -dz * inv;
       // Two-sided: turn both normals towards the viewer.
       const float sign = w.gx[i] * dx + w.gy[i] * dy + w.gz[i] * dz > 0 ? -1.0f : 1.0f;
       w.gx[i] *= sign, w.gy[i] *= sign, w.gz[i] *= sign;
@@ -212,12 +237,45 @@ void UnpackHits(const FrameContext& f, TileWork& w, int lanes) {
   }
 }
 
+/// Copies the hit points, geometric normals and lane numbers of the lanes with lit[i] != 0 to
+/// the front of the compacted arrays (cpx..., shadowLane), in lane order; returns their number.
+int CompactLitLanes(TileWork& w, int lanes) {
+  int count = 0;
+#if defined(__AVX512F__)
+  // Compress in registers and store whole vectors (the memory form of vcompressps is slow on
+  // some CPUs); the arrays have 16 spare entries for the overhang.
+  const __m512i laneStep = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  for (int i = 0; i < lanes; i += kPacket) {
+    const __m512i lit = _mm512_load_si512(w.lit + i);
+    const __mmask16 m = _mm512_test_epi32_mask(lit, lit);
+    if (!m) continue;
+    auto put = [&](float* dst, const float* src) {
+      _mm512_storeu_ps(dst + count, _mm512_maskz_compress_ps(m, _mm512_load_ps(src + i)));
+    };
+    put(w.cpx, w.px), put(w.cpy, w.py), put(w.cpz, w.pz);
+    put(w.cgx, w.gx), put(w.cgy, w.gy), put(w.cgz, w.gz), put(w.cinv, w.invDist);
+    const __m512i index = _mm512_add_epi32(_mm512_set1_epi32(i), laneStep);
+    _mm512_storeu_si512(w.shadowLane + count, _mm512_maskz_compress_epi32(m, index));
+    count += __builtin_popcount(m);
+  }
+#else
+  for (int i = 0; i < lanes; ++i) {
+    w.cpx[count] = w.px[i], w.cpy[count] = w.py[i], w.cpz[count] = w.pz[i];
+    w.cgx[count] = w.gx[i], w.cgy[count] = w.gy[i], w.cgz[count] = w.gz[i];
+    w.cinv[count] = w.invDist[i];
+    w.shadowLane[count] = i;
+    count += w.lit[i] != 0;
+  }
+#endif
+  return count;
+}
+
 /// Direct light of one light at every lane (thesis §3: direct light is ray traced): the
-/// irradiance factor and shadow rays in SoA form, the shadow rays compacted into full packets
-/// and traced, then diffuse + specular shading of the unblocked lanes.
+/// irradiance factor of each lane (vectorised), shadow rays for the lanes the light reaches,
+/// compacted into full packets and traced, then diffuse + specular shading of the lanes that
+/// are not blocked.
 void ShadeLight(const FrameContext& f, TileWork& w, int lanes, const Light& light, TileCounters& c,
                 RayPackets* capture) {
-  const uint64_t s0 = Ticks();
   const RenderOptions& o = f.options;
   const float lx = light.position.x, ly = light.position.y, lz = light.position.z;
   const bool spot = light.type == LightType::kSpot;
@@ -237,47 +295,43 @@ void ShadeLight(const FrameContext& f, TileWork& w, int lanes, const Light& ligh
     const float factor = falloff * cosTheta * (inv * inv);
     const bool ok = (w.hit[i] != 0) & (d2 > eps2) & (cosTheta > 0) & (factor > 0);
     w.factor[i] = factor;
+    w.invDist[i] = inv;
     w.wx[i] = wx, w.wy[i] = wy, w.wz[i] = wz;
-    // The shadow ray leaves the surface offset along the geometric normal.
-    const float ox = w.px[i] + w.gx[i] * eps, oy = w.py[i] + w.gy[i] * eps;
-    const float oz = w.pz[i] + w.gz[i] * eps;
-    const float sx = lx - ox, sy = ly - oy, sz = lz - oz;
-    const float len = std::sqrt(sx * sx + sy * sy + sz * sz);
-    const float il = 1 / len;
-    w.ox[i] = ox, w.oy[i] = oy, w.oz[i] = oz;
-    w.dx[i] = sx * il, w.dy[i] = sy * il, w.dz[i] = sz * il;
-    w.tfar[i] = std::max(0.0f, len - eps);
     w.lit[i] = ok ? -1 : 0;
   }
+
   if (o.shadows) {
+    const uint64_t s0 = Ticks();
     // Compact the lanes that need a shadow ray into dense packets.
-    int count = 0;
-    for (int i = 0; i < lanes; ++i) {
-      w.shadowLane[count] = static_cast<uint16_t>(i);
-      count += w.lit[i] != 0;
-    }
+    const int count = CompactLitLanes(w, lanes);
     const int packets = (count + kPacket - 1) / kPacket;
     for (int k = 0; k < packets; ++k) {
       RayHit16& r = w.shadow[k];
       int32_t* valid = w.shadowValid[k].lanes;
+      const int j0 = k * kPacket;
       for (int l = 0; l < kPacket; ++l) {
-        const int j = k * kPacket + l;
-        const int i = w.shadowLane[j < count ? j : 0];
-        r.orgX[l] = w.ox[i], r.orgY[l] = w.oy[i], r.orgZ[l] = w.oz[i];
-        r.dirX[l] = w.dx[i], r.dirY[l] = w.dy[i], r.dirZ[l] = w.dz[i];
-        r.tnear[l] = 0, r.time[l] = 0, r.tfar[l] = w.tfar[i];
+        const int j = j0 + l;
+        // The shadow ray leaves the surface offset by eps along the geometric normal; its
+        // direction is the unnormalised segment to the light, t = 1 at the light, and it stops
+        // eps short of the light (t = 1 - eps / d). Lanes past count hold stale data and are
+        // inactive.
+        const float ox = w.cpx[j] + w.cgx[j] * eps, oy = w.cpy[j] + w.cgy[j] * eps;
+        const float oz = w.cpz[j] + w.cgz[j] * eps;
+        r.orgX[l] = ox, r.orgY[l] = oy, r.orgZ[l] = oz;
+        r.dirX[l] = lx - ox, r.dirY[l] = ly - oy, r.dirZ[l] = lz - oz;
+        r.tnear[l] = 0, r.time[l] = 0, r.tfar[l] = std::max(0.0f, 1 - eps * w.cinv[j]);
         r.mask[l] = 0xffffffffu, r.id[l] = static_cast<uint32_t>(l), r.flags[l] = 0;
         valid[l] = j < count ? -1 : 0;
       }
       if (capture) Append(*capture, r, w.shadowValid[k]);
       f.tracer.Occluded16(valid, r);
     }
+    c.shadow += Ticks() - s0;
     // Blocked lanes get no light.
     for (int j = 0; j < count; ++j)
       if (w.shadow[j / kPacket].tfar[j % kPacket] < 0) w.lit[w.shadowLane[j]] = 0;
     c.shadowRays += static_cast<uint64_t>(count);
   }
-  c.shadow += Ticks() - s0;
 
   // Lambert: L += rho / pi * E, E = I0 * factor (W/m^2) (vectorised).
   const float ir = light.intensity.r, ig = light.intensity.g, ib = light.intensity.b;
@@ -340,11 +394,11 @@ void RenderTile(const FrameContext& f, TileWork& w, int tx0, int ty0, TileCounte
   for (int sample = 0; sample < o.spp; ++sample) {
     const uint64_t t0 = Ticks();
     for (int k = 0; k < packets; ++k) {
-      GeneratePrimary(f, w, k, tx0, ty0, sample);
-      if (ActiveCount(w.valid[k].lanes) == 0) continue;  // block outside the image
+      const int active = GeneratePrimary(f, w, k, tx0, ty0, sample);
+      if (active == 0) continue;  // block outside the image
       if (capture) Append(capture->primary, w.primary[k], w.valid[k]);
       f.tracer.Intersect16(w.valid[k].lanes, w.primary[k]);
-      c.primaryRays += static_cast<uint64_t>(ActiveCount(w.valid[k].lanes));
+      c.primaryRays += static_cast<uint64_t>(active);
     }
     c.primary += Ticks() - t0;
     UnpackHits(f, w, lanes);
@@ -439,21 +493,24 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
     image = Image(options.width, options.height);
 
   const int rows = StrataRows(options.spp);
-  const FrameContext frame{scene_,
-                           tracer_,
-                           triangles_,
-                           PinholeCamera::From(camera, options.width, options.height),
-                           lights,
-                           options,
-                           indirect,
-                           epsilon_,
-                           options.terms != LightingTerms::kIndirectOnly,
-                           indirect != nullptr && options.terms != LightingTerms::kDirectOnly,
-                           options.spp / rows,
-                           rows,
-                           1.0f / static_cast<float>(options.width),
-                           1.0f / static_cast<float>(options.height),
-                           1.0f / static_cast<float>(options.spp)};
+  FrameContext frame{scene_,
+                     tracer_,
+                     triangles_,
+                     PinholeCamera::From(camera, options.width, options.height),
+                     lights,
+                     options,
+                     indirect,
+                     epsilon_,
+                     options.terms != LightingTerms::kIndirectOnly,
+                     indirect != nullptr && options.terms != LightingTerms::kDirectOnly,
+                     options.spp / rows,
+                     rows,
+                     1.0f / static_cast<float>(options.spp)};
+  // PinholeCamera::Direction(x / W, y / H) = dirBase + dirStepX x + dirStepY y.
+  const PinholeCamera& pc = frame.camera;
+  frame.dirBase = pc.forward - pc.right * (pc.tanHalfY * pc.aspect) + pc.up * pc.tanHalfY;
+  frame.dirStepX = pc.right * (2 * pc.tanHalfY * pc.aspect / static_cast<float>(options.width));
+  frame.dirStepY = pc.up * (-2 * pc.tanHalfY / static_cast<float>(options.height));
 
   const int tile = options.tileSize;
   const int tilesX = (options.width + tile - 1) / tile;
@@ -463,6 +520,8 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
   std::atomic<uint64_t> primary{0}, shadow{0}, indirectTicks{0}, total{0}, primaryRays{0},
       shadowRays{0};
   std::atomic<int> done{0};
+  std::vector<uint64_t> tileTotal(stats ? tiles : 0), tilePrimary(stats ? tiles : 0),
+      tileShadow(stats ? tiles : 0);
   tbb::enumerable_thread_specific<std::unique_ptr<TileWork>> work(
       [] { return std::make_unique<TileWork>(); });
 
@@ -479,6 +538,7 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
         std::copy(w.acc + (y - ty0) * tile, w.acc + (y - ty0) * tile + (xEnd - tx0),
                   &image.At(tx0, y));
       c.total = Ticks() - start;
+      if (stats) tileTotal[t] = c.total, tilePrimary[t] = c.primary, tileShadow[t] = c.shadow;
       primary += c.primary, shadow += c.shadow, indirectTicks += c.indirect, total += c.total;
       primaryRays += c.primaryRays, shadowRays += c.shadowRays;
       const int finished = ++done;
@@ -491,10 +551,15 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
       for (int k = 0; k < 2; ++k) {
         RayPackets& dst = k == 0 ? capture->primary : capture->shadow;
         const RayPackets& src = k == 0 ? tc.primary : tc.shadow;
+        dst.tileStart.push_back(static_cast<uint32_t>(dst.rays.size()));
         dst.rays.insert(dst.rays.end(), src.rays.begin(), src.rays.end());
         dst.valid.insert(dst.valid.end(), src.valid.begin(), src.valid.end());
       }
     }
+  }
+  if (capture) {
+    capture->primary.tileStart.push_back(static_cast<uint32_t>(capture->primary.rays.size()));
+    capture->shadow.tileStart.push_back(static_cast<uint32_t>(capture->shadow.rays.size()));
   }
   if (stats) {
     const double wall =
@@ -510,6 +575,15 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
     stats->primaryRays = primaryRays;
     stats->shadowRays = shadowRays;
     stats->threads = tbb::this_task_arena::max_concurrency();
+    auto seconds = [secondsPerTick](const std::vector<uint64_t>& ticks) {
+      std::vector<float> out(ticks.size());
+      for (size_t t = 0; t < ticks.size(); ++t)
+        out[t] = static_cast<float>(static_cast<double>(ticks[t]) * secondsPerTick);
+      return out;
+    };
+    stats->tileSeconds = seconds(tileTotal);
+    stats->tilePrimarySeconds = seconds(tilePrimary);
+    stats->tileShadowSeconds = seconds(tileShadow);
   }
 }
 

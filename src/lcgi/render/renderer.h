@@ -53,6 +53,9 @@ struct RenderStats {
   uint64_t primaryRays = 0;    ///< camera rays traced
   uint64_t shadowRays = 0;     ///< shadow rays traced (unlit points need none)
   int threads = 1;             ///< worker threads available to the render
+  /// Per tile, in row-major tile order: the whole tile's, the primary and the shadow stage
+  /// times, thread-s (for benchmarks that compare tile by tile).
+  std::vector<float> tileSeconds, tilePrimarySeconds, tileShadowSeconds;
 };
 
 /// The activity mask of a 16-ray packet: -1 active, 0 inactive. Embree reads it with aligned
@@ -66,6 +69,8 @@ static_assert(sizeof(PacketMask) == 64);
 struct RayPackets {
   std::vector<RayHit16> rays;
   std::vector<PacketMask> valid;
+  /// The packets of tile t (row-major tile order) are [tileStart[t], tileStart[t + 1]).
+  std::vector<uint32_t> tileStart;
   /// Number of active rays over all packets.
   [[nodiscard]] uint64_t RayCount() const;
 };
