@@ -3,6 +3,10 @@
 #include <cstdio>
 #include <exception>
 #include <map>
+#include <memory>
+#include <optional>
+
+#include <tbb/global_control.h>
 
 #include "lcgi/app/command.h"
 #include "lcgi/util/error.h"
@@ -23,6 +27,11 @@ int main(int argc, char** argv) {
   app.failure_message([](const CLI::App*, const CLI::Error& e) {
     return std::string("lcgi: ") + e.what() + " (see --help)\n";
   });
+  // Global thread limit for every sub-command (the determinism tests compare 1 and 2 threads).
+  std::optional<int> threads;
+  app.add_option("--threads", threads, "worker threads for any sub-command (default: all cores)")
+      ->envname("LCGI_THREADS")
+      ->check(CLI::Range(1, 1024));
   std::vector<Command> commands = Commands();
   std::sort(commands.begin(), commands.end(),
             [](const Command& a, const Command& b) { return a.name < b.name; });
@@ -36,6 +45,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads)
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                  static_cast<size_t>(*threads));
   try {
     for (auto& [sub, run] : runners)
       if (sub->parsed()) return run();
