@@ -233,7 +233,7 @@ PoissonSet ThrowDarts(const RayTracer& tracer, std::span<const DartSource> sourc
   const double expected = 0.7 * SurfaceArea(scene) / (double{baseRadius} * baseRadius);
   const uint64_t budget = options.maxDarts
                               ? options.maxDarts
-                              : static_cast<uint64_t>(std::min(64.0 * expected + 200000.0, 4e9));
+                              : static_cast<uint64_t>(std::min(64.0 * expected + 50000.0, 4e9));
   const uint32_t maxFailures = std::max(1u, options.maxFailures);
   std::vector<SurfacePoint>& points = result.points;
   DartStats& stats = result.stats;

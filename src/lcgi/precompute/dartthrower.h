@@ -59,7 +59,7 @@ struct DartOptions {
   float creaseCos = 0.8660254f;
   /// Stop after this many consecutive darts that did not make a point (misses included).
   uint32_t maxFailures = 20000;
-  /// Stop after this many darts; 0 = automatic (64 per expected point + 200000).
+  /// Stop after this many darts; 0 = automatic (64 per expected point + 50000).
   uint64_t maxDarts = 0;
   /// Darts generated (in parallel) per batch; batches are accepted sequentially in order, so
   /// the result does not depend on the thread count. Changing it changes the result.

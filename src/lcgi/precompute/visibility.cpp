@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <mutex>
 #include <vector>
 
@@ -37,32 +38,68 @@ class ProgressReporter {
   std::chrono::steady_clock::time_point last_{};
 };
 
-/// Row r with 16-ray packets; returns {rays, visible}.
+/// The VPLs in structure-of-arrays form, padded to whole packets of 16 with VPLs that face
+/// nothing (zero normal).
+struct VplArrays {
+  std::vector<float> x, y, z;     ///< positions
+  std::vector<float> nx, ny, nz;  ///< normals
+  std::vector<float> ex, ey, ez;  ///< shadow ray ends: position + eps normal
+  explicit VplArrays(std::span<const Vpl> vpls, float eps) {
+    const size_t n = (vpls.size() + 15) / 16 * 16;
+    for (auto* a : {&x, &y, &z, &nx, &ny, &nz, &ex, &ey, &ez}) a->assign(n, 0.0f);
+    for (size_t i = 0; i < vpls.size(); ++i) {
+      const Vpl& v = vpls[i];
+      const Vec3 e = v.position + v.normal * eps;  // as in ShadowRay
+      x[i] = v.position.x, y[i] = v.position.y, z[i] = v.position.z;
+      nx[i] = v.normal.x, ny[i] = v.normal.y, nz[i] = v.normal.z;
+      ex[i] = e.x, ey[i] = e.y, ez[i] = e.z;
+    }
+  }
+};
+
+/// Row of point p with 16-ray packets; returns {rays, visible}. The facing test and the rays
+/// are Facing() and ShadowRay() written for 16 lanes, operation for operation (same results).
 std::pair<uint64_t, uint64_t> RowPackets(const RayTracer& tracer, const SurfacePoint& p,
-                                         std::span<const Vpl> vpls, float eps, uint64_t* row) {
+                                         const VplArrays& v, uint32_t cols, float eps,
+                                         uint64_t* row) {
   alignas(64) RayHit16 packet;
   alignas(64) int32_t valid[16];
+  for (int k = 0; k < 16; ++k) packet.Set(k, Ray{});
+  const Vec3 x = p.position, n = p.normal;
+  const Vec3 o = x + n * eps;
+  constexpr float m2 = kMinFacingCos * kMinFacingCos;
   uint64_t rays = 0, visible = 0;
-  const auto cols = static_cast<uint32_t>(vpls.size());
   for (uint32_t c0 = 0; c0 < cols; c0 += 16) {
-    const uint32_t n = std::min(16u, cols - c0);
-    uint32_t active = 0;
+    int32_t active = 0;
     for (uint32_t k = 0; k < 16; ++k) {
-      valid[k] = 0;
-      if (k >= n) continue;
-      const Vpl& v = vpls[c0 + k];
-      if (!Facing(p.position, p.normal, v.position, v.normal)) continue;
-      packet.Set(static_cast<int>(k), ShadowRay(p.position, p.normal, v.position, v.normal, eps));
-      valid[k] = -1;
-      ++active;
+      const uint32_t c = c0 + k;
+      const float dx = v.x[c] - x.x, dy = v.y[c] - x.y, dz = v.z[c] - x.z;
+      const float cx = n.x * dx + n.y * dy + n.z * dz;
+      const float cy = -(v.nx[c] * dx + v.ny[c] * dy + v.nz[c] * dz);
+      const float l2 = m2 * (dx * dx + dy * dy + dz * dz);
+      const bool facing = cx > 0 && cy > 0 && cx * cx > l2 && cy * cy > l2;
+      const float rx = v.ex[c] - o.x, ry = v.ey[c] - o.y, rz = v.ez[c] - o.z;
+      const float len = std::sqrt(rx * rx + ry * ry + rz * rz);
+      const float inv = 1.0f / len;
+      const bool ok = len > 0;
+      packet.orgX[k] = o.x, packet.orgY[k] = o.y, packet.orgZ[k] = o.z;
+      packet.dirX[k] = ok ? rx * inv : 0.0f;
+      packet.dirY[k] = ok ? ry * inv : 0.0f;
+      packet.dirZ[k] = ok ? rz * inv : 1.0f;
+      packet.tfar[k] = len;
+      valid[k] = facing ? -1 : 0;
+      active |= valid[k];
     }
     if (!active) continue;
     tracer.Occluded16(valid, packet);
     uint64_t bits = 0;
-    for (uint32_t k = 0; k < n; ++k)
-      if (valid[k] && packet.tfar[k] >= 0) bits |= uint64_t{1} << k;
-    rays += active;
-    visible += std::popcount(bits);
+    int traced = 0;
+    for (uint32_t k = 0; k < 16; ++k) {
+      traced += valid[k] != 0;
+      bits |= uint64_t{valid[k] != 0 && packet.tfar[k] >= 0} << k;
+    }
+    rays += static_cast<uint64_t>(traced);
+    visible += static_cast<uint64_t>(std::popcount(bits));
     row[c0 >> 6] |= bits << (c0 & 63);
   }
   return {rays, visible};
@@ -99,12 +136,14 @@ BitMatrix ComputeVisibility(const RayTracer& tracer, std::span<const SurfacePoin
   std::atomic<uint64_t> rays{0}, visible{0};
   ProgressReporter reporter(progress, rows);
   const uint32_t grain = std::max(1u, options.rowsPerTask);
+  const VplArrays arrays(vpls, eps);
+  const auto cols = static_cast<uint32_t>(vpls.size());
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, rows, grain), [&](const auto& range) {
     uint64_t localRays = 0, localVisible = 0;
     std::vector<Ray> buffer;
     for (uint32_t r = range.begin(); r < range.end(); ++r) {
       const auto [nr, nv] = options.method == VisibilityMethod::kPackets
-                                ? RowPackets(tracer, points[r], vpls, eps, m.RowWords(r))
+                                ? RowPackets(tracer, points[r], arrays, cols, eps, m.RowWords(r))
                                 : RowStream(tracer, points[r], vpls, eps, m.RowWords(r), buffer);
       localRays += nr;
       localVisible += nv;

@@ -20,9 +20,11 @@ inline constexpr float kMinFacingCos = 1e-4f;
 /// True when x (normal nx) and y (normal ny) face each other: dot(nx, y - x) > 0 and
 /// dot(ny, x - y) > 0, both with the margin kMinFacingCos |y - x|.
 [[nodiscard]] inline bool Facing(Vec3 x, Vec3 nx, Vec3 y, Vec3 ny) {
+  // Without a square root: a > m |d|  <=>  a > 0 and a^2 > m^2 |d|^2.
   const Vec3 d = y - x;
-  const float margin = kMinFacingCos * Length(d);
-  return Dot(nx, d) > margin && -Dot(ny, d) > margin;
+  const float cx = Dot(nx, d), cy = -Dot(ny, d);
+  const float m2 = kMinFacingCos * kMinFacingCos * Dot(d, d);
+  return cx > 0 && cy > 0 && cx * cx > m2 && cy * cy > m2;
 }
 
 /// The shadow ray between surface points x and y: from x + eps nx to y + eps ny (unit direction,

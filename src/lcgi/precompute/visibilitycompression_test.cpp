@@ -1,0 +1,221 @@
+#include "lcgi/precompute/visibilitycompression.h"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+
+#include "lcgi/precompute/dartthrower.h"
+#include "lcgi/precompute/testscenes.h"
+#include "lcgi/precompute/visibility.h"
+#include "lcgi/util/error.h"
+#include "lcgi/util/rng.h"
+
+namespace lcgi {
+namespace {
+
+BitMatrix Random(uint32_t rows, uint32_t cols, float density, uint64_t seed) {
+  Rng rng(seed);
+  BitMatrix m(rows, cols);
+  for (uint32_t r = 0; r < rows; ++r)
+    for (uint32_t c = 0; c < cols; ++c) m.Set(r, c, rng.NextFloat() < density);
+  return m;
+}
+
+/// Rows that are a few prototypes with a little noise: what coherent visibility looks like.
+BitMatrix Clustered(uint32_t rows, uint32_t cols, uint64_t seed) {
+  Rng rng(seed);
+  const BitMatrix prototypes = Random(8, cols, 0.5f, seed + 1);
+  BitMatrix m(rows, cols);
+  for (uint32_t r = 0; r < rows; ++r) {
+    const uint32_t p = rng.NextBelow(8);
+    for (uint32_t c = 0; c < cols; ++c)
+      m.Set(r, c, prototypes.Test(p, c) != (rng.NextFloat() < 0.01f));
+  }
+  return m;
+}
+
+BitMatrix Real() {
+  const Scene scene = testscenes::RoomWithBox();
+  const RayTracer tracer(scene);
+  const std::vector<DartSource> sources = MakeDartSources(tracer, {});
+  const PoissonSet points = ThrowDarts(tracer, sources, 0.2f, {});
+  const PoissonSet vpls = ThrowDarts(tracer, sources, 0.3f, {});
+  return ComputeVisibility(tracer, points.points, vpls.points);
+}
+
+/// Checks AnyInRange (and Test) of a scheme against the raw bits on ranges of every kind.
+void ExpectSameQueries(const BitMatrix& m,
+                       const std::function<bool(uint32_t, uint32_t, uint32_t)>& any,
+                       uint64_t seed) {
+  Rng rng(seed);
+  const uint32_t cols = m.cols();
+  for (uint32_t r = 0; r < m.rows(); ++r) {
+    const BitRow row = m.Row(r);
+    ASSERT_EQ(any(r, 0, cols), row.AnyInRange(0, cols)) << "row " << r;
+    for (int i = 0; i < 40 && cols > 0; ++i) {
+      uint32_t b = rng.NextBelow(cols + 1), e = rng.NextBelow(cols + 1);
+      if (i % 4 == 0) e = std::min(cols, b + 1);                  // single bits
+      if (i % 4 == 1) e = std::min(cols, b + rng.NextBelow(70));  // short, across words
+      if (b > e) std::swap(b, e);
+      ASSERT_EQ(any(r, b, e), row.AnyInRange(b, e)) << "row " << r << " [" << b << ", " << e << ")";
+    }
+  }
+}
+
+struct Case {
+  const char* name;
+  BitMatrix m;
+};
+
+std::vector<Case> Cases() {
+  std::vector<Case> cases;
+  cases.push_back({"random", Random(150, 333, 0.5f, 1)});
+  cases.push_back({"sparse", Random(150, 700, 0.01f, 2)});
+  cases.push_back({"dense", Random(150, 700, 0.99f, 3)});
+  cases.push_back({"clustered", Clustered(300, 1000, 4)});
+  cases.push_back({"all zero", BitMatrix(40, 129)});
+  cases.push_back({"narrow", Random(60, 5, 0.5f, 6)});
+  cases.push_back({"no rows", BitMatrix(0, 64)});
+  cases.push_back({"no columns", BitMatrix(10, 0)});
+  cases.push_back({"real", Real()});
+  return cases;
+}
+
+TEST(VisibilityCompression, ThesisSchemeRoundTripsBitExact) {
+  for (const Case& c : Cases()) {
+    SCOPED_TRACE(c.name);
+    for (uint32_t block : {8u, 16u, 32u, 64u})
+      for (uint32_t h : {0u, 1u, 7u, 64u}) {
+        CompressionOptions o;
+        o.blockBits = block;
+        o.maxDistance = h;
+        const CompressedVisibility v = CompressedVisibility::Compress(c.m, o);
+        ASSERT_EQ(v.rows(), c.m.rows());
+        ASSERT_EQ(v.cols(), c.m.cols());
+        ASSERT_TRUE(v.Decode() == c.m) << "block " << block << ", h " << h;
+        ExpectSameQueries(
+            c.m, [&](uint32_t r, uint32_t b, uint32_t e) { return v.AnyInRange(r, b, e); },
+            block * 100 + h);
+        for (uint32_t r = 0; r < c.m.rows(); r += 7)
+          for (uint32_t col = 0; col < c.m.cols(); col += 3)
+            ASSERT_EQ(v.Test(r, col), c.m.Test(r, col));
+      }
+  }
+}
+
+TEST(VisibilityCompression, RoaringRoundTripsBitExact) {
+  for (const Case& c : Cases()) {
+    SCOPED_TRACE(c.name);
+    for (auto mode : {RoaringVisibility::Mode::kRows, RoaringVisibility::Mode::kDeltas}) {
+      const RoaringVisibility v = RoaringVisibility::Compress(c.m, mode);
+      ASSERT_TRUE(v.Decode() == c.m);
+      ExpectSameQueries(
+          c.m, [&](uint32_t r, uint32_t b, uint32_t e) { return v.AnyInRange(r, b, e); }, 9);
+      RoaringVisibility moved = std::move(const_cast<RoaringVisibility&>(v));
+      EXPECT_TRUE(moved.Decode() == c.m);
+    }
+  }
+}
+
+TEST(VisibilityCompression, SizeIsTheThesisBitBlockSize) {
+  const BitMatrix m = Clustered(2000, 2048, 7);
+  const CompressedVisibility v = CompressedVisibility::Compress(m);
+  // The size from the thesis' description (Figure 3.6): per delta block one flag bit, and for a
+  // block with n > 0 ones n - 1 ones and a zero plus n indices of log2(b) bits; per row a base
+  // index (4 bytes) and a stream offset (8 bytes); rows equal to their base cost no stream.
+  const RowClustering c = ClusterRows(m, v.maxDistance());
+  const uint32_t b = v.blockBits(), logB = static_cast<uint32_t>(std::countr_zero(b));
+  uint64_t bits = 0;
+  for (uint32_t r = 0; r < m.rows(); ++r) {
+    const uint64_t* row = m.RowWords(r);
+    const uint64_t* base = m.RowWords(c.baseRows[c.rowBase[r]]);
+    uint64_t rowBits = 0;
+    bool any = false;
+    for (uint32_t k = 0; k * b < m.cols(); ++k) {
+      uint32_t n = 0;
+      for (uint32_t i = k * b; i < std::min(m.cols(), (k + 1) * b); ++i)
+        n += ((row[i / 64] ^ base[i / 64]) >> (i % 64)) & 1;
+      rowBits += 1 + (n ? n + n * logB : 0);
+      any |= n > 0;
+    }
+    bits += any ? rowBits : 0;
+  }
+  EXPECT_EQ(v.baseCount(), c.baseRows.size());
+  EXPECT_EQ(v.deltaBits(), bits);
+  EXPECT_EQ(v.SizeInBytes(),
+            c.baseRows.size() * m.stride() * 8 + m.rows() * 12 + 8 + (bits + 63) / 64 * 8);
+  // 8 prototypes with 1% noise: about 40 differing bits between two rows of one prototype,
+  // 344 of 2048 bits with 32-bit blocks; the bases are few.
+  EXPECT_GT(static_cast<double>(v.RawBytes()) / static_cast<double>(v.SizeInBytes()), 4.0);
+  EXPECT_LT(v.baseCount(), 100u);
+  // Random rows cannot be clustered: every row becomes a base.
+  const CompressedVisibility rv = CompressedVisibility::Compress(Random(200, 2048, 0.5f, 8));
+  EXPECT_EQ(rv.baseCount(), 200u);
+}
+
+TEST(VisibilityCompression, ClusteringKeepsRowsWithinH) {
+  const BitMatrix m = Clustered(500, 512, 10);
+  for (uint32_t h : {1u, 5u, 12u, 40u}) {
+    const RowClustering c = ClusterRows(m, h);
+    ASSERT_EQ(c.rowBase.size(), m.rows());
+    for (uint32_t r = 0; r < m.rows(); ++r) {
+      const uint32_t base = c.baseRows[c.rowBase[r]];
+      ASSERT_LE(base, r);  // bases are earlier rows (or the row itself)
+      uint32_t d = 0;
+      for (uint32_t w = 0; w < m.stride(); ++w)
+        d += std::popcount(m.RowWords(r)[w] ^ m.RowWords(base)[w]);
+      ASSERT_LE(d, h);
+    }
+    // A row becomes a base only when no earlier base is within h.
+    for (uint32_t b = 0; b < c.baseRows.size(); ++b)
+      for (uint32_t a = 0; a < b; ++a) {
+        uint32_t d = 0;
+        for (uint32_t w = 0; w < m.stride(); ++w)
+          d += std::popcount(m.RowWords(c.baseRows[a])[w] ^ m.RowWords(c.baseRows[b])[w]);
+        ASSERT_GT(d, h);
+      }
+  }
+}
+
+TEST(VisibilityCompression, SerialisationRoundTrips) {
+  for (const Case& c : Cases()) {
+    SCOPED_TRACE(c.name);
+    const CompressedVisibility v = CompressedVisibility::Compress(c.m);
+    std::vector<uint8_t> bytes;
+    v.Serialize(bytes);
+    const CompressedVisibility back = CompressedVisibility::Deserialize(bytes, "test");
+    EXPECT_TRUE(back == v);
+    EXPECT_TRUE(back.Decode() == c.m);
+  }
+}
+
+TEST(VisibilityCompression, BadBytesAreRefusedNeverCrash) {
+  const CompressedVisibility v = CompressedVisibility::Compress(Clustered(300, 500, 11));
+  std::vector<uint8_t> bytes;
+  v.Serialize(bytes);
+  // Every truncation is refused.
+  for (size_t n = 0; n < bytes.size(); n += std::max<size_t>(1, bytes.size() / 300))
+    EXPECT_THROW((void)CompressedVisibility::Deserialize(std::span(bytes.data(), n), "test"),
+                 Error);
+  // A flipped byte is refused or gives a matrix that decodes and answers queries in bounds.
+  Rng rng(12);
+  int refused = 0;
+  for (int i = 0; i < 400; ++i) {
+    std::vector<uint8_t> bad = bytes;
+    bad[rng.NextBelow(static_cast<uint32_t>(bad.size()))] ^=
+        static_cast<uint8_t>(1 + rng.NextBelow(255));
+    try {
+      const CompressedVisibility w = CompressedVisibility::Deserialize(bad, "test");
+      const BitMatrix m = w.Decode();
+      for (uint32_t r = 0; r < w.rows(); ++r) (void)w.AnyInRange(r, 0, w.cols());
+      EXPECT_EQ(m.rows(), w.rows());
+    } catch (const Error& e) {
+      ++refused;
+      EXPECT_EQ(std::string(e.what()).rfind("test: ", 0), 0u) << e.what();
+    }
+  }
+  EXPECT_GT(refused, 0);
+}
+
+}  // namespace
+}  // namespace lcgi
