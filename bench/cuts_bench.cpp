@@ -1,13 +1,23 @@
 // Benchmarks of the light tree build, Lightcuts (sphere and box bounds) and the brute-force VPL
 // sum on the synthetic box room. One JSON object per line.
-//   lcgi_bench_cuts [tree|cuts|all] [receivers]
+//   lcgi_bench_cuts [tree|cuts|all] [receivers=20000] [threads=all] [vpl counts...]
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "lcgi/precompute/lighttree.h"
+#include "lcgi/runtime/bruteforce.h"
+#include "lcgi/runtime/lightcuts.h"
 #include "lcgi/runtime/syntheticroom.h"
+#include "lcgi/runtime/treerefresh.h"
 
 namespace lcgi {
 namespace {
@@ -36,11 +46,129 @@ void BenchTree() {
   }
 }
 
+struct Errors {
+  double mean = 0, p99 = 0;
+};
+
+Errors RelativeErrors(const std::vector<Rgb>& got, const std::vector<Rgb>& want) {
+  std::vector<double> e;
+  for (size_t j = 0; j < got.size(); ++j) {
+    const double w = want[j].Luminance();
+    if (w > 0) e.push_back(std::fabs(got[j].Luminance() - w) / w);
+  }
+  if (e.empty()) return {};
+  std::sort(e.begin(), e.end());
+  Errors r;
+  for (double x : e) r.mean += x;
+  r.mean /= static_cast<double>(e.size());
+  r.p99 = e[static_cast<size_t>(0.99 * static_cast<double>(e.size() - 1))];
+  return r;
+}
+
+// The best of `reps` runs, ms.
+template <class F>
+double BestMs(int reps, F&& f) {
+  double best = 1e30;
+  for (int i = 0; i < reps; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    best = std::min(best, Seconds(t0) * 1e3);
+  }
+  return best;
+}
+
+BitMatrix ParallelFacing(const std::vector<SurfacePoint>& receivers, const std::vector<Vpl>& vpls) {
+  BitMatrix m(static_cast<uint32_t>(receivers.size()), static_cast<uint32_t>(vpls.size()));
+  tbb::parallel_for(size_t{0}, receivers.size(), [&](size_t r) {
+    uint64_t* words = m.RowWords(static_cast<uint32_t>(r));
+    for (uint32_t c = 0; c < vpls.size(); ++c)
+      if (synthetic::Facing(receivers[r], vpls[c])) words[c >> 6] |= uint64_t{1} << (c & 63);
+  });
+  return m;
+}
+
+void BenchCuts(uint32_t receiverCount, int threads, const std::vector<uint32_t>& counts) {
+  for (uint32_t n : counts) {
+    const auto room = synthetic::MakeBoxRoom(n, receiverCount, 1);
+    const double pairs = static_cast<double>(n) * receiverCount;
+    // Reference: the vectorised brute force over the sphere tree's leaf order.
+    struct Variant {
+      const char* name;
+      TreeMetric metric;
+      Bound bound;
+    };
+    double bruteMs = 0;
+    for (const Variant& v : {Variant{"sphere", TreeMetric::kSphere, Bound::kSphere},
+                             Variant{"box", TreeMetric::kBox, Bound::kBox}}) {
+      const LightTree tree = BuildLightTree(room.vpls, v.metric);
+      std::vector<Vpl> vpls;
+      std::vector<Rgb> intensity;
+      for (uint32_t i = 0; i < tree.LeafCount(); ++i) {
+        vpls.push_back(room.vpls[tree.order[i]]);
+        intensity.push_back(room.intensity[tree.order[i]]);
+      }
+      const BitMatrix vis = ParallelFacing(room.receivers, vpls);
+      std::vector<Rgb> brute(receiverCount), cuts(receiverCount);
+      const double bms =
+          BestMs(3, [&] { BruteForceIrradiance(vpls, intensity, room.receivers, vis, brute); });
+      if (v.metric == TreeMetric::kSphere) {
+        bruteMs = bms;
+        std::printf(
+            "{\"bench\":\"gi\",\"method\":\"brute_simd\",\"vpls\":%u,\"receivers\":%u,"
+            "\"threads\":%d,\"ms\":%.2f,\"brute_ns_per_pair\":%.4f}\n",
+            n, receiverCount, threads, bms, bms * 1e6 * threads / pairs);
+        std::vector<Rgb> scalar(receiverCount);
+        const double sms = BestMs(1, [&] {
+          BruteForceIrradiance(vpls, intensity, room.receivers, vis, scalar, {.vectorised = false});
+        });
+        std::printf(
+            "{\"bench\":\"gi\",\"method\":\"brute_scalar\",\"vpls\":%u,\"receivers\":%u,"
+            "\"threads\":%d,\"ms\":%.2f,\"speedup_vs_brute_simd\":%.3f,"
+            "\"brute_ns_per_pair\":%.4f}\n",
+            n, receiverCount, threads, sms, bruteMs / sms, sms * 1e6 * threads / pairs);
+      }
+      const TreeLighting lit = RefreshTree(tree, vpls, intensity);
+      const double refreshMs = BestMs(3, [&] { (void)RefreshTree(tree, vpls, intensity); });
+      for (bool reuse : {false, true}) {
+        CutOptions o{.bound = v.bound, .reuseCuts = reuse};
+        CutStats stats;
+        const double cms =
+            BestMs(3, [&] { ComputeIrradiance(tree, lit, room.receivers, vis, o, cuts, &stats); });
+        const Errors e = RelativeErrors(cuts, brute);
+        std::printf(
+            "{\"bench\":\"gi\",\"method\":\"lightcuts_%s\",\"reuse\":%d,\"tau\":%g,"
+            "\"vpls\":%u,\"receivers\":%u,\"threads\":%d,\"ms\":%.2f,\"refresh_ms\":%.2f,"
+            "\"speedup_vs_brute_simd\":%.3f,\"mean_cut\":%.1f,\"nodes_evaluated_per_receiver\":%."
+            "1f,"
+            "\"ns_per_cut_node\":%.2f,\"group_evaluations_per_receiver\":%.1f,"
+            "\"receivers_refined_alone\":%.3f,\"mean_rel_err\":%.5f,\"p99_rel_err\":%.5f}\n",
+            v.name, reuse, o.tau, n, receiverCount, threads, cms, refreshMs, bruteMs / cms,
+            stats.MeanCutSize(), double(stats.nodesEvaluated) / receiverCount,
+            cms * 1e6 * threads / double(stats.nodesEvaluated),
+            double(stats.groupEvaluations) / receiverCount,
+            double(stats.receiversRefined) / receiverCount, e.mean, e.p99);
+        std::fflush(stdout);
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace lcgi
 
 int main(int argc, char** argv) {
   const std::string what = argc > 1 ? argv[1] : "all";
+  const uint32_t receivers = argc > 2 ? static_cast<uint32_t>(std::atoi(argv[2])) : 20000;
+  int threads = argc > 3 ? std::atoi(argv[3]) : 0;
+  if (threads <= 0)
+    threads = static_cast<int>(
+        tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<size_t>(threads));
+  std::vector<uint32_t> counts;
+  for (int i = 4; i < argc; ++i) counts.push_back(static_cast<uint32_t>(std::atoi(argv[i])));
+  if (counts.empty()) counts = {617, 6506, 65000};
   if (what == "tree" || what == "all") lcgi::BenchTree();
+  if (what == "cuts" || what == "all") lcgi::BenchCuts(receivers, threads, counts);
   return 0;
 }

@@ -47,8 +47,8 @@ struct F16 {
   F16() = default;
   F16(__m512 x) : v(x) {}                 // NOLINT: implicit on purpose
   F16(float s) : v(_mm512_set1_ps(s)) {}  // NOLINT: broadcasts, so templates can mix scalars
-  static F16 Load(const float* p) { return _mm512_load_ps(p); }
-  void Store(float* p) const { _mm512_store_ps(p, v); }
+  static F16 Load(const float* p) { return _mm512_loadu_ps(p); }
+  void Store(float* p) const { _mm512_storeu_ps(p, v); }
   friend F16 operator+(F16 a, F16 b) { return _mm512_add_ps(a.v, b.v); }
   friend F16 operator-(F16 a, F16 b) { return _mm512_sub_ps(a.v, b.v); }
   friend F16 operator*(F16 a, F16 b) { return _mm512_mul_ps(a.v, b.v); }

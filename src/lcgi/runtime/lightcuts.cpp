@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -119,6 +121,14 @@ class CutBuilder {
       start = SkipSingle(start, r);
     }
     Add(start, r, total, cutSize);
+    Refine(r, total, cutSize);
+    cutNodes += cutSize;
+    return total.ToRgb();
+  }
+
+  // The refinement loop on the current heap: replace the node of largest bound by its children
+  // while that bound exceeds tau times the estimate.
+  void Refine(const Receiver& r, Accum& total, uint32_t& cutSize) {
     while (heap_.size() > 0 && cutSize < o_.maxCut) {
       if (heap_.TopKey() <= o_.tau * total.Luminance()) break;
       const uint32_t k = heap_.TopNode();
@@ -133,9 +143,9 @@ class CutBuilder {
         Add(c, r, total, cutSize);
       }
     }
-    cutNodes += cutSize;
-    return total.ToRgb();
   }
+
+  CutHeap& heap() { return heap_; }
 
  private:
   [[nodiscard]] bool Visible(uint32_t k, const Receiver& r) const {
@@ -164,6 +174,246 @@ class CutBuilder {
   const CutOptions& o_;
   CutHeap heap_;
 };
+
+#if defined(__AVX512F__)
+using lanes::F16;
+using lanes::M16;
+
+inline float HorizontalMax(F16 v) {
+  alignas(64) float t[16];
+  v.Store(t);
+  float m = t[0];
+  for (int k = 1; k < 16; ++k) m = std::max(m, t[k]);
+  return m;
+}
+
+// Cut reuse over a group of 16 spatial neighbours (DESIGN.md "What makes the cuts small and
+// cheap"): one cut is refined for the whole group, every node evaluated for the 16 receivers at
+// once; a node is refined while its bound exceeds tau times the estimate for any receiver. Then
+// each receiver checks the shared cut against its own final estimate and refines on its own
+// (scalar Algorithm 1) where a bound is still too large, so every result meets the criterion.
+class GroupCutter {
+ public:
+  GroupCutter(const TreeLighting& lighting, const CutOptions& options)
+      : nodes_(lighting.nodes),
+        o_(options),
+        scalar_(lighting, options),
+        heap_(options.maxCut + 2) {}
+
+  uint64_t evaluated = 0, cutNodes = 0, groupEvaluations = 0, refined = 0;
+
+  void Run(std::span<const uint32_t> js, std::span<const SurfacePoint> receivers,
+           const BitMatrix& visibility, std::span<Rgb> out) {
+    const auto count = static_cast<uint32_t>(js.size());
+    alignas(64) float px[16], py[16], pz[16], nx[16], ny[16], nz[16];
+    alignas(64) int64_t addr[16];
+    for (uint32_t k = 0; k < 16; ++k) {
+      const uint32_t j = js[std::min(k, count - 1)];  // a partial group repeats its last lane
+      px[k] = receivers[j].position.x, py[k] = receivers[j].position.y;
+      pz[k] = receivers[j].position.z;
+      nx[k] = receivers[j].normal.x, ny[k] = receivers[j].normal.y, nz[k] = receivers[j].normal.z;
+      addr[k] = reinterpret_cast<int64_t>(visibility.RowWords(j));
+    }
+    addrLo_ = _mm512_load_si512(addr);
+    addrHi_ = _mm512_load_si512(addr + 8);
+    X = F16::Load(px), Y = F16::Load(py), Z = F16::Load(pz);
+    NX = F16::Load(nx), NY = F16::Load(ny), NZ = F16::Load(nz);
+    active_ = (1u << count) - 1;
+
+    // 1. The shared cut.
+    heap_.Clear();
+    slots_ = 0;
+    tr_ = tg_ = tb_ = F16(0.0f);
+    fr_ = fg_ = fb_ = F16(0.0f);
+    uint32_t start = 0, vis = active_;
+    if (o_.visibilityBound) {
+      vis = VisibleLanes(0);
+      if (vis == 0) {
+        for (uint32_t k = 0; k < count; ++k) out[js[k]] = Rgb();
+        return;
+      }
+    }
+    uint32_t cutSize = 0;
+    Descend(start, vis, cutSize);
+    while (heap_.size() > 0 && cutSize < o_.maxCut) {
+      if (heap_.TopKey() <= o_.tau) break;
+      const uint32_t slot = heap_.TopNode();
+      heap_.Pop();
+      const float* d = SlotData(slot);
+      tr_ = tr_ - F16::Load(d + 16), tg_ = tg_ - F16::Load(d + 32), tb_ = tb_ - F16::Load(d + 48);
+      --cutSize;
+      const Slot& sl = slotInfo_[slot];
+      const CutNode& node = nodes_[sl.node];
+      const uint32_t l = node.left, r = node.right, lv = sl.leftVis, rv = sl.rightVis;
+      if (lv) Descend(l, lv, cutSize);
+      if (rv) Descend(r, rv, cutSize);
+    }
+    // 2. Exact totals over the final shared cut (no cancellation from the refinement).
+    F16 sr = fr_, sg = fg_, sb = fb_;
+    for (uint32_t i = 0; i < heap_.size(); ++i) {
+      const float* d = SlotData(heap_.NodeAt(i));
+      sr = sr + F16::Load(d + 16), sg = sg + F16::Load(d + 32), sb = sb + F16::Load(d + 48);
+    }
+    alignas(64) float tr[16], tg[16], tb[16];
+    sr.Store(tr), sg.Store(tg), sb.Store(tb);
+    // 3. Per receiver: refine where the shared cut violates its own criterion.
+    const F16 thr = (sr * 0.2126f + sg * 0.7152f + sb * 0.0722f) * o_.tau;
+    uint32_t violating = 0;
+    for (uint32_t i = 0; i < heap_.size(); ++i)
+      violating |= (F16::Load(SlotData(heap_.NodeAt(i))) > thr).k;
+    violating &= active_;
+    for (uint32_t k = 0; k < count; ++k) {
+      if (!(violating >> k & 1u)) {
+        out[js[k]] = Rgb(std::max(0.0f, tr[k]), std::max(0.0f, tg[k]), std::max(0.0f, tb[k]));
+        cutNodes += cutSize;
+        continue;
+      }
+      out[js[k]] = RefineLane(k, js[k], receivers, visibility, tr[k], tg[k], tb[k], cutSize);
+    }
+  }
+
+ private:
+  struct Slot {
+    uint32_t node;
+    uint16_t leftVis, rightVis;  // lanes that see a light of the left / right child
+  };
+  static constexpr uint32_t kSlotFloats = 64;  // bound, estimate r, g, b: 16 lanes each
+
+  float* SlotData(uint32_t slot) { return &slotData_[size_t{slot} * kSlotFloats]; }
+
+  // The 16 lanes' visibility words at word index w (gathered from the 16 rows).
+  [[nodiscard]] __m512i WordsLo(uint32_t w) const {
+    return _mm512_mask_i64gather_epi64(_mm512_setzero_si512(), 0xff,
+                                       _mm512_add_epi64(addrLo_, _mm512_set1_epi64(int64_t{w} * 8)),
+                                       static_cast<const void*>(nullptr), 1);
+  }
+  [[nodiscard]] __m512i WordsHi(uint32_t w) const {
+    return _mm512_mask_i64gather_epi64(_mm512_setzero_si512(), 0xff,
+                                       _mm512_add_epi64(addrHi_, _mm512_set1_epi64(int64_t{w} * 8)),
+                                       static_cast<const void*>(nullptr), 1);
+  }
+  [[nodiscard]] uint32_t TestWords(uint32_t w, uint64_t mask) const {
+    const __m512i m = _mm512_set1_epi64(static_cast<int64_t>(mask));
+    return _mm512_test_epi64_mask(WordsLo(w), m) | uint32_t{_mm512_test_epi64_mask(WordsHi(w), m)}
+                                                       << 8;
+  }
+  // Bit k: receiver k sees a light of node `node` (eq. 4.11 as word masks).
+  [[nodiscard]] uint32_t VisibleLanes(uint32_t node) const {
+    const CutNode& n = nodes_[node];
+    const uint32_t begin = n.first, end = n.first + n.count;
+    const uint32_t w0 = begin >> 6, w1 = (end - 1) >> 6;
+    const uint64_t m0 = ~uint64_t{0} << (begin & 63);
+    const uint64_t m1 = ~uint64_t{0} >> (63 - ((end - 1) & 63));
+    if (w0 == w1) return TestWords(w0, m0 & m1) & active_;
+    uint32_t found = TestWords(w0, m0) | TestWords(w1, m1);
+    for (uint32_t w = w0 + 1; w < w1 && (found & active_) != active_; ++w)
+      found |= TestWords(w, ~uint64_t{0});
+    return found & active_;
+  }
+  [[nodiscard]] uint32_t RepLanes(uint32_t node) const {
+    const uint32_t rep = nodes_[node].representative;
+    return TestWords(rep >> 6, uint64_t{1} << (rep & 63)) & active_;
+  }
+  // §4.2.1 for the group: skip children that no receiver of the group sees, then add.
+  void Descend(uint32_t node, uint32_t vis, uint32_t& cutSize) {
+    uint32_t lv = active_, rv = active_;
+    while (nodes_[node].left != kNoChild) {
+      if (!o_.visibilityBound) break;
+      lv = VisibleLanes(nodes_[node].left);
+      rv = VisibleLanes(nodes_[node].right);
+      if (lv && rv) break;
+      vis = lv ? lv : rv;
+      node = lv ? nodes_[node].left : nodes_[node].right;
+      lv = rv = active_;
+    }
+    Add(node, vis, lv, rv, cutSize);
+  }
+  void Add(uint32_t k, uint32_t vis, uint32_t lv, uint32_t rv, uint32_t& cutSize) {
+    const CutNode& n = nodes_[k];
+    evaluated += std::popcount(active_);
+    ++groupEvaluations;
+    ++cutSize;
+    const M16 rep{static_cast<__mmask16>(RepLanes(k))};
+    F16 mg = bounds::LightMG<F16>(n.repPosition, n.repNormal, X, Y, Z, NX, NY, NZ);
+    if (o_.clamp > 0) mg = lanes::Min(mg, F16(o_.clamp));
+    mg = lanes::Select(rep, mg, F16(0.0f));
+    const F16 er = mg * n.intensity.r, eg = mg * n.intensity.g, eb = mg * n.intensity.b;
+    tr_ = tr_ + er, tg_ = tg_ + eg, tb_ = tb_ + eb;
+    if (n.left == kNoChild) {  // a single light is exact
+      fr_ = fr_ + er, fg_ = fg_ + eg, fb_ = fb_ + eb;
+      return;
+    }
+    F16 bound = o_.bound == Bound::kSphere ? bounds::Sphere<F16>(n.geometry, X, Y, Z, NX, NY, NZ)
+                                           : bounds::Box<F16>(n.geometry, X, Y, Z, NX, NY, NZ);
+    if (o_.clamp > 0) bound = lanes::Min(bound, F16(o_.clamp));
+    bound = lanes::Select(M16{static_cast<__mmask16>(vis)}, bound * n.luminance, F16(0.0f));
+    // Key: the largest bound relative to each receiver's current estimate.
+    const F16 lum = tr_ * 0.2126f + tg_ * 0.7152f + tb_ * 0.0722f;
+    const F16 rel = lanes::Select(bound > F16(0.0f), bound / lum, F16(0.0f));
+    const float key = HorizontalMax(rel);
+    if (!(key > 0)) {  // no light reaches any receiver: exact
+      fr_ = fr_ + er, fg_ = fg_ + eg, fb_ = fb_ + eb;
+      return;
+    }
+    const uint32_t slot = slots_++;
+    if (slotInfo_.size() <= slot) {
+      slotInfo_.resize(2 * slot + 64);
+      slotData_.resize(slotInfo_.size() * kSlotFloats);
+    }
+    slotInfo_[slot] = {k, static_cast<uint16_t>(lv), static_cast<uint16_t>(rv)};
+    float* d = SlotData(slot);
+    bound.Store(d), er.Store(d + 16), eg.Store(d + 32), eb.Store(d + 48);
+    heap_.Push(key, slot);
+  }
+
+  Rgb RefineLane(uint32_t k, uint32_t j, std::span<const SurfacePoint> receivers,
+                 const BitMatrix& visibility, float r, float g, float b, uint32_t cutSize) {
+    ++refined;
+    const Receiver rec{receivers[j].position, receivers[j].normal, visibility.Row(j)};
+    Accum total;
+    total.r = r, total.g = g, total.b = b;
+    CutHeap& heap = scalar_.heap();
+    heap.Clear();
+    inserted_.assign(slots_, 0);
+    for (;;) {
+      // Move the shared cut's nodes whose bound exceeds tau times this receiver's estimate
+      // into its heap; stop when none is left.
+      const float thr = o_.tau * static_cast<float>(total.Luminance());
+      bool any = false;
+      for (uint32_t i = 0; i < heap_.size(); ++i) {
+        const uint32_t slot = heap_.NodeAt(i);
+        const float bound = SlotData(slot)[k];
+        if (!inserted_[slot] && bound > thr) {
+          inserted_[slot] = 1;
+          heap.Push(bound, slotInfo_[slot].node);
+          any = true;
+        }
+      }
+      if (!any) break;
+      const uint64_t before = scalar_.evaluated;
+      scalar_.Refine(rec, total, cutSize);
+      evaluated += scalar_.evaluated - before;
+      if (cutSize >= o_.maxCut) break;
+    }
+    cutNodes += cutSize;
+    return total.ToRgb();
+  }
+
+  const std::vector<CutNode>& nodes_;
+  const CutOptions& o_;
+  CutBuilder scalar_;
+  CutHeap heap_;                 // keys: bounds relative to the estimates; values: slots
+  std::vector<Slot> slotInfo_;   // slot -> node and its children's visible lanes
+  std::vector<float> slotData_;  // slot -> its 16 lanes' bound and estimate
+  std::vector<uint8_t> inserted_;
+  uint32_t slots_ = 0;
+  uint32_t active_ = 0;
+  __m512i addrLo_, addrHi_;  // the 16 receivers' visibility rows
+  F16 X, Y, Z, NX, NY, NZ;   // the 16 receivers
+  F16 tr_, tg_, tb_;         // running estimate (refinement keys)
+  F16 fr_, fg_, fb_;         // sum of the exact nodes of the cut (leaves, zero bounds)
+};
+#endif
 
 uint32_t Spread10(uint32_t v) {
   v &= 0x3ff;
@@ -218,6 +468,38 @@ void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
     return;
   }
   const std::vector<uint32_t> order = MortonOrder(receivers);
+#if defined(__AVX512F__)
+  if (options.reuseCuts) {
+    // Held by pointer: the cutter's 64-byte-aligned lanes need an aligned allocation.
+    tbb::enumerable_thread_specific<std::unique_ptr<GroupCutter>> cutters(
+        [&] { return std::make_unique<GroupCutter>(lighting, options); });
+    const uint32_t groups = (m + 15) / 16;
+    auto runGroups = [&](uint32_t g0, uint32_t g1) {
+      GroupCutter& c = *cutters.local();
+      for (uint32_t g = g0; g < g1; ++g) {
+        const uint32_t begin = g * 16, end = std::min(m, begin + 16);
+        c.Run(std::span(order).subspan(begin, end - begin), receivers, visibility, out);
+      }
+    };
+    if (options.parallel) {
+      tbb::parallel_for(
+          tbb::blocked_range<uint32_t>(0, groups, 4),
+          [&](const tbb::blocked_range<uint32_t>& r) { runGroups(r.begin(), r.end()); });
+    } else {
+      runGroups(0, groups);
+    }
+    if (stats) {
+      stats->receivers = m;
+      for (const auto& c : cutters) {
+        stats->cutNodes += c->cutNodes;
+        stats->nodesEvaluated += c->evaluated;
+        stats->groupEvaluations += c->groupEvaluations;
+        stats->receiversRefined += c->refined;
+      }
+    }
+    return;
+  }
+#endif
   tbb::enumerable_thread_specific<CutBuilder> builders(
       [&] { return CutBuilder(lighting, options); });
   auto run = [&](uint32_t begin, uint32_t end) {

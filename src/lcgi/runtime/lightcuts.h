@@ -37,8 +37,10 @@ struct CutOptions {
 /// What one ComputeIrradiance call did.
 struct CutStats {
   uint64_t receivers = 0;
-  uint64_t cutNodes = 0;        ///< sum over receivers of the final cut size
-  uint64_t nodesEvaluated = 0;  ///< cluster estimate + bound evaluations (per receiver)
+  uint64_t cutNodes = 0;          ///< sum over receivers of the final cut size
+  uint64_t nodesEvaluated = 0;    ///< cluster estimate + bound evaluations (per receiver)
+  uint64_t groupEvaluations = 0;  ///< cut reuse: 16-wide node evaluations of shared cuts
+  uint64_t receiversRefined = 0;  ///< cut reuse: receivers that refined the shared cut alone
   [[nodiscard]] double MeanCutSize() const {
     return receivers ? static_cast<double>(cutNodes) / static_cast<double>(receivers) : 0.0;
   }
