@@ -260,6 +260,77 @@ TEST(RenderDirect, SpecularMatchesNormalisedPhong) {
   EXPECT_GT(peak, 1.0);  // the highlight is in view and dominates somewhere
 }
 
+TEST(RenderDirect, SmoothNormalsAreSceneShadingNormals) {
+  // A plane whose vertex normals lean in different directions: each pixel's expected radiance
+  // uses Scene::ShadingNormal at the hit that a single-ray query reports for that pixel.
+  Scene scene = PlaneScene();
+  scene.normals = {Normalize(Vec3{0.3f, 0, 1}), Normalize(Vec3{0, 0.4f, 1}),
+                   Normalize(Vec3{-0.2f, -0.3f, 1}), Normalize(Vec3{0.1f, -0.5f, 1})};
+  Light light;
+  light.position = {0.3f, 0.4f, 1.1f};
+  light.intensity = Rgb{2.0f};
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 48;
+  o.height = 36;
+  const Light lights[] = {light};
+  const Image image = renderer.Render(scene.camera, lights, o);
+  for (int j = 0; j < o.height; ++j)
+    for (int i = 0; i < o.width; ++i) {
+      const V d =
+          CameraDir(scene.camera, o.width, o.height, (i + 0.5) / o.width, (j + 0.5) / o.height);
+      RayHit rh;
+      rh.ray.org = scene.camera.position;
+      rh.ray.dir = Vec3{static_cast<float>(d.x), static_cast<float>(d.y), static_cast<float>(d.z)};
+      tracer.Intersect(rh);
+      ASSERT_NE(rh.hit.triangle, kNoHit);
+      const V x = ToV(rh.ray.org) + ToV(rh.ray.dir) * rh.ray.tfar;
+      const V n = ToV(scene.ShadingNormal(rh.hit.triangle, rh.hit.u, rh.hit.v));
+      const V toL = ToV(light.position) - x;
+      const double d2 = Dot(toL, toL);
+      const double cosTheta = Dot(n, toL) / std::sqrt(d2);
+      const double want = scene.materials[0].albedo.r / kPiD * light.intensity.r * cosTheta / d2;
+      ASSERT_GT(want, 0);
+      ASSERT_NEAR(image.At(i, j).r / want, 1.0, 1e-4) << i << "," << j;
+    }
+}
+
+TEST(RenderDirect, SpotCutoffIsAHardEdge) {
+  Light light;
+  light.type = LightType::kSpot;
+  light.position = {0.1f, 0.2f, 1.0f};
+  light.direction = {0, 0, -1};
+  light.intensity = Rgb{3.0f};
+  light.cosCutoff = std::cos(25 * kPi / 180);
+  const Scene scene = PlaneScene();
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 64;
+  o.height = 48;
+  const Light lights[] = {light};
+  const Image image = renderer.Render(scene.camera, lights, o);
+  int inside = 0, outside = 0;
+  for (int j = 0; j < o.height; ++j)
+    for (int i = 0; i < o.width; ++i) {
+      const V x = *PlaneHit(scene.camera, o.width, o.height, i, j);
+      const V w = Unit(x - ToV(light.position));
+      const double c = -w.z;
+      if (std::abs(c - light.cosCutoff) < 1e-3) continue;  // on the edge
+      if (c < light.cosCutoff) {
+        ASSERT_EQ(image.At(i, j).r, 0.0f) << i << "," << j;
+        ++outside;
+      } else {
+        ASSERT_NEAR(image.At(i, j).r / ExpectedDirect(light, x, scene.materials[0].albedo).x, 1.0,
+                    1e-4);
+        ++inside;
+      }
+    }
+  EXPECT_GT(inside, 100);
+  EXPECT_GT(outside, 100);
+}
+
 /// A constant indirect irradiance, W/m^2.
 class ConstantIndirect : public IndirectLight {
  public:
