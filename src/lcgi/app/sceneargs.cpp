@@ -27,14 +27,16 @@ Vec3 ParseVec3(const std::string& text, const std::string& option) {
     }
   }
   if (values.size() != 3)
-    throw Error(option + ": expected 3 comma-separated numbers, got " + std::to_string(values.size()));
+    throw Error(option + ": expected 3 comma-separated numbers, got " +
+                std::to_string(values.size()));
   return {values[0], values[1], values[2]};
 }
 
 }  // namespace
 
 void AddSceneOptions(CLI::App& app, SceneArgs& args) {
-  app.add_option("scene", args.scene, "built-in scene name or JSON scene file")->capture_default_str();
+  app.add_option("scene", args.scene, "built-in scene name or JSON scene file")
+      ->capture_default_str();
   app.add_option("--mesh-dir", args.meshDir, "folder with the Stanford meshes (or $LCGI_MESH_DIR)");
   app.add_option("--light-pos", args.lightPos, "first light's position X,Y,Z");
   app.add_option("--light-dir", args.lightDir, "first light's direction X,Y,Z (spot axis)");

@@ -9,9 +9,9 @@ namespace lcgi {
 
 /// One dart that stuck: a point of the point set (irradiance cache point) or a VPL.
 struct SurfacePoint {
-  Vec3 position;  ///< m, world space
-  Vec3 normal;    ///< unit, on the side the dart came from
-  Rgb albedo;     ///< diffuse reflectance of the surface there
+  Vec3 position;     ///< m, world space
+  Vec3 normal;       ///< unit, on the side the dart came from
+  Rgb albedo;        ///< diffuse reflectance of the surface there
   float radius = 0;  ///< the Poisson-disc radius it was accepted with, m
 };
 static_assert(sizeof(SurfacePoint) == 40);

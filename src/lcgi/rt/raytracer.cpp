@@ -15,7 +15,8 @@ namespace lcgi {
 static_assert(sizeof(Ray) == sizeof(RTCRay) && offsetof(Ray, tfar) == offsetof(RTCRay, tfar) &&
               offsetof(Ray, flags) == offsetof(RTCRay, flags));
 static_assert(sizeof(Hit) == sizeof(RTCHit) && offsetof(Hit, triangle) == offsetof(RTCHit, primID));
-static_assert(sizeof(RayHit) == sizeof(RTCRayHit) && offsetof(RayHit, hit) == offsetof(RTCRayHit, hit));
+static_assert(sizeof(RayHit) == sizeof(RTCRayHit) &&
+              offsetof(RayHit, hit) == offsetof(RTCRayHit, hit));
 static_assert(sizeof(RayHit16) == sizeof(RTCRayHit16) &&
               offsetof(RayHit16, ngX) == offsetof(RTCRayHit16, hit) &&
               offsetof(RayHit16, triangle) == offsetof(RTCRayHit16, hit.primID));
@@ -32,13 +33,15 @@ struct RayTracer::Impl {
 namespace {
 void ThrowOnError(RTCDevice device, const char* what) {
   const RTCError e = rtcGetDeviceError(device);
-  if (e != RTC_ERROR_NONE) throw Error(std::string("Embree: ") + what + " failed (error " +
-                                       std::to_string(static_cast<int>(e)) + ")");
+  if (e != RTC_ERROR_NONE)
+    throw Error(std::string("Embree: ") + what + " failed (error " +
+                std::to_string(static_cast<int>(e)) + ")");
 }
 RTCIntersectContext Context(bool coherent) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  ctx.flags =
+      coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   return ctx;
 }
 }  // namespace
@@ -59,8 +62,9 @@ RayTracer::RayTracer(const Scene& scene) : scene_(scene), impl_(std::make_unique
   RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
       geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, sizeof(Vec3), scene.positions.size()));
-  auto* indices = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
-      geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), scene.triangles.size()));
+  auto* indices = static_cast<uint32_t*>(
+      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(uint32_t), scene.triangles.size()));
   ThrowOnError(impl_->device, "allocating geometry buffers");
   std::memcpy(vertices, scene.positions.data(), scene.positions.size() * sizeof(Vec3));
   for (size_t t = 0; t < scene.triangles.size(); ++t)

@@ -11,7 +11,8 @@ namespace {
 TEST(Frame, FromZIsOrthonormal) {
   Rng rng(7);
   for (int i = 0; i < 1000; ++i) {
-    const Vec3 n = Normalize(Vec3{rng.NextFloat() - 0.5f, rng.NextFloat() - 0.5f, rng.NextFloat() - 0.5f});
+    const Vec3 n =
+        Normalize(Vec3{rng.NextFloat() - 0.5f, rng.NextFloat() - 0.5f, rng.NextFloat() - 0.5f});
     const Frame f = Frame::FromZ(n);
     EXPECT_NEAR(Length(f.x), 1, 1e-5);
     EXPECT_NEAR(Length(f.y), 1, 1e-5);
