@@ -104,8 +104,10 @@ MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
   // Keep every triangle (no degenerate or duplicate removal) so counts match the file.
   // Missing normals are generated here (TriMesh::GenerateSmoothNormals), not by assimp, whose
   // generator mishandles meshes that share vertices between faces (as its PLY reader makes).
-  const unsigned flags =
-      aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType;
+  // ValidateDataStructure runs first and refuses what a reader made of a broken file (e.g.
+  // face indices past the vertices of a truncated binary PLY) before a later step follows it.
+  const unsigned flags = aiProcess_ValidateDataStructure | aiProcess_Triangulate |
+                         aiProcess_JoinIdenticalVertices | aiProcess_SortByPType;
   const aiScene* scene = importer.ReadFile(path, flags);
   if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
     std::string why = importer.GetErrorString();
