@@ -3,9 +3,11 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -197,46 +199,136 @@ bool CocircularSphereAreas(std::span<const D3> s, std::span<const int> valid,
   return true;
 }
 
-bool QhullSphereAreas(std::span<const D3> s, std::span<const int> valid, const char* command,
-                      std::vector<double>& area) {
+// A slab of the domain for one of several parallel Qhull runs: the sites whose coordinate
+// (z on the sphere, x in the disc) lies in [lo, hi) are its core; the run also sees the sites
+// within the margin m beyond it. A core site's cell from the run is exact when no empty circle
+// (cap) of its Voronoi vertices reaches beyond [lo - m, hi + m]: every point of the cell is
+// then nearer to the site than to any site outside the run (the test is linear in the point,
+// so the cell's vertices suffice). The default slab is everything.
+struct Slab {
+  double lo = -kInfinity, hi = kInfinity, margin = 0;
+  [[nodiscard]] bool Bounded() const { return lo > -kInfinity || hi < kInfinity; }
+  [[nodiscard]] bool Sees(double c) const { return c >= lo - margin && c < hi + margin; }
+  [[nodiscard]] bool Core(double c) const { return c >= lo && c < hi; }
+};
+
+enum class RunStatus { kOk, kFailed, kUncovered };
+
+// Spherical cells of the core sites of one slab (over all valid sites when unbounded) into
+// area[] (indexed like s).
+RunStatus QhullSphereAreas(std::span<const D3> s, std::span<const int> valid, const Slab& slab,
+                           const char* command, std::vector<double>& area) {
+  std::vector<int> subset;
   std::vector<double> coords;
-  coords.reserve(valid.size() * 3);
-  for (int i : valid) coords.insert(coords.end(), {s[i].x, s[i].y, s[i].z});
+  for (int i : valid)
+    if (slab.Sees(s[i].z)) {
+      subset.push_back(i);
+      coords.insert(coords.end(), {s[i].x, s[i].y, s[i].z});
+    }
+  if (subset.size() < 4) return RunStatus::kFailed;
   QhullRun run;
-  if (!run.Run(3, std::move(coords), command)) return false;
+  if (!run.Run(3, std::move(coords), command)) return RunStatus::kFailed;
   qhT* qh = run.qh();
   // Voronoi vertex of a hull facet = centre of its empty spherical cap = its outward normal.
   std::vector<D3> vertex;
-  const int n = static_cast<int>(valid.size());
+  const int n = static_cast<int>(subset.size());
   const Incidence inc = GatherIncidence(qh, n, [&](facetT* facet, uint32_t) {
     if (!facet->normal) return false;
     vertex.push_back({facet->normal[0], facet->normal[1], facet->normal[2]});
     return true;
   });
-  std::vector<double> local(valid.size(), 0.0);
+  // Polar angles bounding the caps: theta in [thetaMin, thetaMax] is z in [lo - m, hi + m].
+  const double zlo = slab.lo - slab.margin, zhi = slab.hi + slab.margin;
+  const double thetaMax = zlo > -1 ? std::acos(std::min(zlo, 1.0)) : kInfinity;
+  const double thetaMin = zhi < 1 ? std::acos(std::max(zhi, -1.0)) : -kInfinity;
+  std::atomic<bool> uncovered = false;
   tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& r) {
     std::vector<std::pair<double, D3>> ring;
     for (int k = r.begin(); k < r.end(); ++k) {
+      const D3 site = s[subset[k]];
+      if (!slab.Core(site.z)) continue;
+      area[subset[k]] = 0;
       const uint32_t b = inc.offset[k], e = inc.offset[k + 1];
       if (e - b < 3) continue;  // not a hull vertex (duplicate or coplanar point): no cell
-      const D3 site = s[valid[k]];
       const D3 t1 = Perpendicular(site), t2 = Cross(site, t1);
       ring.clear();
       for (uint32_t j = b; j < e; ++j) {
         const D3 w = vertex[inc.facets[j]];
         ring.emplace_back(std::atan2(Dot(w, t2), Dot(w, t1)), w);
+        if (slab.Bounded()) {
+          const double rho = std::acos(std::clamp(Dot(w, site), -1.0, 1.0));
+          const double theta = std::acos(std::clamp(w.z, -1.0, 1.0));
+          if (theta + rho > thetaMax || theta - rho < thetaMin) uncovered = true;
+        }
       }
       std::sort(ring.begin(), ring.end(),
                 [](const auto& a, const auto& c) { return a.first < c.first; });
       double sum = 0;
       for (size_t j = 0; j < ring.size(); ++j)
         sum += SphericalTriangleArea(site, ring[j].second, ring[(j + 1) % ring.size()].second);
-      local[k] = sum;
+      area[subset[k]] = sum;
     }
   });
-  if (!AreasValid(local, 4 * kPiD)) return false;
-  for (int k = 0; k < n; ++k) area[valid[k]] = local[k];
-  return true;
+  return uncovered ? RunStatus::kUncovered : RunStatus::kOk;
+}
+
+// Number of slabs for n sites: parallel Qhull runs pay off from some ten thousand sites.
+int SlabCount(size_t n, const VoronoiOptions& options) {
+  if (options.slabs > 0)
+    return static_cast<int>(std::min<size_t>(options.slabs, std::max<size_t>(n / 1000, 1)));
+  const int threads = tbb::this_task_arena::max_concurrency();
+  return static_cast<int>(std::clamp<size_t>(n / 10000, 1, std::max(1, threads)));
+}
+
+// Slabs at quantiles of the coordinate, with a margin of `spacings` mean site spacings.
+std::vector<Slab> MakeSlabs(std::vector<double> coord, int count, double domainArea,
+                            double spacings) {
+  std::vector<Slab> slabs(count);
+  const double margin = spacings * std::sqrt(domainArea / static_cast<double>(coord.size()));
+  for (int k = 1; k < count; ++k) {
+    auto it = coord.begin() + static_cast<std::ptrdiff_t>(coord.size() * k / count);
+    std::nth_element(coord.begin(), it, coord.end());
+    slabs[k - 1].hi = slabs[k].lo = *it;
+  }
+  for (Slab& slab : slabs) slab.margin = margin;
+  return slabs;
+}
+
+// All cells, by parallel slab runs when there are many sites (falling back to one run when a
+// slab's cells are not covered), else by one run.
+bool QhullSphereAll(std::span<const D3> s, std::span<const int> valid, const char* command,
+                    const VoronoiOptions& options, std::vector<double>& area, int& slabsUsed) {
+  slabsUsed = 1;
+  const int count = SlabCount(valid.size(), options);
+  if (count > 1) {
+    std::vector<double> z;
+    for (int i : valid) z.push_back(s[i].z);
+    const std::vector<Slab> slabs = MakeSlabs(std::move(z), count, 4 * kPiD, 6);
+    std::vector<RunStatus> status(count);
+    tbb::parallel_for(0, count, [&](int k) {
+      // A slab whose cells reach beyond its margin (large cells: sparse sites) is redone with
+      // a doubled margin, twice at most, before giving up on the slabs.
+      Slab slab = slabs[k];
+      for (int attempt = 0; attempt < 3; ++attempt, slab.margin *= 2) {
+        status[k] = QhullSphereAreas(s, valid, slab, command, area);
+        if (status[k] != RunStatus::kUncovered) break;
+      }
+    });
+    if (std::all_of(status.begin(), status.end(),
+                    [](RunStatus st) { return st == RunStatus::kOk; })) {
+      std::vector<double> local;
+      for (int i : valid) local.push_back(area[i]);
+      if (AreasValid(local, 4 * kPiD)) {
+        slabsUsed = count;
+        return true;
+      }
+    }
+    for (int i : valid) area[i] = 0;
+  }
+  if (QhullSphereAreas(s, valid, Slab{}, command, area) != RunStatus::kOk) return false;
+  std::vector<double> local;
+  for (int i : valid) local.push_back(area[i]);
+  return AreasValid(local, 4 * kPiD);
 }
 
 void SampledSphereAreas(std::span<const D3> s, std::span<const int> valid,
@@ -291,18 +383,49 @@ bool FacetCircumcentre(std::span<const Point2> p, std::span<const int> ids, Poin
   return std::isfinite(centre.x) && std::isfinite(centre.y);
 }
 
-bool QhullDiscAreas(std::span<const Point2> all, int numReal, double radius, const char* command,
-                    std::vector<double>& local) {
+// Sutherland-Hodgman clip of a convex polygon to the regular 32-gon circumscribing the disc
+// of radius r (its corners lie within 0.5% of r outside the circle).
+std::vector<Point2> ClipToDiscPolygon(std::vector<Point2> poly, double r) {
+  constexpr int kSides = 32;
+  for (int side = 0; side < kSides && !poly.empty(); ++side) {
+    const double phi = 2 * kPiD * side / kSides;
+    const double ux = std::cos(phi), uy = std::sin(phi);  // outward normal; keep u.q <= r
+    auto dist = [&](Point2 q) { return ux * q.x + uy * q.y - r; };
+    std::vector<Point2> out;
+    for (size_t k = 0; k < poly.size(); ++k) {
+      const Point2 a = poly[k], b = poly[(k + 1) % poly.size()];
+      const double da = dist(a), db = dist(b);
+      if (da <= 0) out.push_back(a);
+      if ((da <= 0) != (db <= 0)) {
+        const double t = da / (da - db);
+        out.push_back({a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)});
+      }
+    }
+    poly = std::move(out);
+  }
+  return poly;
+}
+
+// Clipped cells of the core real sites of one slab into area[] (indexed like all[0, numReal));
+// the ghosts (all[numReal, ...)) take part in every run.
+RunStatus QhullDiscAreas(std::span<const Point2> all, int numReal, double radius, const Slab& slab,
+                         const char* command, std::vector<double>& area) {
+  std::vector<int> subset;
   std::vector<double> coords;
-  coords.reserve(all.size() * 2);
-  for (const Point2& q : all) coords.insert(coords.end(), {q.x, q.y});
+  for (int i = 0; i < static_cast<int>(all.size()); ++i)
+    if (i >= numReal || slab.Sees(all[i].x)) {
+      subset.push_back(i);
+      coords.insert(coords.end(), {all[i].x, all[i].y});
+    }
   QhullRun run;
-  if (!run.Run(2, std::move(coords), command)) return false;
+  if (!run.Run(2, std::move(coords), command)) return RunStatus::kFailed;
   qhT* qh = run.qh();
   std::vector<Point2> vertex;
   bool ok = true;
   std::vector<int> ids;
-  const int n = static_cast<int>(all.size());
+  const int n = static_cast<int>(subset.size());
+  std::vector<Point2> points(n);
+  for (int k = 0; k < n; ++k) points[k] = all[subset[k]];
   const Incidence inc = GatherIncidence(qh, n, [&](facetT* facet, uint32_t) {
     if (facet->upperdelaunay) return false;
     ids.clear();
@@ -311,37 +434,77 @@ bool QhullDiscAreas(std::span<const Point2> all, int numReal, double radius, con
     Point2 c;
     for (int id : ids)
       if (id < 0 || id >= n) ok = false;
-    if (!ok || !FacetCircumcentre(all, ids, c)) {
+    if (!ok || !FacetCircumcentre(points, ids, c)) {
       ok = false;
       c = {};
     }
     vertex.push_back(c);
     return true;
   });
-  if (!ok) return false;
-  local.assign(numReal, 0.0);
-  tbb::parallel_for(tbb::blocked_range<int>(0, numReal, 256),
-                    [&](const tbb::blocked_range<int>& r) {
-                      std::vector<std::pair<double, Point2>> ring;
-                      std::vector<Point2> polygon;
-                      for (int k = r.begin(); k < r.end(); ++k) {
-                        const uint32_t b = inc.offset[k], e = inc.offset[k + 1];
-                        if (e - b < 3)
-                          continue;  // not a vertex of the triangulation (duplicate point): no cell
-                        const Point2 site = all[k];
-                        ring.clear();
-                        for (uint32_t j = b; j < e; ++j) {
-                          const Point2 w = vertex[inc.facets[j]];
-                          ring.emplace_back(std::atan2(w.y - site.y, w.x - site.x), w);
-                        }
-                        std::sort(ring.begin(), ring.end(),
-                                  [](const auto& a, const auto& c) { return a.first < c.first; });
-                        polygon.clear();
-                        for (const auto& [angle, w] : ring) polygon.push_back(w);
-                        local[k] = CirclePolygonArea(polygon, radius);
-                      }
-                    });
-  return AreasValid(local, kPiD * radius * radius);
+  if (!ok) return RunStatus::kFailed;
+  const double xlo = slab.lo - slab.margin, xhi = slab.hi + slab.margin;
+  std::atomic<bool> uncovered = false;
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& r) {
+    std::vector<std::pair<double, Point2>> ring;
+    std::vector<Point2> polygon;
+    for (int k = r.begin(); k < r.end(); ++k) {
+      if (subset[k] >= numReal) continue;  // a ghost
+      const Point2 site = points[k];
+      if (!slab.Core(site.x)) continue;
+      area[subset[k]] = 0;
+      const uint32_t b = inc.offset[k], e = inc.offset[k + 1];
+      if (e - b < 3) continue;  // not a vertex of the triangulation (duplicate point): no cell
+      ring.clear();
+      for (uint32_t j = b; j < e; ++j) {
+        const Point2 w = vertex[inc.facets[j]];
+        ring.emplace_back(std::atan2(w.y - site.y, w.x - site.x), w);
+      }
+      std::sort(ring.begin(), ring.end(),
+                [](const auto& a, const auto& c) { return a.first < c.first; });
+      polygon.clear();
+      for (const auto& [angle, w] : ring) polygon.push_back(w);
+      area[subset[k]] = CirclePolygonArea(polygon, radius);
+      if (slab.Bounded()) {
+        // Only the part in the disc matters: check the vertices of the cell clipped to a
+        // polygon just containing the disc.
+        for (const Point2& q : ClipToDiscPolygon(polygon, radius)) {
+          const double rho = std::hypot(q.x - site.x, q.y - site.y);
+          if (q.x - rho < xlo || q.x + rho > xhi) uncovered = true;
+        }
+      }
+    }
+  });
+  return uncovered ? RunStatus::kUncovered : RunStatus::kOk;
+}
+
+bool QhullDiscAll(std::span<const Point2> all, int numReal, double radius, const char* command,
+                  const VoronoiOptions& options, std::vector<double>& area, int& slabsUsed) {
+  slabsUsed = 1;
+  const double total = kPiD * radius * radius;
+  area.assign(numReal, 0.0);
+  const int count = SlabCount(static_cast<size_t>(numReal), options);
+  if (count > 1) {
+    std::vector<double> x;
+    for (int i = 0; i < numReal; ++i) x.push_back(all[i].x);
+    const std::vector<Slab> slabs = MakeSlabs(std::move(x), count, total, 6);
+    std::vector<RunStatus> status(count);
+    tbb::parallel_for(0, count, [&](int k) {
+      Slab slab = slabs[k];  // redone with a doubled margin when not covered, as on the sphere
+      for (int attempt = 0; attempt < 3; ++attempt, slab.margin *= 2) {
+        status[k] = QhullDiscAreas(all, numReal, radius, slab, command, area);
+        if (status[k] != RunStatus::kUncovered) break;
+      }
+    });
+    if (std::all_of(status.begin(), status.end(),
+                    [](RunStatus st) { return st == RunStatus::kOk; }) &&
+        AreasValid(area, total)) {
+      slabsUsed = count;
+      return true;
+    }
+    area.assign(numReal, 0.0);
+  }
+  return QhullDiscAreas(all, numReal, radius, Slab{}, command, area) == RunStatus::kOk &&
+         AreasValid(area, total);
 }
 
 void SampledDiscAreas(std::span<const Point2> p, std::span<const int> valid, double radius,
@@ -441,13 +604,13 @@ VoronoiAreas SphereVoronoiAreas(std::span<const Vec3> directions, const VoronoiO
     }
     // Qhull: the default run merges co-circular facets (non-simplicial facets are fine here);
     // if it fails, joggle the input.
-    if (QhullSphereAreas(s, valid, "qhull", out.area)) {
+    if (QhullSphereAll(s, valid, "qhull", options, out.area, out.slabs)) {
       out.method = VoronoiMethod::kQhull;
       Normalise(out.area, 4 * kPiD);
       return out;
     }
     std::fill(out.area.begin(), out.area.end(), 0.0);
-    if (QhullSphereAreas(s, valid, "qhull QJ", out.area)) {
+    if (QhullSphereAll(s, valid, "qhull QJ", options, out.area, out.slabs)) {
       out.method = VoronoiMethod::kJoggle;
       Normalise(out.area, 4 * kPiD);
       return out;
@@ -495,7 +658,8 @@ VoronoiAreas DiscVoronoiAreas(std::span<const Point2> points, double radius,
     }
     std::vector<double> local;
     for (const bool joggle : {false, true}) {
-      if (QhullDiscAreas(all, numReal, radius, joggle ? "qhull d Qbb QJ" : "qhull d Qbb", local)) {
+      if (QhullDiscAll(all, numReal, radius, joggle ? "qhull d Qbb QJ" : "qhull d Qbb", options,
+                       local, out.slabs)) {
         for (int k = 0; k < numReal; ++k) out.area[valid[k]] = local[k];
         out.method = joggle ? VoronoiMethod::kJoggle : VoronoiMethod::kQhull;
         Normalise(out.area, total);

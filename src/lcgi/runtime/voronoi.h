@@ -33,12 +33,17 @@ struct VoronoiOptions {
   int fallbackSamples = 1 << 18;
   /// For tests: skip Qhull and use the dense sampling assignment.
   bool forceSampling = false;
+  /// Parallel Qhull runs over slabs of the domain (each exact for the cells it keeps, checked;
+  /// one global run when a check fails): 0 = automatic (one per thread from 20000 sites on),
+  /// 1 = always one run, k = k slabs (at most one per 1000 sites).
+  int slabs = 0;
 };
 
 /// Cell areas and how they were obtained.
 struct VoronoiAreas {
   std::vector<double> area;  ///< per input site; sr on the sphere, units^2 in the disc
   VoronoiMethod method = VoronoiMethod::kNone;
+  int slabs = 1;  ///< parallel Qhull runs that produced the areas
 };
 
 /// Areas (sr) of the spherical Voronoi cells of the given directions (normalised here; zero or

@@ -264,5 +264,35 @@ TEST(Voronoi, DiscSamplingFallbackAgrees) {
     EXPECT_NEAR(sampled.area[k], exact.area[k], 0.01 * exact.area[k] + 1e-3);
 }
 
+TEST(Voronoi, ParallelSlabsEqualOneRun) {
+  // Non-uniform sites (dense cluster + sparse rest) so that some slabs' margins are tested.
+  Rng rng(21);
+  std::vector<Vec3> sphere(12000);
+  for (size_t k = 0; k < sphere.size(); ++k) {
+    sphere[k] = RandomDirection(rng);
+    if (k % 3 == 0) sphere[k] = Normalize(sphere[k] * 0.2f + Vec3(0.3f, 0.2f, 0.9f));
+  }
+  std::vector<Point2> disc;
+  while (disc.size() < 12000) {
+    const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
+    if (x * x + y * y <= 1)
+      disc.push_back(disc.size() % 3 ? Point2{x, y} : Point2{0.3 * x + 0.5, 0.3 * y});
+  }
+  VoronoiOptions one, four;
+  one.slabs = 1;
+  four.slabs = 4;
+  const VoronoiAreas s1 = SphereVoronoiAreas(sphere, one), s4 = SphereVoronoiAreas(sphere, four);
+  const VoronoiAreas d1 = DiscVoronoiAreas(disc, 1, one), d4 = DiscVoronoiAreas(disc, 1, four);
+  EXPECT_EQ(s4.method, VoronoiMethod::kQhull);
+  EXPECT_EQ(d4.method, VoronoiMethod::kQhull);
+  EXPECT_EQ(s4.slabs, 4);  // the slab runs passed their coverage checks
+  EXPECT_EQ(d4.slabs, 4);
+  EXPECT_EQ(s1.slabs, 1);
+  for (size_t k = 0; k < sphere.size(); ++k)
+    EXPECT_NEAR(s4.area[k], s1.area[k], 1e-9 * (1 + s1.area[k]));
+  for (size_t k = 0; k < disc.size(); ++k)
+    EXPECT_NEAR(d4.area[k], d1.area[k], 1e-9 * (1 + d1.area[k]));
+}
+
 }  // namespace
 }  // namespace lcgi

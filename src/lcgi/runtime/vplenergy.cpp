@@ -25,38 +25,41 @@ std::vector<uint8_t> SiteMask(const RayTracer& tracer, std::span<const Vpl> vpls
   const float eps = RayEpsilon(tracer.scene());
   std::vector<uint8_t> site(vpls.size(), 0);
   const size_t n = vpls.size();
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, kRayBlock), [&](const auto& r) {
-    Ray rays[kRayBlock];
-    size_t index[kRayBlock];
-    int count = 0;
-    for (size_t i = r.begin(); i < r.end(); ++i) {
-      const Vpl& v = vpls[i];
-      const Vec3 toLight = light.position - v.position;
-      if (!(Dot(v.normal, toLight) > 0)) continue;  // faces away (or degenerate)
-      if (light.type == LightType::kSpot) {
-        const float c = -Dot(toLight, frame.z);  // dot(axis, y - l)
-        const float len = Length(toLight);
-        if (!(c > 0) || c < light.cosCutoff * len) continue;
-      }
-      const Vec3 org = v.position + v.normal * eps;
-      const Vec3 d = light.position - org;
-      const float dist = Length(d);
-      if (!(dist > eps)) {
-        site[i] = 1;  // touching the light: nothing can be in between
-        continue;
-      }
-      Ray& ray = rays[count];
-      ray = Ray{};
-      ray.org = org;
-      ray.dir = d / dist;
-      ray.tnear = 0;
-      ray.tfar = dist - eps;
-      index[count++] = i;
-    }
-    tracer.OccludedStream(std::span<Ray>(rays, count));
-    for (int k = 0; k < count; ++k)
-      if (rays[k].tfar >= 0) site[index[k]] = 1;
-  }, tbb::simple_partitioner());  // ranges of at most kRayBlock
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, n, kRayBlock),
+      [&](const auto& r) {
+        Ray rays[kRayBlock];
+        size_t index[kRayBlock];
+        int count = 0;
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+          const Vpl& v = vpls[i];
+          const Vec3 toLight = light.position - v.position;
+          if (!(Dot(v.normal, toLight) > 0)) continue;  // faces away (or degenerate)
+          if (light.type == LightType::kSpot) {
+            const float c = -Dot(toLight, frame.z);  // dot(axis, y - l)
+            const float len = Length(toLight);
+            if (!(c > 0) || c < light.cosCutoff * len) continue;
+          }
+          const Vec3 org = v.position + v.normal * eps;
+          const Vec3 d = light.position - org;
+          const float dist = Length(d);
+          if (!(dist > eps)) {
+            site[i] = 1;  // touching the light: nothing can be in between
+            continue;
+          }
+          Ray& ray = rays[count];
+          ray = Ray{};
+          ray.org = org;
+          ray.dir = d / dist;
+          ray.tnear = 0;
+          ray.tfar = dist - eps;
+          index[count++] = i;
+        }
+        tracer.OccludedStream(std::span<Ray>(rays, count));
+        for (int k = 0; k < count; ++k)
+          if (rays[k].tfar >= 0) site[index[k]] = 1;
+      },
+      tbb::simple_partitioner());  // ranges of at most kRayBlock
   return site;
 }
 
@@ -64,20 +67,23 @@ std::vector<uint8_t> SiteMask(const RayTracer& tracer, std::span<const Vpl> vpls
 std::vector<uint8_t> TraceFromLight(const RayTracer& tracer, Vec3 origin,
                                     std::span<const Vec3> dirs) {
   std::vector<uint8_t> hit(dirs.size(), 0);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, dirs.size(), kRayBlock), [&](const auto& r) {
-    Ray rays[kRayBlock];
-    int count = 0;
-    for (size_t j = r.begin(); j < r.end(); ++j) {
-      Ray& ray = rays[count++];
-      ray = Ray{};
-      ray.org = origin;
-      ray.dir = dirs[j];
-      ray.tnear = 0;
-      ray.tfar = kInfinity;
-    }
-    tracer.OccludedStream(std::span<Ray>(rays, count));
-    for (int k = 0; k < count; ++k) hit[r.begin() + k] = rays[k].tfar < 0;
-  }, tbb::simple_partitioner());  // ranges of at most kRayBlock
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, dirs.size(), kRayBlock),
+      [&](const auto& r) {
+        Ray rays[kRayBlock];
+        int count = 0;
+        for (size_t j = r.begin(); j < r.end(); ++j) {
+          Ray& ray = rays[count++];
+          ray = Ray{};
+          ray.org = origin;
+          ray.dir = dirs[j];
+          ray.tnear = 0;
+          ray.tfar = kInfinity;
+        }
+        tracer.OccludedStream(std::span<Ray>(rays, count));
+        for (int k = 0; k < count; ++k) hit[r.begin() + k] = rays[k].tfar < 0;
+      },
+      tbb::simple_partitioner());  // ranges of at most kRayBlock
   return hit;
 }
 
@@ -261,6 +267,7 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
     stats->escapeSites += static_cast<int>(numEscape);
     stats->hitSamples += static_cast<int>(escapes.hit.size());
     stats->methods.push_back(cells.method);
+    stats->slabs.push_back(cells.slabs);
   }
   return fraction;
 }
@@ -268,18 +275,30 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
 std::vector<Rgb> ComputeVplPower(const RayTracer& tracer, std::span<const Vpl> vpls,
                                  std::span<const Light> lights, const VplEnergyOptions& options,
                                  VplEnergyStats* stats) {
+  // The lights are independent: their updates run in parallel (each one parallel inside too).
+  const size_t numLights = lights.size();
+  std::vector<std::vector<double>> fraction(numLights);
+  std::vector<double> escaped(numLights, 0.0);
+  std::vector<VplEnergyStats> perLight(numLights);
+  tbb::parallel_for(size_t{0}, numLights, [&](size_t l) {
+    if (lights[l].Power().IsBlack()) return;
+    fraction[l] = LightPowerFractions(tracer, vpls, lights[l], options, &escaped[l], &perLight[l]);
+  });
   std::vector<Rgb> power(vpls.size());
-  for (const Light& light : lights) {
-    const Rgb emitted = light.Power();
-    if (emitted.IsBlack()) continue;
-    double escaped = 0;
-    const std::vector<double> fraction =
-        LightPowerFractions(tracer, vpls, light, options, &escaped, stats);
+  for (size_t l = 0; l < numLights; ++l) {
+    if (fraction[l].empty()) continue;
+    const Rgb emitted = lights[l].Power();
     for (size_t i = 0; i < vpls.size(); ++i)
-      if (fraction[i] > 0) power[i] += emitted * static_cast<float>(fraction[i]);
+      if (fraction[l][i] > 0) power[i] += emitted * static_cast<float>(fraction[l][i]);
     if (stats) {
+      stats->sites += perLight[l].sites;
+      stats->escapeSites += perLight[l].escapeSites;
+      stats->hitSamples += perLight[l].hitSamples;
+      stats->methods.insert(stats->methods.end(), perLight[l].methods.begin(),
+                            perLight[l].methods.end());
+      stats->slabs.insert(stats->slabs.end(), perLight[l].slabs.begin(), perLight[l].slabs.end());
       stats->emitted += emitted;
-      stats->escaped += emitted * static_cast<float>(escaped);
+      stats->escaped += emitted * static_cast<float>(escaped[l]);
     }
   }
   return power;

@@ -54,6 +54,7 @@ struct VplEnergyStats {
   Rgb emitted;          ///< total power of the lights, W, RGB
   Rgb escaped;          ///< power given to escape sites (discarded), W, RGB
   std::vector<VoronoiMethod> methods;  ///< per light: how the cell areas were computed
+  std::vector<int> slabs;              ///< per light: parallel Qhull runs used
 };
 
 /// The fraction of one light's power (0..1) that each VPL receives; fractions of the escape

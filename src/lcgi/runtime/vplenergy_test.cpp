@@ -439,9 +439,10 @@ TEST(VplEnergyBench, DISABLED_Timings) {
       }
       std::printf(
           "{\"bench\": \"vplenergy\", \"scene\": \"%s\", \"light\": \"%s\", \"vpls\": %d, "
-          "\"sites\": %d, \"escape_sites\": %d, \"ms\": %.2f}\n",
+          "\"sites\": %d, \"escape_sites\": %d, \"hit_samples\": %d, \"slabs\": %d, "
+          "\"ms\": %.2f}\n",
           c.scene, c.light.type == LightType::kSpot ? "spot" : "point", n, stats.sites,
-          stats.escapeSites, best);
+          stats.escapeSites, stats.hitSamples, stats.slabs.empty() ? 0 : stats.slabs[0], best);
     }
   }
 }
