@@ -115,12 +115,32 @@ struct Domain {
     dir = Normalize(v);
     return true;
   }
+
+  // The cell (index f n^2 + j n + i) holding unit direction w, or -1 outside the domain.
+  [[nodiscard]] int64_t CellOf(Vec3 w) const {
+    double s, t;
+    int f = 0;
+    if (spot) {
+      const Vec3 l = frame.ToLocal(w);
+      s = l.x / discRadius, t = l.y / discRadius;
+    } else {
+      const Vec3 a(std::abs(w.x), std::abs(w.y), std::abs(w.z));
+      const int k = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
+      f = 2 * k + (w[k] < 0);
+      s = w[(k + 1) % 3] / a[k], t = w[(k + 2) % 3] / a[k];
+    }
+    const int i = static_cast<int>(std::floor((s + 1) * 0.5 * n));
+    const int j = static_cast<int>(std::floor((t + 1) * 0.5 * n));
+    if (!(i >= 0 && i < n && j >= 0 && j < n)) return -1;
+    return (static_cast<int64_t>(f) * n + j) * n + i;
+  }
 };
 
 struct EscapeSamples {
-  std::vector<Vec3> escape;  // directions that hit nothing: sites whose power is discarded
-  std::vector<Vec3> hit;     // hitting directions next to escaping ones: their cells' power
-                             // goes back to the nearest VPL site
+  std::vector<Vec3> escape;      // directions that hit nothing: sites whose power is discarded
+  std::vector<Vec3> hit;         // hitting directions next to escaping ones: their cells' power
+                                 // goes back to the nearest VPL site
+  std::vector<uint8_t> refined;  // per grid cell: sampled finely (the silhouette band)
 };
 
 // Escape sites (see the header): a coarse grid of samples over the domain; a cell whose centre
@@ -148,41 +168,52 @@ EscapeSamples FindEscapes(const RayTracer& tracer, const Light& light, const Dom
         }
       }
   const std::vector<uint8_t> hit = TraceFromLight(tracer, light.position, dirs);
-  EscapeSamples out;
-  std::vector<Vec3> fine;
-  std::vector<uint8_t> fineKeepsHits;
+  // Per cell: 0 all samples hit (or none is in the domain), 1 all miss, 2 mixed.
+  std::vector<uint8_t> state(static_cast<size_t>(d.faces) * n * n, 0);
+  auto cellIndex = [&](int f, int i, int j) { return (static_cast<size_t>(f) * n + j) * n + i; };
   for (int f = 0; f < d.faces; ++f)
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
         const size_t c0 = (static_cast<size_t>(f) * nc + j) * nc + i;
-        const int32_t samples[5] = {centre[(static_cast<size_t>(f) * n + j) * n + i], corner[c0],
-                                    corner[c0 + 1], corner[c0 + nc], corner[c0 + nc + 1]};
+        const int32_t samples[5] = {centre[cellIndex(f, i, j)], corner[c0], corner[c0 + 1],
+                                    corner[c0 + nc], corner[c0 + nc + 1]};
         bool anyHit = false, anyMiss = false;
         for (int32_t s : samples)
           if (s >= 0) (hit[s] ? anyHit : anyMiss) = true;
-        if (!anyMiss) continue;  // all hit (or outside the domain): the VPLs' cells cover it
-        const bool boundary = anyHit;
-        if (!boundary && samples[0] >= 0) {
-          out.escape.push_back(dirs[samples[0]]);
+        state[cellIndex(f, i, j)] = anyMiss ? (anyHit ? 2 : 1) : 0;
+      }
+  // Refined: the mixed cells and their neighbours (a silhouette that clips a cell without
+  // flipping any of its five samples lies next to a mixed cell).
+  EscapeSamples out;
+  out.refined.assign(state.size(), 0);
+  std::vector<Vec3> fine;
+  for (int f = 0; f < d.faces; ++f)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        bool nearMixed = false;
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di) {
+            const int a = i + di, b = j + dj;
+            if (a >= 0 && a < n && b >= 0 && b < n && state[cellIndex(f, a, b)] == 2)
+              nearMixed = true;
+          }
+        const uint8_t st = state[cellIndex(f, i, j)];
+        const int32_t c = centre[cellIndex(f, i, j)];
+        if (!nearMixed && st == 0) continue;  // all hit: the VPLs' cells cover it
+        if (!nearMixed && st == 1 && c >= 0) {
+          out.escape.push_back(dirs[c]);  // wholly escaping: one coarse site
           continue;
         }
+        out.refined[cellIndex(f, i, j)] = 1;
         for (int t = 0; t < refine; ++t)
           for (int s = 0; s < refine; ++s) {
             Vec3 dir;
-            if (d.Direction(f, i + (s + 0.5) / refine, j + (t + 0.5) / refine, dir)) {
+            if (d.Direction(f, i + (s + 0.5) / refine, j + (t + 0.5) / refine, dir))
               fine.push_back(dir);
-              fineKeepsHits.push_back(boundary);
-            }
           }
       }
   const std::vector<uint8_t> fineHit = TraceFromLight(tracer, light.position, fine);
-  for (size_t k = 0; k < fine.size(); ++k) {
-    if (!fineHit[k]) {
-      out.escape.push_back(fine[k]);
-    } else if (fineKeepsHits[k]) {
-      out.hit.push_back(fine[k]);
-    }
-  }
+  for (size_t k = 0; k < fine.size(); ++k) (fineHit[k] ? out.hit : out.escape).push_back(fine[k]);
   return out;
 }
 
@@ -209,8 +240,8 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
   for (size_t i = 0; i < vpls.size(); ++i)
     if (isSite[i]) siteIndex.push_back(static_cast<uint32_t>(i));
   EscapeSamples escapes;
+  Domain domain;
   if (options.escapeSamples > 0) {
-    Domain domain;
     domain.spot = spot;
     domain.frame = frame;
     domain.discRadius = discRadius;
@@ -221,39 +252,54 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
     escapes = FindEscapes(tracer, light, domain, std::max(1, options.escapeRefinement));
   }
   const size_t numSites = siteIndex.size(), numEscape = escapes.escape.size();
-  const size_t numAll = numSites + numEscape + escapes.hit.size();
+
+  // The VPL sites, as directions and as 3D points for the nearest-site search (disc: z = 0).
+  std::vector<Vec3> vplDir(numSites), vplPoint(numSites);
+  for (size_t k = 0; k < numSites; ++k) {
+    vplDir[k] = Normalize(vpls[siteIndex[k]].position - light.position);
+    const Vec3 w = frame.ToLocal(vplDir[k]);
+    vplPoint[k] = spot ? Vec3(w.x, w.y, 0) : vplDir[k];
+  }
+  // In the silhouette band the fine hit/miss samples alone draw the boundary (a VPL there,
+  // closer to the silhouette than the samples, would push it outwards): the band's VPLs are
+  // left out of the diagram and receive power through the hit samples nearest to them.
+  std::vector<uint32_t> inDiagram;  // numbers k of the VPL sites that are diagram sites
+  for (size_t k = 0; k < numSites; ++k) {
+    const int64_t cell = escapes.refined.empty() ? -1 : domain.CellOf(vplDir[k]);
+    if (cell < 0 || !escapes.refined[cell]) inDiagram.push_back(static_cast<uint32_t>(k));
+  }
+  const size_t numVplSites = inDiagram.size();
+  const size_t numAll = numVplSites + numEscape + escapes.hit.size();
 
   // Sites in the domain: the VPLs, the escape sites, the hit samples.
   std::vector<Vec3> dirs(numAll);
-  for (size_t k = 0; k < numSites; ++k)
-    dirs[k] = Normalize(vpls[siteIndex[k]].position - light.position);
-  std::copy(escapes.escape.begin(), escapes.escape.end(), dirs.begin() + numSites);
-  std::copy(escapes.hit.begin(), escapes.hit.end(), dirs.begin() + numSites + numEscape);
+  for (size_t m = 0; m < numVplSites; ++m) dirs[m] = vplDir[inDiagram[m]];
+  std::copy(escapes.escape.begin(), escapes.escape.end(), dirs.begin() + numVplSites);
+  std::copy(escapes.hit.begin(), escapes.hit.end(), dirs.begin() + numVplSites + numEscape);
   VoronoiAreas cells;
   double domainArea = 0;
-  std::vector<Vec3> embedded(numAll);  // the sites as 3D points, for the nearest-site search
   if (spot) {
     std::vector<Point2> points(numAll);
     for (size_t k = 0; k < numAll; ++k) {
       const Vec3 w = frame.ToLocal(dirs[k]);
       points[k] = {w.x, w.y};
-      embedded[k] = {w.x, w.y, 0};
     }
     cells = DiscVoronoiAreas(points, discRadius, options.voronoi);
     domainArea = std::numbers::pi * discRadius * discRadius;
   } else {
     cells = SphereVoronoiAreas(dirs, options.voronoi);
-    embedded = dirs;
     domainArea = 4 * std::numbers::pi;
   }
-  for (size_t k = 0; k < numSites; ++k) fraction[siteIndex[k]] = cells.area[k] / domainArea;
+  for (size_t m = 0; m < numVplSites; ++m)
+    fraction[siteIndex[inDiagram[m]]] = cells.area[m] / domainArea;
   double esc = 0;
-  for (size_t k = numSites; k < numSites + numEscape; ++k) esc += cells.area[k] / domainArea;
+  for (size_t k = numVplSites; k < numVplSites + numEscape; ++k) esc += cells.area[k] / domainArea;
   // The hit samples' cells go to the VPL site nearest to them (whose VPL-only cell holds them).
   if (!escapes.hit.empty()) {
-    const PointGrid grid(std::span<const Vec3>(embedded.data(), numSites), 0);
-    for (size_t k = numSites + numEscape; k < numAll; ++k) {
-      const int nearest = grid.Nearest(embedded[k]);
+    const PointGrid grid(vplPoint, 0);
+    for (size_t k = numVplSites + numEscape; k < numAll; ++k) {
+      const Vec3 w = frame.ToLocal(dirs[k]);
+      const int nearest = grid.Nearest(spot ? Vec3(w.x, w.y, 0) : dirs[k]);
       if (nearest >= 0) {
         fraction[siteIndex[nearest]] += cells.area[k] / domainArea;
       } else {

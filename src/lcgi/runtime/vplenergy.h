@@ -12,13 +12,16 @@
 //
 // Open scenes: emission that escapes (directions that hit nothing) must not go to the VPLs at
 // the silhouette. About `escapeSamples` directions on a grid over the domain (a cube map for a
-// point light, a square over the disc for a spot) are traced from the light; where a grid cell
-// lies wholly in the escaping region its centre becomes an "escape" site whose cell's power is
-// discarded. Cells whose centre and corners disagree straddle a silhouette and are refined into
-// escapeRefinement^2 sub-samples: their misses become escape sites and their hits become sites
-// whose cells' power is handed back to the nearest VPL site. The boundary between kept and
-// discarded power is thus drawn halfway between hit and miss samples of the fine spacing
-// (4096 samples, refinement 4: about 0.009 rad), without a bias towards either side.
+// point light, a square over the disc for a spot) are traced from the light. A grid cell wholly
+// in the escaping region gets one "escape" site at its centre, whose cell's power is discarded.
+// Cells whose centre and corners disagree straddle a silhouette; they and their neighbours form
+// the silhouette band and are sampled with escapeRefinement^2 sub-samples each: the misses
+// become escape sites, the hits become sites whose cells' power goes to the nearest VPL site.
+// In the band the VPLs are left out of the diagram (a VPL closer to the silhouette than the
+// samples would push the boundary outwards), so the boundary between kept and discarded power
+// lies halfway between hit and miss samples of the fine spacing (4096 samples, refinement 4:
+// about 0.009 rad) without a bias to either side; band VPLs receive the power of the hit
+// samples nearest to them (a band VPL with no such sample receives nothing).
 // Limitations: escaping features thinner than a coarse cell (about 0.035 rad) can be missed,
 // and emission that hits geometry without VPLs (or only back faces) still goes to the nearest
 // VPL site. A closed scene adds no sites at all.

@@ -6,6 +6,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/partitioner.h>
 
 #include <chrono>
 #include <cmath>
@@ -166,30 +167,34 @@ double HitFraction(const RayTracer& tracer, const Light& light, int samples) {
   const double c = std::max(0.0f, light.cosCutoff);
   const double rc = std::sqrt(1 - c * c);
   std::vector<uint8_t> hit(samples);
-  tbb::parallel_for(tbb::blocked_range<int>(0, samples, 1024), [&](const auto& r) {
-    Rng rng(12345, static_cast<uint64_t>(r.begin()));
-    std::vector<Ray> rays;
-    for (int j = r.begin(); j < r.end(); ++j) {
-      Vec3 dir;
-      if (light.type == LightType::kPoint) {
-        const float z = 1 - 2 * rng.NextFloat(), s = std::sqrt(std::max(0.0f, 1 - z * z));
-        const float phi = 2 * kPi * rng.NextFloat();
-        dir = {s * std::cos(phi), s * std::sin(phi), z};
-      } else {
-        // Cosine-weighted directions in the cone: uniform in the disc of radius rc, lifted.
-        const float rad = static_cast<float>(rc) * std::sqrt(rng.NextFloat());
-        const float phi = 2 * kPi * rng.NextFloat();
-        const float x = rad * std::cos(phi), y = rad * std::sin(phi);
-        dir = frame.ToWorld({x, y, std::sqrt(std::max(0.0f, 1 - x * x - y * y))});
-      }
-      Ray ray;
-      ray.org = light.position;
-      ray.dir = dir;
-      rays.push_back(ray);
-    }
-    tracer.OccludedStream(rays);
-    for (size_t k = 0; k < rays.size(); ++k) hit[r.begin() + k] = rays[k].tfar < 0;
-  });
+  // Blocks of exactly 1024 (simple partitioner): each block's random stream is deterministic.
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, samples, 1024),
+      [&](const auto& r) {
+        Rng rng(12345, static_cast<uint64_t>(r.begin()));
+        std::vector<Ray> rays;
+        for (int j = r.begin(); j < r.end(); ++j) {
+          Vec3 dir;
+          if (light.type == LightType::kPoint) {
+            const float z = 1 - 2 * rng.NextFloat(), s = std::sqrt(std::max(0.0f, 1 - z * z));
+            const float phi = 2 * kPi * rng.NextFloat();
+            dir = {s * std::cos(phi), s * std::sin(phi), z};
+          } else {
+            // Cosine-weighted directions in the cone: uniform in the disc of radius rc, lifted.
+            const float rad = static_cast<float>(rc) * std::sqrt(rng.NextFloat());
+            const float phi = 2 * kPi * rng.NextFloat();
+            const float x = rad * std::cos(phi), y = rad * std::sin(phi);
+            dir = frame.ToWorld({x, y, std::sqrt(std::max(0.0f, 1 - x * x - y * y))});
+          }
+          Ray ray;
+          ray.org = light.position;
+          ray.dir = dir;
+          rays.push_back(ray);
+        }
+        tracer.OccludedStream(rays);
+        for (size_t k = 0; k < rays.size(); ++k) hit[r.begin() + k] = rays[k].tfar < 0;
+      },
+      tbb::simple_partitioner());
   double n = 0;
   for (uint8_t h : hit) n += h;
   return n / samples;
@@ -267,6 +272,10 @@ TEST(VplEnergy, SphereInteriorIndirectIsUniformAndExact) {
       for (double x : e) worst = std::max(worst, std::abs(x / expected - 1));
       EXPECT_LT(worst, 0.015) << (spot ? "spot" : "point") << " at " << pos.x << " " << pos.y << " "
                               << pos.z;
+      std::printf(
+          "{\"test\": \"vplenergy_sphere_interior\", \"light\": \"%s\", \"pos\": [%.2f, %.2f, "
+          "%.2f], \"max_relative_error\": %.2e}\n",
+          spot ? "spot" : "point", pos.x, pos.y, pos.z, worst);
     }
 }
 
@@ -280,6 +289,11 @@ TEST(VplEnergy, OpenSceneLosesExactlyTheEscapingPower) {
     const std::vector<double> f = LightPowerFractions(tracer, open.vpls, light, {}, &escaped);
     const double reference = HitFraction(tracer, light, 400000);
     EXPECT_NEAR(Sum(f), reference, 0.01 * reference);
+    std::printf(
+        "{\"test\": \"vplenergy_open_scene\", \"light\": \"%s\", \"received\": %.5f, "
+        "\"monte_carlo\": %.5f, \"relative_error\": %.2e}\n",
+        light.type == LightType::kSpot ? "spot" : "point", Sum(f), reference,
+        Sum(f) / reference - 1);
     EXPECT_NEAR(Sum(f) + escaped, 1.0, 1e-6);
     // Without escape sites the silhouette VPLs would take everything.
     VplEnergyOptions closed;
@@ -307,7 +321,9 @@ TEST(VplEnergy, OccludedAndBackFacingVplsGetNothing) {
       EXPECT_EQ(f[i], 0) << "floor point in the blocker's shadow";
       ++shadowed;
     }
-    if (v.normal.y > 0.5f && v.position.y == 0 && (mid.x < -0.01f || mid.x > 0.41f)) {
+    // (Away from the floor's outer edges: VPLs in the silhouette band may get no sample.)
+    const bool inner = std::abs(v.position.x) < 0.7f && std::abs(v.position.z) < 0.7f;
+    if (inner && v.normal.y > 0.5f && v.position.y == 0 && (mid.x < -0.01f || mid.x > 0.41f)) {
       EXPECT_GT(f[i], 0) << "lit floor point";
     }
   }
