@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -65,15 +66,23 @@ Errors RelativeErrors(const std::vector<Rgb>& got, const std::vector<Rgb>& want)
   return r;
 }
 
-// The best of `reps` runs, ms.
+// The best of `reps` runs, ms of process CPU time (all threads): the machine is shared, and CPU
+// time does not count the time other processes hold the cores. The wall time of the same run is
+// kept in *wallMs.
 template <class F>
-double BestMs(int reps, F&& f) {
-  double best = 1e30;
+double BestMs(int reps, F&& f, double* wallMs = nullptr) {
+  double best = 1e30, bestWall = 1e30;
   for (int i = 0; i < reps; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     f();
-    best = std::min(best, Seconds(t0) * 1e3);
+    const double cpu = 1e3 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    if (cpu < best) {
+      best = cpu;
+      bestWall = Seconds(t0) * 1e3;
+    }
   }
+  if (wallMs) *wallMs = bestWall;
   return best;
 }
 
@@ -109,44 +118,49 @@ void BenchCuts(uint32_t receiverCount, int threads, const std::vector<uint32_t>&
       }
       const BitMatrix vis = ParallelFacing(room.receivers, vpls);
       std::vector<Rgb> brute(receiverCount), cuts(receiverCount);
-      const double bms =
-          BestMs(3, [&] { BruteForceIrradiance(vpls, intensity, room.receivers, vis, brute); });
+      double wall = 0;
+      const double bms = BestMs(
+          3, [&] { BruteForceIrradiance(vpls, intensity, room.receivers, vis, brute); }, &wall);
       if (v.metric == TreeMetric::kSphere) {
         bruteMs = bms;
         std::printf(
             "{\"bench\":\"gi\",\"method\":\"brute_simd\",\"vpls\":%u,\"receivers\":%u,"
-            "\"threads\":%d,\"ms\":%.2f,\"brute_ns_per_pair\":%.4f}\n",
-            n, receiverCount, threads, bms, bms * 1e6 * threads / pairs);
+            "\"threads\":%d,\"cpu_ms\":%.2f,\"wall_ms\":%.2f,\"brute_ns_per_pair\":%.4f}\n",
+            n, receiverCount, threads, bms, wall, bms * 1e6 / pairs);
         std::vector<Rgb> scalar(receiverCount);
-        const double sms = BestMs(1, [&] {
-          BruteForceIrradiance(vpls, intensity, room.receivers, vis, scalar, {.vectorised = false});
-        });
+        const double sms = BestMs(
+            1,
+            [&] {
+              BruteForceIrradiance(vpls, intensity, room.receivers, vis, scalar,
+                                   {.vectorised = false});
+            },
+            &wall);
         std::printf(
             "{\"bench\":\"gi\",\"method\":\"brute_scalar\",\"vpls\":%u,\"receivers\":%u,"
-            "\"threads\":%d,\"ms\":%.2f,\"speedup_vs_brute_simd\":%.3f,"
+            "\"threads\":%d,\"cpu_ms\":%.2f,\"wall_ms\":%.2f,\"speedup_vs_brute_simd\":%.3f,"
             "\"brute_ns_per_pair\":%.4f}\n",
-            n, receiverCount, threads, sms, bruteMs / sms, sms * 1e6 * threads / pairs);
+            n, receiverCount, threads, sms, wall, bruteMs / sms, sms * 1e6 / pairs);
       }
-      const TreeLighting lit = RefreshTree(tree, vpls, intensity);
-      const double refreshMs = BestMs(3, [&] { (void)RefreshTree(tree, vpls, intensity); });
+      TreeLighting lit;
+      const double refreshMs = BestMs(3, [&] { RefreshTree(tree, vpls, intensity, lit); });
       for (bool reuse : {false, true}) {
         CutOptions o{.bound = v.bound, .reuseCuts = reuse};
         CutStats stats;
-        const double cms =
-            BestMs(3, [&] { ComputeIrradiance(tree, lit, room.receivers, vis, o, cuts, &stats); });
+        const double cms = BestMs(
+            3, [&] { ComputeIrradiance(tree, lit, room.receivers, vis, o, cuts, &stats); }, &wall);
         const Errors e = RelativeErrors(cuts, brute);
+        const double evaluated = static_cast<double>(stats.nodesEvaluated);
         std::printf(
             "{\"bench\":\"gi\",\"method\":\"lightcuts_%s\",\"reuse\":%d,\"tau\":%g,"
-            "\"vpls\":%u,\"receivers\":%u,\"threads\":%d,\"ms\":%.2f,\"refresh_ms\":%.2f,"
-            "\"speedup_vs_brute_simd\":%.3f,\"mean_cut\":%.1f,\"nodes_evaluated_per_receiver\":%."
-            "1f,"
-            "\"ns_per_cut_node\":%.2f,\"group_evaluations_per_receiver\":%.1f,"
-            "\"receivers_refined_alone\":%.3f,\"mean_rel_err\":%.5f,\"p99_rel_err\":%.5f}\n",
-            v.name, reuse, o.tau, n, receiverCount, threads, cms, refreshMs, bruteMs / cms,
-            stats.MeanCutSize(), double(stats.nodesEvaluated) / receiverCount,
-            cms * 1e6 * threads / double(stats.nodesEvaluated),
-            double(stats.groupEvaluations) / receiverCount,
-            double(stats.receiversRefined) / receiverCount, e.mean, e.p99);
+            "\"vpls\":%u,\"receivers\":%u,\"threads\":%d,\"cpu_ms\":%.2f,\"wall_ms\":%.2f,"
+            "\"refresh_cpu_ms\":%.2f,\"speedup_vs_brute_simd\":%.3f,\"mean_cut\":%.1f,"
+            "\"nodes_evaluated_per_receiver\":%.1f,\"ns_per_cut_node\":%.2f,"
+            "\"group_evaluations_per_receiver\":%.1f,\"receivers_refined_alone\":%.3f,"
+            "\"mean_rel_err\":%.5f,\"p99_rel_err\":%.5f}\n",
+            v.name, reuse, o.tau, n, receiverCount, threads, cms, wall, refreshMs, bruteMs / cms,
+            stats.MeanCutSize(), evaluated / receiverCount, cms * 1e6 / evaluated,
+            static_cast<double>(stats.groupEvaluations) / receiverCount,
+            static_cast<double>(stats.receiversRefined) / receiverCount, e.mean, e.p99);
         std::fflush(stdout);
       }
     }

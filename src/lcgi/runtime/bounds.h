@@ -67,7 +67,7 @@ auto PlaneReject(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
 template <class F>
 F ConeCos(F cosPhi0, float cosBeta, float sinBeta) {
   using lanes::Max;
-  const F sinPhi0 = lanes::Sqrt(Max(F(0.0f), F(1.0f) - cosPhi0 * cosPhi0));
+  const F sinPhi0 = lanes::SqrtFast(Max(F(0.0f), F(1.0f) - cosPhi0 * cosPhi0));
   return lanes::Select(cosPhi0 >= F(cosBeta), F(1.0f),
                        Max(F(0.0f), cosPhi0 * cosBeta + sinPhi0 * sinBeta));
 }
@@ -81,28 +81,27 @@ F Sphere(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   using lanes::Max;
   using lanes::Min;
   using lanes::Select;
-  using lanes::Sqrt;
   const F one(1.0f), zero(0.0f);
   const F cx = F(g.centre.x) - px, cy = F(g.centre.y) - py, cz = F(g.centre.z) - pz;
   const F d2 = cx * cx + cy * cy + cz * cz;
   const F r(g.radius);
   const auto inside = d2 <= r * r;
-  const F d = Sqrt(d2);
-  const F invD = one / d;
+  const F invD = lanes::Rsqrt(d2);
+  const F d = d2 * invD;
   const F sinA = Min(one, r * invD);
-  const F cosA = Sqrt(Max(zero, one - sinA * sinA));
+  const F cosA = lanes::SqrtFast(Max(zero, one - sinA * sinA));
   // Material term: the smallest angle between n and a direction into the sphere.
   const F cn = (nx * cx + ny * cy + nz * cz) * invD;
-  const F sn = Sqrt(Max(zero, one - cn * cn));
+  const F sn = lanes::SqrtFast(Max(zero, one - cn * cn));
   const F m = Select(cn >= cosA, one, Max(zero, cn * cosA + sn * sinA));
   // Geometric term: the smallest angle between the cone and a direction from the sphere to x.
   const F cm = -(cx * g.axis.x + cy * g.axis.y + cz * g.axis.z) * invD;
-  const F sm = Sqrt(Max(zero, one - cm * cm));
+  const F sm = lanes::SqrtFast(Max(zero, one - cm * cm));
   const F cosG = cosA * g.cosHalfAngle - sinA * g.sinHalfAngle;  // gamma = alpha + beta
   const F sinG = sinA * g.cosHalfAngle + cosA * g.sinHalfAngle;
   const F gnum = Select((sinG < zero) | (cm >= cosG), one, Max(zero, cm * cosG + sm * sinG));
-  const F gap = d - r;
-  const F bound = Select(inside, F(kInfinity), m * gnum / (gap * gap));
+  const F gap = (d2 - r * r) * lanes::Rcp(d + r);  // D - r without cancellation
+  const F bound = Select(inside, F(kInfinity), m * gnum * lanes::Rcp(gap * gap));
   return Select(PlaneReject(g, px, py, pz, nx, ny, nz), zero, bound);
 }
 
@@ -120,7 +119,7 @@ F BoxCos(F lx, F ly, F lz, F hx, F hy, F hz) {
   const auto up = maxZ > zero;
   const F rx = lanes::Select(up, minX, maxX), ry = lanes::Select(up, minY, maxY);
   const F len2 = rx * rx + ry * ry + maxZ * maxZ;
-  return lanes::Select(len2 > zero, maxZ / lanes::Sqrt(len2), F(1.0f));
+  return lanes::Select(len2 > zero, maxZ * lanes::Rsqrt(len2), F(1.0f));
 }
 
 /// Walter et al. 2005 box bound: 1 / (point-to-box distance)^2 times the rotated-box cosine
@@ -144,7 +143,7 @@ F Box(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   const F cz = F(0.5f * (g.upper.z + g.lower.z)) - pz;
   // Material term: a frame around n per receiver (Duff et al. 2017), the box re-boxed in it.
   const F sign = lanes::SignOf(nz);
-  const F a = -one / (sign + nz);
+  const F a = -lanes::Rcp(sign + nz);
   const F b = nx * ny * a;
   const F tx = one + sign * nx * nx * a, ty = sign * b, tz = -sign * nx;  // first axis
   const F bx = b, by = sign + ny * ny * a, bz = -ny;                      // second axis
@@ -164,7 +163,7 @@ F Box(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   const float fz = std::fabs(f.z.x) * hx + std::fabs(f.z.y) * hy + std::fabs(f.z.z) * hz;
   const F cosPhi0 = BoxCos(gx, gy, gz, F(fx), F(fy), F(fz));
   const F gnum = ConeCos(cosPhi0, g.cosHalfAngle, g.sinHalfAngle);
-  const F bound = Select(d2 <= zero, F(kInfinity), m * gnum / d2);
+  const F bound = Select(d2 <= zero, F(kInfinity), m * gnum * lanes::Rcp(d2));
   return Select(PlaneReject(g, px, py, pz, nx, ny, nz), zero, bound);
 }
 
@@ -177,7 +176,7 @@ F LightMG(Vec3 y, Vec3 m, F px, F py, F pz, F nx, F ny, F nz) {
   const F d2 = dx * dx + dy * dy + dz * dz;
   const F ct = Max(F(0.0f), nx * dx + ny * dy + nz * dz);
   const F cp = Max(F(0.0f), -(dx * m.x + dy * m.y + dz * m.z));
-  return lanes::Select(d2 > F(0.0f), ct * cp / (d2 * d2), F(0.0f));
+  return lanes::Select(d2 > F(0.0f), ct * cp * lanes::Rcp(d2 * d2), F(0.0f));
 }
 
 }  // namespace bounds

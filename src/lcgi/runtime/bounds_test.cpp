@@ -195,7 +195,7 @@ TEST(Bounds, PlaneTestsGiveZero) {
 #if defined(__AVX512F__)
 TEST(Bounds, SixteenLanesMatchScalar) {
   Rng rng(99);
-  for (int i = 0; i < 2000; ++i) {
+  for (int i = 0; i < 20000; ++i) {
     const Case c = RandomCase(rng, i % 2 == 0);
     alignas(64) float px[16], py[16], pz[16], nx[16], ny[16], nz[16], s[16], b[16], e[16];
     Vec3 xs[16], ns[16];
@@ -216,12 +216,16 @@ TEST(Bounds, SixteenLanesMatchScalar) {
       const float ee = bounds::LightMG<float>(c.g.centre, c.g.axis, xs[k].x, xs[k].y, xs[k].z,
                                               ns[k].x, ns[k].y, ns[k].z);
       auto near = [](float a, float b) {
-        return std::isinf(b) ? a == b : std::fabs(a - b) <= 1e-4f * b + 1e-7f;
+        // Refined hardware reciprocals: equal to ~1e-6, except close to a sphere (huge bounds)
+        return std::isinf(b) ? a == b : std::fabs(a - b) <= 1e-3f * b + 1e-7f;
       };
       EXPECT_TRUE(near(s[k], ss)) << s[k] << " vs " << ss;
       EXPECT_TRUE(near(b[k], bb)) << b[k] << " vs " << bb;
       EXPECT_TRUE(near(e[k], ee)) << e[k] << " vs " << ee;
     }
+    // Lane 0 is the case's receiver: the 16-wide bound is never below the sampled maximum.
+    const double truth = SampledMax(c, i % 2 == 0, rng, 96);
+    EXPECT_GE((i % 2 == 0 ? s[0] : b[0]) * (1 + 1e-4) + 1e-6, truth) << "case " << i;
   }
 }
 #endif

@@ -32,6 +32,18 @@ inline float Select(bool m, float a, float b) {
 inline float SignOf(float a) {
   return std::copysign(1.0f, a);
 }
+/// 1 / a (exact for floats; for F16 a refined hardware estimate, relative error ~1e-7).
+inline float Rcp(float a) {
+  return 1.0f / a;
+}
+/// 1 / sqrt(a), likewise.
+inline float Rsqrt(float a) {
+  return 1.0f / std::sqrt(a);
+}
+/// sqrt(a) for a >= 0 (for F16 through Rsqrt, with sqrt(0) = 0).
+inline float SqrtFast(float a) {
+  return std::sqrt(a);
+}
 
 #if defined(__AVX512F__)
 /// A mask of 16 lanes.
@@ -76,6 +88,22 @@ inline F16 Abs(F16 a) {
 /// m ? a : b per lane.
 inline F16 Select(M16 m, F16 a, F16 b) {
   return _mm512_mask_blend_ps(m.k, b.v, a.v);
+}
+/// rcp14 and one Newton step: x (2 - a x); 1/0 = inf and 1/inf = 0 kept exact.
+inline F16 Rcp(F16 a) {
+  const __m512 x = _mm512_maskz_rcp14_ps(kAll, a.v);
+  const __m512 e = _mm512_fnmadd_ps(a.v, x, _mm512_set1_ps(2.0f));
+  return _mm512_mask_mul_ps(x, _mm512_cmp_ps_mask(e, e, _CMP_ORD_Q), x, e);
+}
+/// rsqrt14 and one Newton step: x (1.5 - 0.5 a x^2); rsqrt(0) = inf, rsqrt(inf) = 0.
+inline F16 Rsqrt(F16 a) {
+  const __m512 x = _mm512_maskz_rsqrt14_ps(kAll, a.v);
+  const __m512 hx = _mm512_mul_ps(_mm512_set1_ps(0.5f), _mm512_mul_ps(a.v, x));
+  const __m512 e = _mm512_fnmadd_ps(hx, x, _mm512_set1_ps(1.5f));
+  return _mm512_mask_mul_ps(x, _mm512_cmp_ps_mask(e, e, _CMP_ORD_Q), x, e);
+}
+inline F16 SqrtFast(F16 a) {
+  return a * Rsqrt(Max(a, F16(1e-30f)));
 }
 inline F16 SignOf(F16 a) {
   const __m512i sign = _mm512_and_si512(_mm512_castps_si512(a.v), _mm512_set1_epi32(INT32_MIN));

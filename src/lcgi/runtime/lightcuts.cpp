@@ -179,12 +179,31 @@ class CutBuilder {
 using lanes::F16;
 using lanes::M16;
 
+// How many receivers of a group must want a node refined for the shared cut to refine it
+// (2 was measured: more receivers refine alone, 3x slower at 6.5k VPLs).
+constexpr int kQuorum = 1;
+
+// The largest of 16 lanes: four shuffle-and-max steps.
 inline float HorizontalMax(F16 v) {
+  __m512 m = _mm512_maskz_max_ps(lanes::kAll, v.v,
+                                 _mm512_mask_shuffle_f32x4(v.v, lanes::kAll, v.v, v.v, 0x4e));
+  m = _mm512_maskz_max_ps(lanes::kAll, m, _mm512_mask_shuffle_f32x4(m, lanes::kAll, m, m, 0xb1));
+  m = _mm512_maskz_max_ps(lanes::kAll, m, _mm512_mask_permute_ps(m, lanes::kAll, m, 0x4e));
+  m = _mm512_maskz_max_ps(lanes::kAll, m, _mm512_mask_permute_ps(m, lanes::kAll, m, 0xb1));
+  return _mm512_cvtss_f32(m);
+}
+
+// The largest and second largest of 16 lanes.
+inline void TopTwo(F16 v, float* first, float* second) {
   alignas(64) float t[16];
   v.Store(t);
-  float m = t[0];
-  for (int k = 1; k < 16; ++k) m = std::max(m, t[k]);
-  return m;
+  float a = -kInfinity, b = -kInfinity;
+  for (int k = 0; k < 16; ++k) {
+    b = std::max(b, std::min(a, t[k]));
+    a = std::max(a, t[k]);
+  }
+  *first = a;
+  *second = b;
 }
 
 // Cut reuse over a group of 16 spatial neighbours (DESIGN.md "What makes the cuts small and
@@ -347,11 +366,17 @@ class GroupCutter {
                                            : bounds::Box<F16>(n.geometry, X, Y, Z, NX, NY, NZ);
     if (o_.clamp > 0) bound = lanes::Min(bound, F16(o_.clamp));
     bound = lanes::Select(M16{static_cast<__mmask16>(vis)}, bound * n.luminance, F16(0.0f));
-    // Key: the largest bound relative to each receiver's current estimate.
+    // Key: the bound relative to each receiver's current estimate, its kQuorum-th largest over
+    // the receivers, so that a node one receiver alone needs refined is left to that receiver.
     const F16 lum = tr_ * 0.2126f + tg_ * 0.7152f + tb_ * 0.0722f;
-    const F16 rel = lanes::Select(bound > F16(0.0f), bound / lum, F16(0.0f));
-    const float key = HorizontalMax(rel);
-    if (!(key > 0)) {  // no light reaches any receiver: exact
+    const F16 rel = lanes::Select(bound > F16(0.0f), bound * lanes::Rcp(lum), F16(0.0f));
+    float top, key;
+    if (kQuorum == 1) {
+      top = key = HorizontalMax(rel);
+    } else {
+      TopTwo(rel, &top, &key);
+    }
+    if (!(top > 0)) {  // no light reaches any receiver: exact
       fr_ = fr_ + er, fg_ = fg_ + eg, fb_ = fb_ + eb;
       return;
     }
