@@ -44,6 +44,8 @@ class CutHeap {
     key_[i] = key;
     node_[i] = node;
   }
+  // Floyd's pop: move the larger child up all the way to the bottom (a branch-free choice per
+  // level), then sift the last entry up from that hole (usually a step or two).
   void Pop() {
     const uint32_t n = --size_;
     const float key = key_[n];
@@ -52,15 +54,20 @@ class CutHeap {
     uint32_t i = 0;
     for (uint32_t c = 1; c < n; c = 2 * i + 1) {
       c += key_[c + 1] > key_[c];  // the sentinel makes key_[n] safe to read
-      if (key_[c] <= key) break;
       key_[i] = key_[c];
       node_[i] = node_[c];
       i = c;
     }
-    if (n > 0) {
-      key_[i] = key;
-      node_[i] = node;
+    if (n == 0) return;
+    while (i > 0) {
+      const uint32_t p = (i - 1) >> 1;
+      if (key_[p] >= key) break;
+      key_[i] = key_[p];
+      node_[i] = node_[p];
+      i = p;
     }
+    key_[i] = key;
+    node_[i] = node;
   }
   [[nodiscard]] uint32_t NodeAt(uint32_t i) const { return node_[i]; }
 
@@ -235,6 +242,7 @@ class GroupCutter {
     }
     addrLo_ = _mm512_load_si512(addr);
     addrHi_ = _mm512_load_si512(addr + 8);
+    for (WordLine& line : cache_) line.tag = kNoWord;
     X = F16::Load(px), Y = F16::Load(py), Z = F16::Load(pz);
     NX = F16::Load(nx), NY = F16::Load(ny), NZ = F16::Load(nz);
     active_ = (1u << count) - 1;
@@ -297,6 +305,12 @@ class GroupCutter {
     uint16_t leftVis, rightVis;  // lanes that see a light of the left / right child
   };
   static constexpr uint32_t kSlotFloats = 64;  // bound, estimate r, g, b: 16 lanes each
+  static constexpr uint32_t kCacheLines = 128;
+  static constexpr uint32_t kNoWord = 0xffffffffu;
+  struct alignas(64) WordLine {
+    int64_t lo[8], hi[8];  // word w of the rows of lanes 0-7 and 8-15
+    uint32_t tag = kNoWord;
+  };
 
   float* SlotData(uint32_t slot) { return &slotData_[size_t{slot} * kSlotFloats]; }
 
@@ -311,13 +325,22 @@ class GroupCutter {
                                        _mm512_add_epi64(addrHi_, _mm512_set1_epi64(int64_t{w} * 8)),
                                        static_cast<const void*>(nullptr), 1);
   }
-  [[nodiscard]] uint32_t TestWords(uint32_t w, uint64_t mask) const {
+  // The 16 receivers' bits w*64..w*64+63 through a small direct-mapped cache of gathered
+  // words (a lazily transposed block of the group's visibility rows): the cut visits the same
+  // words again and again (a node, its children, their representatives).
+  [[nodiscard]] uint32_t TestWords(uint32_t w, uint64_t mask) {
+    WordLine& line = cache_[w & (kCacheLines - 1)];
+    if (line.tag != w) {
+      line.tag = w;
+      _mm512_store_si512(line.lo, WordsLo(w));
+      _mm512_store_si512(line.hi, WordsHi(w));
+    }
     const __m512i m = _mm512_set1_epi64(static_cast<int64_t>(mask));
-    return _mm512_test_epi64_mask(WordsLo(w), m) | uint32_t{_mm512_test_epi64_mask(WordsHi(w), m)}
-                                                       << 8;
+    return _mm512_test_epi64_mask(_mm512_load_si512(line.lo), m) |
+           uint32_t{_mm512_test_epi64_mask(_mm512_load_si512(line.hi), m)} << 8;
   }
   // Bit k: receiver k sees a light of node `node` (eq. 4.11 as word masks).
-  [[nodiscard]] uint32_t VisibleLanes(uint32_t node) const {
+  [[nodiscard]] uint32_t VisibleLanes(uint32_t node) {
     const CutNode& n = nodes_[node];
     const uint32_t begin = n.first, end = n.first + n.count;
     const uint32_t w0 = begin >> 6, w1 = (end - 1) >> 6;
@@ -329,7 +352,7 @@ class GroupCutter {
       found |= TestWords(w, ~uint64_t{0});
     return found & active_;
   }
-  [[nodiscard]] uint32_t RepLanes(uint32_t node) const {
+  [[nodiscard]] uint32_t RepLanes(uint32_t node) {
     const uint32_t rep = nodes_[node].representative;
     return TestWords(rep >> 6, uint64_t{1} << (rep & 63)) & active_;
   }
@@ -339,7 +362,7 @@ class GroupCutter {
     while (nodes_[node].left != kNoChild) {
       if (!o_.visibilityBound) break;
       lv = VisibleLanes(nodes_[node].left);
-      rv = VisibleLanes(nodes_[node].right);
+      rv = lv ? VisibleLanes(nodes_[node].right) : vis;  // all of it is on the right
       if (lv && rv) break;
       vis = lv ? lv : rv;
       node = lv ? nodes_[node].left : nodes_[node].right;
@@ -434,9 +457,10 @@ class GroupCutter {
   uint32_t slots_ = 0;
   uint32_t active_ = 0;
   __m512i addrLo_, addrHi_;  // the 16 receivers' visibility rows
-  F16 X, Y, Z, NX, NY, NZ;   // the 16 receivers
-  F16 tr_, tg_, tb_;         // running estimate (refinement keys)
-  F16 fr_, fg_, fb_;         // sum of the exact nodes of the cut (leaves, zero bounds)
+  WordLine cache_[kCacheLines];
+  F16 X, Y, Z, NX, NY, NZ;  // the 16 receivers
+  F16 tr_, tg_, tb_;        // running estimate (refinement keys)
+  F16 fr_, fg_, fb_;        // sum of the exact nodes of the cut (leaves, zero bounds)
 };
 #endif
 
