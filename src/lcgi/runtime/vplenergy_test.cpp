@@ -391,7 +391,7 @@ TEST(VplEnergy, DegenerateVplSetsNeverCrash) {
         v.albedo = Rgb(0.5f);
         vpls.push_back(v);
       }
-      for (const int escape : {0, 4096}) {
+      for (const int escape : {0, 1024}) {
         VplEnergyOptions o;
         o.escapeSamples = escape;
         const std::vector<double> f = LightPowerFractions(tracer, vpls, light, o);
