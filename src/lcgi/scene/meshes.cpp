@@ -94,6 +94,25 @@ void AppendNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& par
     AppendNode(scene, *node.mChildren[c], world, path, smoothingAngleDeg, out);
 }
 
+/// Throws unless every face of every mesh indexes vertices the mesh has.
+void CheckFaceIndices(const aiScene& scene, const std::string& path) {
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    const aiMesh* mesh = scene.mMeshes ? scene.mMeshes[m] : nullptr;
+    if (!mesh || (mesh->mNumVertices && !mesh->mVertices) || (mesh->mNumFaces && !mesh->mFaces))
+      throw Error(path + ": cannot read the mesh file: mesh " + std::to_string(m) + " is broken");
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      if (face.mNumIndices && !face.mIndices)
+        throw Error(path + ": cannot read the mesh file: face " + std::to_string(f) + " is broken");
+      for (unsigned k = 0; k < face.mNumIndices; ++k)
+        if (face.mIndices[k] >= mesh->mNumVertices)
+          throw Error(path + ": cannot read the mesh file: face " + std::to_string(f) +
+                      " refers to vertex " + std::to_string(face.mIndices[k]) + " of " +
+                      std::to_string(mesh->mNumVertices));
+    }
+  }
+}
+
 }  // namespace
 
 MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
@@ -104,18 +123,25 @@ MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
   // Keep every triangle (no degenerate or duplicate removal) so counts match the file.
   // Missing normals are generated here (TriMesh::GenerateSmoothNormals), not by assimp, whose
   // generator mishandles meshes that share vertices between faces (as its PLY reader makes).
-  // ValidateDataStructure runs first and refuses what a reader made of a broken file (e.g.
-  // face indices past the vertices of a truncated binary PLY) before a later step follows it.
-  const unsigned flags = aiProcess_ValidateDataStructure | aiProcess_Triangulate |
-                         aiProcess_JoinIdenticalVertices | aiProcess_SortByPType;
-  const aiScene* scene = importer.ReadFile(path, flags);
-  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
+  const unsigned flags =
+      aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType;
+  const auto unreadable = [&importer, &path] {
     std::string why = importer.GetErrorString();
     while (!why.empty() && (why.back() == '\n' || why.back() == '\r')) why.pop_back();
     for (char& c : why)
       if (c == '\n' || c == '\r') c = ' ';
-    throw Error(path + ": cannot read the mesh file" + (why.empty() ? "" : ": " + why));
-  }
+    return Error(path + ": cannot read the mesh file" + (why.empty() ? "" : ": " + why));
+  };
+  const auto incomplete = [](const aiScene* s) {
+    return !s || !s->mRootNode || (s->mFlags & AI_SCENE_FLAGS_INCOMPLETE);
+  };
+  // Read, check every face index, then post-process: a reader can leave indices past the
+  // vertices of a broken file (a truncated binary PLY), which the steps would follow (SIGSEGV).
+  const aiScene* scene = importer.ReadFile(path, 0);
+  if (incomplete(scene)) throw unreadable();
+  CheckFaceIndices(*scene, path);
+  scene = importer.ApplyPostProcessing(flags);
+  if (incomplete(scene)) throw unreadable();
   MeshFile out;
   for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
     const aiMaterial& m = *scene->mMaterials[i];
