@@ -647,7 +647,7 @@ Scene ParseSceneJson(std::string_view text, const std::string& label, const std:
   Json root;
   try {
     root = Json::parse(text.begin(), text.end());
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // parse_error, or out_of_range for a number like 1e999
     std::string what = e.what();
     if (const size_t k = what.find("] ");
         what.rfind("[json.exception", 0) == 0 && k != std::string::npos)
