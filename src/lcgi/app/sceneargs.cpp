@@ -54,6 +54,8 @@ Scene LoadSceneFromArgs(const SceneArgs& args) {
   SceneLoadOptions options;
   options.meshDir = args.meshDir;
   Scene scene = LoadScene(args.scene, options);
+  if (args.lightTime && !std::isfinite(*args.lightTime))
+    throw Error("--light-time: must be a finite time in seconds");
   if (args.lightTime) scene.lights = LightsAt(scene, *args.lightTime);
   const bool overrideLight = !args.lightPos.empty() || !args.lightDir.empty() ||
                              !args.lightIntensity.empty() || !args.lightType.empty();
