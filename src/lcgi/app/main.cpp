@@ -21,7 +21,8 @@ std::vector<Command>& Commands() {
 int main(int argc, char** argv) {
   using namespace lcgi::app;
   CLI::App app{"lcgi: dynamic indirect illumination for a CPU ray tracer, with Lightcuts"};
-  app.require_subcommand(1);
+  // At most one; none is reported after parsing, so that an unknown one is named as an extra.
+  app.require_subcommand(0, 1);
   app.set_version_flag("--version", "lcgi 0.1.0");
   // Parse errors are one line on stderr, like every other error (`--help` still lists options).
   app.failure_message([](const CLI::App*, const CLI::Error& e) {
@@ -44,6 +45,12 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  }
+  if (app.get_subcommands().empty()) {
+    std::string names;
+    for (const Command& c : commands) names += (names.empty() ? "" : ", ") + c.name;
+    std::fprintf(stderr, "lcgi: a sub-command is required: %s (see --help)\n", names.c_str());
+    return 106;  // as CLI11's RequiredError
   }
   std::unique_ptr<tbb::global_control> limit;
   if (threads)
