@@ -60,6 +60,7 @@ static_assert(sizeof(RayHit16) == 1280);
 /// A ray tracer over one static scene (a BVH built once). Queries are thread-safe.
 class RayTracer {
  public:
+  /// Builds the BVH. The scene must outlive the tracer (it is kept by reference).
   explicit RayTracer(const Scene& scene);
   ~RayTracer();
   RayTracer(const RayTracer&) = delete;
@@ -71,8 +72,12 @@ class RayTracer {
   [[nodiscard]] bool Occluded(const Ray& ray) const;
 
   /// Closest hits of up to 16 coherent rays; valid[i] == -1 marks ray i active, 0 inactive.
+  /// valid must be 64-byte aligned. Embree writes the hit fields only of the rays that hit:
+  /// set geometry[i] (and triangle[i], if that is what you test) to kNoHit beforehand
+  /// (RayHit16::Set does). Directions need not be unit length; tfar is then in units of |dir|.
   void Intersect16(const int32_t valid[16], RayHit16& rays) const;
   /// Occlusion of up to 16 coherent rays; on return tfar[i] == -infinity where occluded.
+  /// valid must be 64-byte aligned; only the ray fields are read.
   void Occluded16(const int32_t valid[16], RayHit16& rays) const;
 
   /// Closest hits of a stream of incoherent rays (Embree's rtcIntersect1M).
@@ -98,7 +103,8 @@ class RayTracer {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Offset for secondary rays leaving a surface at p: a distance relative to the scene's scale.
+/// Offset for secondary rays leaving a surface at p: a distance relative to the scene's scale
+/// (1e-4 of the bounding box diagonal, at least 1e-5). Walks all vertices: call it once.
 [[nodiscard]] float RayEpsilon(const Scene& scene);
 
 }  // namespace lcgi
