@@ -8,6 +8,7 @@
 #include <string>
 
 #include "lcgi/app/command.h"
+#include "lcgi/app/gioptions.h"
 #include "lcgi/app/sceneargs.h"
 #include "lcgi/render/image.h"
 #include "lcgi/render/renderer.h"
@@ -32,10 +33,7 @@ struct RenderArgs {
   bool floatExr = false;      ///< 32-bit EXR channels instead of half
   std::string compare;        ///< reference image to compare with
   float tolerance = 0.01f;    ///< largest relative L1 difference accepted by --compare
-  // ---- GI options (issue 2 follow-up: Lightcuts indirect light) ------------------------------
-  // Add the --gi options' fields here; they are parsed in AddOptions and used in Run (see the
-  // two other "GI" markers below). Nothing here implements GI yet.
-  // ---- end GI options --------------------------------------------------------------------------
+  GiArgs gi;                  ///< --gi and the pre-process / Lightcuts options (gioptions.h)
 };
 
 /// The relative L1 difference sum |a - b| / sum |b| over all pixels and channels.
@@ -95,7 +93,7 @@ void AddOptions(CLI::App& app, RenderArgs& a) {
                  "above --tolerance");
   app.add_option("--tolerance", a.tolerance, "largest relative L1 difference for --compare")
       ->capture_default_str();
-  // ---- GI: add the --gi options here (e.g. app.add_flag("--gi", a.gi, ...)). ----------------
+  AddGiOptions(app, a.gi);
 }
 
 int Run(const RenderArgs& a) {
@@ -134,9 +132,20 @@ int Run(const RenderArgs& a) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const Renderer renderer(tracer);
 
-  // ---- GI: build the IndirectLight here (pre-process or cache, VPL update, Lightcuts) -------
+  // Indirect light (--gi; --indirect-only implies it): pre-process or cache, VPL update, cuts.
   const IndirectLight* indirect = nullptr;
-  // ---- end GI -------------------------------------------------------------------------------
+  std::unique_ptr<GiSession> gi;
+  if ((a.gi.enabled || a.indirectOnly) && !a.directOnly) {
+    gi = std::make_unique<GiSession>(scene, tracer, a.gi);
+    GiFrameStats s;
+    gi->Update(scene.lights, &s);
+    indirect = &gi->indirect();
+    const Precomputed& pre = gi->precomputed();
+    std::printf("gi: %zu points, %zu VPLs (%s); VPL update %.1f ms, tree %.1f ms, %s %.1f ms%s\n",
+                pre.points.size(), pre.vpls.size(), gi->origin().c_str(), s.vplMs, s.treeMs,
+                s.bruteForce ? "brute force" : "lightcuts", s.cutsMs,
+                s.bruteForce ? "" : (", mean cut " + std::to_string(s.meanCut)).c_str());
+  }
 
   Progress progress;
   options.progress = [&progress](double f) { progress(f); };

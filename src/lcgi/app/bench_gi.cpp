@@ -1,0 +1,217 @@
+// `lcgi bench gi <scene>`: the per-frame stage (VPL update, tree refresh, cuts) against the brute
+// force on the same points in the same run, over VPL counts, error thresholds and bounds.
+//
+// For each VPL count the pre-process runs once (not timed here: `bench precompute` does that).
+// For each bound and tau, the frame is updated `--frames` times at poses along the scene's light
+// animation; the reported times are medians over the frames. The brute force (vectorised, and
+// once the scalar loop, the thesis' baseline) runs on the same points and VPL intensities, and the
+// cut result's error is measured against it per point on luminance.
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "lcgi/app/bench.h"
+#include "lcgi/app/gioptions.h"
+#include "lcgi/app/sceneargs.h"
+#include "lcgi/precompute/precompute.h"
+#include "lcgi/rt/raytracer.h"
+#include "lcgi/runtime/bruteforce.h"
+#include "lcgi/runtime/gipipeline.h"
+#include "lcgi/util/error.h"
+
+namespace lcgi::app {
+namespace {
+
+struct BenchGiArgs {
+  SceneArgs scene;
+  uint32_t points = 20000;
+  std::string vpls = "617,6506";
+  std::string tau = "0.02";
+  std::string bounds = "sphere,box";
+  int frames = 3;
+  uint64_t seed = 1;
+  bool scalar = true;  ///< also time the scalar brute force (thesis baseline)
+};
+
+template <class T>
+std::vector<T> ParseList(const std::string& text, const std::string& option) {
+  std::vector<T> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    std::stringstream is(item);
+    T v{};
+    if (!(is >> v) || !is.eof()) throw Error(option + ": '" + item + "' is not a number");
+    out.push_back(v);
+  }
+  if (out.empty()) throw Error(option + ": empty list");
+  return out;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+template <class F>
+double TimeMs(F&& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Mean and 99th percentile of the per-point relative luminance error of e against ref, over
+/// the points whose reference is above 1e-3 of the mean reference (dark points have no
+/// meaningful relative error).
+std::pair<double, double> RelativeError(std::span<const Rgb> e, std::span<const Rgb> ref) {
+  double mean = 0;
+  for (const Rgb& r : ref) mean += r.Luminance();
+  mean /= std::max<size_t>(1, ref.size());
+  std::vector<double> err;
+  for (size_t j = 0; j < ref.size(); ++j) {
+    const double r = ref[j].Luminance();
+    if (r > 1e-3 * mean) err.push_back(std::abs(e[j].Luminance() - r) / r);
+  }
+  if (err.empty()) return {0, 0};
+  double sum = 0;
+  for (double x : err) sum += x;
+  std::sort(err.begin(), err.end());
+  return {sum / err.size(), err[std::min(err.size() - 1, err.size() * 99 / 100)]};
+}
+
+int Run(const BenchGiArgs& args) {
+  const Scene scene = LoadSceneFromArgs(args.scene);
+  const RayTracer tracer(scene);
+  const auto vplCounts = ParseList<uint32_t>(args.vpls, "--vpls");
+  const auto taus = ParseList<float>(args.tau, "--tau");
+  std::vector<std::string> bounds;
+  {
+    std::stringstream ss(args.bounds);
+    std::string b;
+    while (std::getline(ss, b, ','))
+      if (b == "sphere" || b == "box")
+        bounds.push_back(b);
+      else
+        throw Error("--bound: '" + b + "' is not sphere or box");
+  }
+  const int threads = tbb::info::default_concurrency();
+  for (uint32_t m : vplCounts) {
+    PrecomputeOptions po;
+    po.points = args.points;
+    po.vpls = m;
+    po.seed = args.seed;
+    const Precomputed pre = Precompute(scene, tracer, po);
+    // Poses along the animation (or the static light).
+    std::vector<std::vector<Light>> poses;
+    for (int f = 0; f < args.frames; ++f)
+      poses.push_back(scene.animation.enabled
+                          ? LightsAt(scene, scene.animation.period * (f + 0.5f) / args.frames)
+                          : scene.lights);
+    // Brute force reference, per pose.
+    GiOptions bo;
+    bo.method = GiMethod::kBruteForce;
+    GiPipeline brute(tracer, pre, bo);
+    std::vector<std::vector<Rgb>> reference;
+    std::vector<double> bruteMs;
+    for (const auto& lights : poses) {
+      GiFrameStats s;
+      reference.push_back(brute.Update(lights, &s));
+      bruteMs.push_back(s.cutsMs);
+    }
+    const double pairs = static_cast<double>(pre.points.size()) * pre.vpls.size();
+    const double bruteMedian = Median(bruteMs);
+    double scalarMs = 0;
+    if (args.scalar) {
+      std::vector<Rgb> out(pre.points.size());
+      BruteForceOptions so;
+      so.vectorised = false;
+      scalarMs = TimeMs([&] {
+        BruteForceIrradiance(brute.vpls(), VplIntensities(brute.vpls(), brute.vplPower()),
+                             pre.points, pre.visibility, out, so);
+      });
+    }
+    for (const std::string& b : bounds)
+      for (float tau : taus) {
+        GiOptions o;
+        o.method = GiMethod::kLightcuts;
+        o.cuts.tau = tau;
+        o.cuts.bound = b == "box" ? Bound::kBox : Bound::kSphere;
+        GiPipeline cuts(tracer, pre, o);
+        std::vector<double> vplMs, treeMs, cutMs, meanCut, errMean, errP99;
+        double nodes = 0;
+        for (size_t f = 0; f < poses.size(); ++f) {
+          GiFrameStats s;
+          const std::vector<Rgb>& e = cuts.Update(poses[f], &s);
+          vplMs.push_back(s.vplMs);
+          treeMs.push_back(s.treeMs);
+          cutMs.push_back(s.cutsMs);
+          meanCut.push_back(s.meanCut);
+          nodes += s.meanCut * pre.points.size();
+          const auto [mean, p99] = RelativeError(e, reference[f]);
+          errMean.push_back(mean);
+          errP99.push_back(p99);
+        }
+        const double cutMedian = Median(cutMs);
+        double meanCutAll = 0;
+        for (double c : meanCut) meanCutAll += c / meanCut.size();
+        nlohmann::json j = {
+            {"bench", "gi"},
+            {"scene", scene.name},
+            {"points", pre.points.size()},
+            {"vpls", pre.vpls.size()},
+            {"tau", tau},
+            {"bound", b},
+            {"frames", poses.size()},
+            {"threads", threads},
+            {"vpl_update_ms", Median(vplMs)},
+            {"tree_refresh_ms", Median(treeMs)},
+            {"cuts_ms", cutMedian},
+            {"frame_ms", Median(vplMs) + Median(treeMs) + cutMedian},
+            {"brute_ms", bruteMedian},
+            {"speedup", cutMedian > 0 ? bruteMedian / cutMedian : 0},
+            {"brute_ns_per_pair", bruteMedian * 1e6 * threads / pairs},
+            {"mean_cut", meanCutAll},
+            {"ns_per_cut_node", nodes > 0 ? cutMedian * 1e6 * threads / (nodes / poses.size()) : 0},
+            {"err_mean", Median(errMean)},
+            {"err_p99", Median(errP99)},
+        };
+        if (args.scalar) {
+          j["scalar_brute_ms"] = scalarMs;
+          j["speedup_vs_scalar"] = cutMedian > 0 ? scalarMs / cutMedian : 0;
+        }
+        PrintJsonLine(j);
+      }
+  }
+  return 0;
+}
+
+const BenchRegistrar kRegistrar{
+    {"gi", "times VPL update, tree refresh and Lightcuts against brute force",
+     [](CLI::App& app) -> std::function<int()> {
+       auto args = std::make_shared<BenchGiArgs>();
+       AddSceneOptions(app, args->scene);
+       app.add_option("--points", args->points, "target point count")
+           ->capture_default_str()
+           ->check(CLI::Range(1u, 10000000u));
+       app.add_option("--vpls", args->vpls, "comma-separated VPL counts")->capture_default_str();
+       app.add_option("--tau", args->tau, "comma-separated error thresholds")
+           ->capture_default_str();
+       app.add_option("--bound", args->bounds, "comma-separated bounds: sphere, box")
+           ->capture_default_str();
+       app.add_option("--frames", args->frames, "light poses measured per configuration")
+           ->capture_default_str()
+           ->check(CLI::Range(1, 1000));
+       app.add_option("--seed", args->seed, "pre-process seed")->capture_default_str();
+       app.add_flag("!--no-scalar", args->scalar, "skip the scalar brute-force baseline");
+       return [args] { return Run(*args); };
+     }}};
+
+}  // namespace
+}  // namespace lcgi::app

@@ -1,0 +1,110 @@
+#include "lcgi/app/gioptions.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "lcgi/precompute/cache.h"
+#include "lcgi/util/error.h"
+
+namespace lcgi::app {
+
+void AddPrecomputeOptions(CLI::App& app, PrecomputeOptions& o, const std::string& seedName) {
+  app.add_option("--points", o.points, "target number of points (when no spacing)")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 50000000u));
+  app.add_option("--vpls", o.vpls, "target number of VPLs (when no spacing)")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 10000000u));
+  app.add_option("--point-spacing", o.pointSpacing,
+                 "base Poisson-disc radius of the points, m (overrides --points)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--vpl-spacing", o.vplSpacing,
+                 "base Poisson-disc radius of the VPLs, m (overrides --vpls)")
+      ->check(CLI::PositiveNumber);
+  app.add_option(seedName, o.seed, "random seed of the pre-process")->capture_default_str();
+}
+
+void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch) {
+  if (withSwitch) app.add_flag("--gi", args.enabled, "add one diffuse bounce of indirect light");
+  app.add_option("--cache", args.cache,
+                 "pre-process cache file: read when valid, else built and written");
+  app.add_flag("--rebuild", args.rebuild, "rebuild the cache even when it is valid");
+  AddPrecomputeOptions(app, args.pre, "--pre-seed");
+  app.add_option("--tau", args.gi.cuts.tau, "Lightcuts relative error threshold")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0f, 10.0f));
+  app.add_option("--max-cut", args.gi.cuts.maxCut, "largest cut size")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 10000000u));
+  app.add_option(
+         "--bound", args.bound,
+         "cluster bound: sphere, box, brute (exact sum) or auto (fastest for the VPL count)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"sphere", "box", "brute", "auto"}));
+  app.add_flag("--nearest", args.nearest, "nearest-point lookup instead of interpolation");
+}
+
+namespace {
+
+GiOptions ResolveGiOptions(const GiArgs& args) {
+  GiOptions o = args.gi;
+  if (args.bound == "brute")
+    o.method = GiMethod::kBruteForce;
+  else if (args.bound == "auto")
+    o.method = GiMethod::kAuto;
+  else {
+    o.method = GiMethod::kLightcuts;
+    o.cuts.bound = args.bound == "box" ? Bound::kBox : Bound::kSphere;
+  }
+  return o;
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace
+
+GiSession::GiSession(const Scene& scene, const RayTracer& tracer, const GiArgs& args) {
+  const PrecomputeParameters wanted = PrecomputeParameters::From(args.pre);
+  const bool haveFile = !args.cache.empty() && std::filesystem::exists(args.cache);
+  if (haveFile && !args.rebuild) {
+    CacheLoadOptions load;
+    load.sceneHash = scene.GeometryHash();
+    load.parameterHash = wanted.Hash();
+    pre_ = std::make_unique<Precomputed>(LoadCache(args.cache, load));
+    origin_ = "read " + args.cache;
+  } else {
+    const auto start = std::chrono::steady_clock::now();
+    const bool bar = !args.quiet && ::isatty(STDERR_FILENO) == 1;
+    ProgressFn progress;
+    if (bar)
+      progress = [](std::string_view stage, double f) {
+        std::fprintf(stderr, "\rpre-process: %-12.*s %3.0f%%", static_cast<int>(stage.size()),
+                     stage.data(), 100 * f);
+        std::fflush(stderr);
+      };
+    pre_ = std::make_unique<Precomputed>(Precompute(scene, tracer, args.pre, progress));
+    if (bar) std::fputc('\n', stderr);
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "built in %.2f s", SecondsSince(start));
+    origin_ = buf;
+    if (!args.cache.empty()) {
+      SaveCache(args.cache, *pre_);
+      origin_ += ", written to " + args.cache;
+    }
+  }
+  pipeline_ = std::make_unique<GiPipeline>(tracer, *pre_, ResolveGiOptions(args));
+  points_ = std::make_unique<PointSet>(pre_->points);
+  lookup_ = args.nearest ? Lookup::kNearest : Lookup::kInterpolate;
+}
+
+void GiSession::Update(std::span<const Light> lights, GiFrameStats* stats) {
+  const std::vector<Rgb>& e = pipeline_->Update(lights, stats);
+  light_ = std::make_unique<PointSetLight>(*points_, e, lookup_);
+}
+
+}  // namespace lcgi::app

@@ -1,0 +1,78 @@
+// The per-frame run-time stage (thesis Figure 3.2(b)): VPL intensity update -> light tree
+// refresh -> Lightcuts (or the brute-force sum) at every point of the point set.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "lcgi/precompute/precompute.h"
+#include "lcgi/rt/raytracer.h"
+#include "lcgi/runtime/bounds.h"
+#include "lcgi/runtime/lightcuts.h"
+#include "lcgi/runtime/treerefresh.h"
+#include "lcgi/runtime/vplenergy.h"
+#include "lcgi/scene/scene.h"
+
+namespace lcgi {
+
+/// How the irradiance of the points is computed.
+enum class GiMethod : uint8_t {
+  kLightcuts,   ///< Lightcuts with CutOptions::bound (sphere or box)
+  kBruteForce,  ///< the exact sum over every visible VPL (vectorised)
+  kAuto,        ///< brute force below autoThreshold VPLs, Lightcuts (sphere) above
+};
+
+/// Options of the run-time stage.
+struct GiOptions {
+  GiMethod method = GiMethod::kLightcuts;
+  CutOptions cuts;          ///< tau, maximum cut, bound variant, visibility bound
+  VplEnergyOptions energy;  ///< the VPL intensity updater
+  /// kAuto: below this many VPLs the vectorised brute force is as fast (bench gi measures it).
+  uint32_t autoThreshold = 4000;
+};
+
+/// Where one frame's time went, ms, and what the cuts did.
+struct GiFrameStats {
+  double vplMs = 0;    ///< VPL intensity update (shadow rays + Voronoi cells)
+  double treeMs = 0;   ///< light tree refresh
+  double cutsMs = 0;   ///< Lightcuts or brute force over the point set
+  double meanCut = 0;  ///< mean cut size (0 for brute force)
+  bool bruteForce = false;
+  CutStats cuts;
+};
+
+/// The run-time stage over one pre-process. Holds the view of the VPLs and visibility that the
+/// chosen method reads (the box tree's leaf order for box bounds).
+class GiPipeline {
+ public:
+  /// The tracer and pre must outlive the pipeline.
+  GiPipeline(const RayTracer& tracer, const Precomputed& pre, const GiOptions& options);
+
+  /// Recomputes the points' irradiance for these lights; returns it (W/m^2, RGB, indexed like
+  /// Precomputed::points).
+  const std::vector<Rgb>& Update(std::span<const Light> lights, GiFrameStats* stats = nullptr);
+
+  /// The last Update's point irradiance, W/m^2, RGB.
+  [[nodiscard]] const std::vector<Rgb>& irradiance() const { return irradiance_; }
+  /// The last Update's VPL power, W, RGB, in the order of vpls().
+  [[nodiscard]] const std::vector<Rgb>& vplPower() const { return power_; }
+  /// The VPLs in the leaf order of the tree in use.
+  [[nodiscard]] std::span<const Vpl> vpls() const { return *vpls_; }
+  [[nodiscard]] const Precomputed& precomputed() const { return pre_; }
+  [[nodiscard]] bool usesBruteForce() const { return brute_; }
+  [[nodiscard]] const GiOptions& options() const { return options_; }
+
+ private:
+  const RayTracer& tracer_;
+  const Precomputed& pre_;
+  GiOptions options_;
+  bool brute_ = false;
+  BoxView box_;  ///< filled for box bounds only
+  const std::vector<Vpl>* vpls_ = nullptr;
+  const BitMatrix* visibility_ = nullptr;
+  const LightTree* tree_ = nullptr;
+  TreeLighting lighting_;
+  std::vector<Rgb> power_, intensity_, irradiance_;
+};
+
+}  // namespace lcgi

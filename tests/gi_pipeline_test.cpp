@@ -1,0 +1,188 @@
+// End-to-end tests of the run-time stage on the built-in scenes: the exact sphere interior
+// (DESIGN.md "An exact test of all of it"), Lightcuts against the brute force, additivity.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "lcgi/precompute/precompute.h"
+#include "lcgi/render/image.h"
+#include "lcgi/rt/raytracer.h"
+#include "lcgi/runtime/gipipeline.h"
+#include "lcgi/scene/sceneloader.h"
+
+namespace lcgi {
+namespace {
+
+/// One pre-process per scene, shared by the tests of this file.
+struct Prepared {
+  Scene scene;
+  std::unique_ptr<RayTracer> tracer;
+  Precomputed pre;
+};
+
+const Prepared& Prepare(const std::string& name, uint32_t points, uint32_t vpls) {
+  static std::map<std::string, std::unique_ptr<Prepared>> cache;
+  const std::string key = name + "/" + std::to_string(points) + "/" + std::to_string(vpls);
+  auto& slot = cache[key];
+  if (!slot) {
+    slot = std::make_unique<Prepared>();
+    slot->scene = LoadScene(name);
+    slot->tracer = std::make_unique<RayTracer>(slot->scene);
+    PrecomputeOptions o;
+    o.points = points;
+    o.vpls = vpls;
+    slot->pre = Precompute(slot->scene, *slot->tracer, o);
+  }
+  return *slot;
+}
+
+std::vector<Rgb> Irradiance(const Prepared& p, std::span<const Light> lights, GiMethod method,
+                            Bound bound = Bound::kSphere, float tau = 0.02f) {
+  GiOptions o;
+  o.method = method;
+  o.cuts.bound = bound;
+  o.cuts.tau = tau;
+  GiPipeline pipeline(*p.tracer, p.pre, o);
+  return pipeline.Update(lights);
+}
+
+/// Largest relative deviation of the luminance from `expected` over all points.
+double MaxDeviation(std::span<const Rgb> e, float expected) {
+  double worst = 0;
+  for (const Rgb& x : e)
+    worst = std::max(worst, static_cast<double>(std::abs(x.Luminance() - expected) / expected));
+  return worst;
+}
+
+// Inside a sphere of radius R and albedo rho every VPL adds rho Phi_i / (4 pi R^2) to every
+// point, whatever the distance: E_ind = rho I / R^2 for a point light of intensity I anywhere
+// inside, rho I0 / (4 R^2) for a cosine spot.
+TEST(SphereInterior, IndirectIsRhoIOverR2ForPointLights) {
+  const Prepared& p = Prepare("sphere", 1500, 400);
+  const float rho = 0.5f, r = 1.0f;
+  for (Vec3 pos : {Vec3{0.3f, 0.2f, -0.4f}, Vec3{0, 0, 0}, Vec3{-0.2f, 0.4f, 0.3f}}) {
+    std::vector<Light> lights = p.scene.lights;
+    lights[0].position = pos;
+    const float expected = rho * lights[0].intensity.Luminance() / (r * r);
+    const auto brute = Irradiance(p, lights, GiMethod::kBruteForce);
+    EXPECT_LT(MaxDeviation(brute, expected), 0.015) << "light at " << pos.x << "," << pos.y;
+    const auto cuts = Irradiance(p, lights, GiMethod::kLightcuts);
+    EXPECT_LT(MaxDeviation(cuts, expected), 0.03) << "light at " << pos.x << "," << pos.y;
+  }
+}
+
+TEST(SphereInterior, IndirectIsRhoI0Over4R2ForACosineSpot) {
+  const Prepared& p = Prepare("sphere", 1500, 400);
+  Light spot;
+  spot.type = LightType::kSpot;
+  spot.position = {0.2f, -0.3f, 0.1f};
+  spot.direction = Normalize(Vec3{0.3f, 1, -0.2f});
+  spot.intensity = Rgb{2.0f};
+  const std::vector<Light> lights{spot};
+  const float expected = 0.5f * 2.0f / 4;
+  EXPECT_LT(MaxDeviation(Irradiance(p, lights, GiMethod::kBruteForce), expected), 0.015);
+  EXPECT_LT(MaxDeviation(Irradiance(p, lights, GiMethod::kLightcuts), expected), 0.03);
+}
+
+struct ErrorStats {
+  double mean = 0, p99 = 0;
+};
+
+ErrorStats RelativeErrors(std::span<const Rgb> e, std::span<const Rgb> ref) {
+  double meanRef = 0;
+  for (const Rgb& r : ref) meanRef += r.Luminance() / ref.size();
+  std::vector<double> err;
+  for (size_t j = 0; j < ref.size(); ++j) {
+    const double r = ref[j].Luminance();
+    if (r > 1e-3 * meanRef) err.push_back(std::abs(e[j].Luminance() - r) / r);
+  }
+  ErrorStats s;
+  for (double x : err) s.mean += x / err.size();
+  std::sort(err.begin(), err.end());
+  s.p99 = err.empty() ? 0 : err[err.size() * 99 / 100];
+  return s;
+}
+
+class LightcutsVsBruteForce : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(LightcutsVsBruteForce, WithinTauAndFallingWithTau) {
+  const std::string name = GetParam();
+  if (name == "colourful" &&
+      !std::filesystem::exists(std::string(LCGI_SOURCE_DIR) + "/../shared/meshes/dragon_20k.ply") &&
+      std::getenv("LCGI_MESH_DIR") == nullptr)
+    GTEST_SKIP() << "the Stanford meshes are absent";
+  const Prepared& p = Prepare(name, 3000, 1500);
+  const auto ref = Irradiance(p, p.scene.lights, GiMethod::kBruteForce);
+  for (Bound bound : {Bound::kSphere, Bound::kBox}) {
+    double previous = 1e9;
+    for (float tau : {0.2f, 0.05f, 0.02f, 0.005f}) {
+      const ErrorStats s =
+          RelativeErrors(Irradiance(p, p.scene.lights, GiMethod::kLightcuts, bound, tau), ref);
+      if (tau == 0.02f) {
+        EXPECT_LE(s.mean, 0.015) << name << " bound " << int(bound);
+        EXPECT_LE(s.p99, 0.05) << name << " bound " << int(bound);
+      }
+      EXPECT_LE(s.mean, previous * 1.05 + 1e-4) << name << " tau " << tau;
+      previous = s.mean;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, LightcutsVsBruteForce,
+                         ::testing::Values("cornell", "maze", "colourful"));
+
+TEST(GiPipeline, TwoLightsGiveTheSumOfEachAlone) {
+  const Prepared& p = Prepare("cornell", 3000, 1500);
+  Light a = p.scene.lights[0];
+  Light b = a;
+  b.position = a.position + Vec3{-0.4f, -0.3f, 0.2f};
+  b.intensity = Rgb{1, 0.5f, 0.25f};
+  const std::vector<Light> la{a}, lb{b}, both{a, b};
+  const auto ea = Irradiance(p, la, GiMethod::kBruteForce),
+             eb = Irradiance(p, lb, GiMethod::kBruteForce),
+             eab = Irradiance(p, both, GiMethod::kBruteForce);
+  for (size_t j = 0; j < eab.size(); ++j)
+    for (int c = 0; c < 3; ++c)
+      EXPECT_NEAR(eab[j][c], ea[j][c] + eb[j][c], 1e-4 * (1 + ea[j][c] + eb[j][c]));
+}
+
+TEST(GiPipeline, ATinyLightStepChangesTheResultByATinyAmount) {
+  const Prepared& p = Prepare("cornell", 3000, 1500);
+  std::vector<Light> l0 = p.scene.lights, l1 = l0;
+  l1[0].position += Vec3{1e-4f, 0, 0};
+  const auto e0 = Irradiance(p, l0, GiMethod::kBruteForce),
+             e1 = Irradiance(p, l1, GiMethod::kBruteForce);
+  double total = 0, diff = 0;
+  for (size_t j = 0; j < e0.size(); ++j) {
+    total += e0[j].Luminance();
+    diff += std::abs(e1[j].Luminance() - e0[j].Luminance());
+  }
+  EXPECT_GT(total, 0);
+  EXPECT_LT(diff / total, 2e-3);
+}
+
+// The `--indirect-only` EXR of the sphere shows radiance rho^2 I / (pi R^2) everywhere.
+TEST(RenderGi, SphereIndirectOnlyRadianceIsRho2IOverPiR2) {
+  const std::string out = (std::filesystem::temp_directory_path() / "lcgi_sphere_gi.exr").string();
+  const std::string cmd = std::string(LCGI_BINARY) +
+                          " render sphere --indirect-only --points 1500 --vpls 400 --width 64 "
+                          "--height 48 --float -o " +
+                          out + " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const Image image = ReadImage(out);
+  const float expected = 0.5f * 0.5f * 1.0f / kPi;
+  double worst = 0;
+  for (const Rgb& px : image.pixels)
+    worst = std::max(worst, static_cast<double>(std::abs(px.g - expected) / expected));
+  EXPECT_LT(worst, 0.03);
+  std::filesystem::remove(out);
+}
+
+}  // namespace
+}  // namespace lcgi
