@@ -1,6 +1,7 @@
 // Benchmarks of the light tree build, Lightcuts (sphere and box bounds) and the brute-force VPL
 // sum on the synthetic box room. One JSON object per line.
-//   lcgi_bench_cuts [tree|cuts|all] [receivers=20000] [threads=all] [vpl counts...]
+//   lcgi_bench_cuts [tree|cuts|quick|all] [receivers=20000] [threads=all] [vpl counts...]
+// quick: only the SIMD brute force and Lightcuts with cut reuse (no scalar runs).
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
@@ -96,7 +97,9 @@ BitMatrix ParallelFacing(const std::vector<SurfacePoint>& receivers, const std::
   return m;
 }
 
-void BenchCuts(uint32_t receiverCount, int threads, const std::vector<uint32_t>& counts) {
+// quick: only the SIMD brute force and the default (cut reuse) Lightcuts.
+void BenchCuts(uint32_t receiverCount, int threads, const std::vector<uint32_t>& counts,
+               bool quick) {
   for (uint32_t n : counts) {
     const auto room = synthetic::MakeBoxRoom(n, receiverCount, 1);
     const double pairs = static_cast<double>(n) * receiverCount;
@@ -121,8 +124,8 @@ void BenchCuts(uint32_t receiverCount, int threads, const std::vector<uint32_t>&
       double wall = 0;
       const double bms = BestMs(
           3, [&] { BruteForceIrradiance(vpls, intensity, room.receivers, vis, brute); }, &wall);
-      if (v.metric == TreeMetric::kSphere) {
-        bruteMs = bms;
+      if (v.metric == TreeMetric::kSphere) bruteMs = bms;
+      if (v.metric == TreeMetric::kSphere && !quick) {
         std::printf(
             "{\"bench\":\"gi\",\"method\":\"brute_simd\",\"vpls\":%u,\"receivers\":%u,"
             "\"threads\":%d,\"cpu_ms\":%.2f,\"wall_ms\":%.2f,\"brute_ns_per_pair\":%.4f}\n",
@@ -144,6 +147,7 @@ void BenchCuts(uint32_t receiverCount, int threads, const std::vector<uint32_t>&
       TreeLighting lit;
       const double refreshMs = BestMs(3, [&] { RefreshTree(tree, vpls, intensity, lit); });
       for (bool reuse : {false, true}) {
+        if (quick && !reuse) continue;
         CutOptions o{.bound = v.bound, .reuseCuts = reuse};
         CutStats stats;
         const double cms = BestMs(
@@ -183,6 +187,7 @@ int main(int argc, char** argv) {
   for (int i = 4; i < argc; ++i) counts.push_back(static_cast<uint32_t>(std::atoi(argv[i])));
   if (counts.empty()) counts = {617, 6506, 65000};
   if (what == "tree" || what == "all") lcgi::BenchTree();
-  if (what == "cuts" || what == "all") lcgi::BenchCuts(receivers, threads, counts);
+  if (what == "cuts" || what == "all") lcgi::BenchCuts(receivers, threads, counts, false);
+  if (what == "quick") lcgi::BenchCuts(receivers, threads, counts, true);
   return 0;
 }

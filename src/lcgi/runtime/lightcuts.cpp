@@ -242,6 +242,11 @@ class GroupCutter {
     }
     addrLo_ = _mm512_load_si512(addr);
     addrHi_ = _mm512_load_si512(addr + 8);
+    // One line per word of the rows when they are short enough, so nothing is gathered twice.
+    const uint32_t lines =
+        std::min(kMaxCacheLines, std::bit_ceil(std::max(1u, visibility.stride())));
+    if (cache_.size() != lines) cache_.resize(lines);
+    cacheMask_ = lines - 1;
     for (WordLine& line : cache_) line.tag = kNoWord;
     X = F16::Load(px), Y = F16::Load(py), Z = F16::Load(pz);
     NX = F16::Load(nx), NY = F16::Load(ny), NZ = F16::Load(nz);
@@ -304,8 +309,8 @@ class GroupCutter {
     uint32_t node;
     uint16_t leftVis, rightVis;  // lanes that see a light of the left / right child
   };
-  static constexpr uint32_t kSlotFloats = 64;  // bound, estimate r, g, b: 16 lanes each
-  static constexpr uint32_t kCacheLines = 128;
+  static constexpr uint32_t kSlotFloats = 64;       // bound, estimate r, g, b: 16 lanes each
+  static constexpr uint32_t kMaxCacheLines = 4096;  // 128 B each
   static constexpr uint32_t kNoWord = 0xffffffffu;
   struct alignas(64) WordLine {
     int64_t lo[8], hi[8];  // word w of the rows of lanes 0-7 and 8-15
@@ -329,7 +334,7 @@ class GroupCutter {
   // words (a lazily transposed block of the group's visibility rows): the cut visits the same
   // words again and again (a node, its children, their representatives).
   [[nodiscard]] uint32_t TestWords(uint32_t w, uint64_t mask) {
-    WordLine& line = cache_[w & (kCacheLines - 1)];
+    WordLine& line = cache_[w & cacheMask_];
     if (line.tag != w) {
       line.tag = w;
       _mm512_store_si512(line.lo, WordsLo(w));
@@ -457,7 +462,8 @@ class GroupCutter {
   uint32_t slots_ = 0;
   uint32_t active_ = 0;
   __m512i addrLo_, addrHi_;  // the 16 receivers' visibility rows
-  WordLine cache_[kCacheLines];
+  std::vector<WordLine> cache_;
+  uint32_t cacheMask_ = 0;
   F16 X, Y, Z, NX, NY, NZ;  // the 16 receivers
   F16 tr_, tg_, tb_;        // running estimate (refinement keys)
   F16 fr_, fg_, fb_;        // sum of the exact nodes of the cut (leaves, zero bounds)
