@@ -42,7 +42,7 @@ SoaVpls ToSoa(std::span<const Vpl> vpls, std::span<const Rgb> intensity, uint32_
 // The thesis' baseline: every receiver, every VPL, one bit test each.
 void ScalarRange(std::span<const Vpl> vpls, std::span<const Rgb> intensity,
                  std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
-                 std::span<Rgb> out, uint32_t begin, uint32_t end) {
+                 std::span<Rgb> out, uint32_t begin, uint32_t end, float clamp) {
   for (uint32_t j = begin; j < end; ++j) {
     const Vec3 x = receivers[j].position, n = receivers[j].normal;
     const BitRow row = visibility.Row(j);
@@ -53,7 +53,10 @@ void ScalarRange(std::span<const Vpl> vpls, std::span<const Rgb> intensity,
       const float d2 = Dot(d, d);
       const float ct = std::max(0.0f, Dot(n, d));
       const float cp = std::max(0.0f, -Dot(vpls[i].normal, d));
-      if (d2 > 0) e += intensity[i] * (ct * cp / (d2 * d2));
+      if (d2 <= 0) continue;
+      float mg = ct * cp / (d2 * d2);
+      if (clamp > 0) mg = std::min(mg, clamp);
+      e += intensity[i] * mg;
     }
     out[j] = e;
   }
@@ -73,7 +76,7 @@ inline float Sum16(__m512 v) {
 
 // Four receivers against 16 VPLs per step; the 16 visibility bits of each receiver are its mask.
 void SimdPass(const SoaVpls& s, std::span<const SurfacePoint> receivers, const BitMatrix& vis,
-              std::span<Rgb> out, uint32_t j0, uint32_t nr) {
+              std::span<Rgb> out, uint32_t j0, uint32_t nr, float clamp) {
   __m512 px[kReceiversPerPass], py[kReceiversPerPass], pz[kReceiversPerPass];
   __m512 qx[kReceiversPerPass], qy[kReceiversPerPass], qz[kReceiversPerPass];
   __m512 ar[kReceiversPerPass], ag[kReceiversPerPass], ab[kReceiversPerPass];
@@ -90,6 +93,7 @@ void SimdPass(const SoaVpls& s, std::span<const SurfacePoint> receivers, const B
     rows[k] = vis.RowWords(j);
   }
   const __m512 zero = _mm512_setzero_ps();
+  const __m512 negClamp = _mm512_set1_ps(-clamp);
   for (uint32_t i = 0; i < s.padded; i += kWidth) {
     const uint32_t word = i >> 6, shift = i & 63;
     __mmask16 m[kReceiversPerPass];
@@ -113,8 +117,9 @@ void SimdPass(const SoaVpls& s, std::span<const SurfacePoint> receivers, const B
       __m512 cp = _mm512_fmadd_ps(mz, dz, _mm512_fmadd_ps(my, dy, _mm512_mul_ps(mx, dx)));
       ct = _mm512_maskz_max_ps(0xffff, ct, zero);
       cp = _mm512_maskz_min_ps(0xffff, cp, zero);  // -cos(phi) |d|, clamped at 0
-      const __m512 w = _mm512_mul_ps(
-          _mm512_mul_ps(ct, cp), _mm512_maskz_rcp14_ps(0xffff, _mm512_mul_ps(d2, d2)));  // negated
+      __m512 w = _mm512_mul_ps(_mm512_mul_ps(ct, cp),
+                               _mm512_maskz_rcp14_ps(0xffff, _mm512_mul_ps(d2, d2)));  // negated
+      if (clamp > 0) w = _mm512_maskz_max_ps(0xffff, w, negClamp);
       ar[k] = _mm512_mask3_fnmadd_ps(w, ir, ar[k], m[k]);
       ag[k] = _mm512_mask3_fnmadd_ps(w, ig, ag[k], m[k]);
       ab[k] = _mm512_mask3_fnmadd_ps(w, ib, ab[k], m[k]);
@@ -132,7 +137,7 @@ inline float Sum8(__m256 v) {
 }
 
 void SimdPass(const SoaVpls& s, std::span<const SurfacePoint> receivers, const BitMatrix& vis,
-              std::span<Rgb> out, uint32_t j0, uint32_t nr) {
+              std::span<Rgb> out, uint32_t j0, uint32_t nr, float clamp) {
   __m256 px[kReceiversPerPass], py[kReceiversPerPass], pz[kReceiversPerPass];
   __m256 qx[kReceiversPerPass], qy[kReceiversPerPass], qz[kReceiversPerPass];
   __m256 ar[kReceiversPerPass], ag[kReceiversPerPass], ab[kReceiversPerPass];
@@ -149,6 +154,7 @@ void SimdPass(const SoaVpls& s, std::span<const SurfacePoint> receivers, const B
     rows[k] = vis.RowWords(j);
   }
   const __m256 zero = _mm256_setzero_ps();
+  const __m256 negClamp = _mm256_set1_ps(clamp > 0 ? -clamp : -kInfinity);  // -inf: off
   const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
   for (uint32_t i = 0; i < s.padded; i += kWidth) {
     const uint32_t word = i >> 6, shift = i & 63;
@@ -175,7 +181,7 @@ void SimdPass(const SoaVpls& s, std::span<const SurfacePoint> receivers, const B
       ct = _mm256_max_ps(ct, zero);
       cp = _mm256_min_ps(cp, zero);
       __m256 w = _mm256_mul_ps(_mm256_mul_ps(ct, cp), _mm256_rcp_ps(_mm256_mul_ps(d2, d2)));
-      w = _mm256_and_ps(w, mask);
+      w = _mm256_and_ps(_mm256_max_ps(w, negClamp), mask);
       ar[k] = _mm256_fnmadd_ps(w, ir, ar[k]);
       ag[k] = _mm256_fnmadd_ps(w, ig, ag[k]);
       ab[k] = _mm256_fnmadd_ps(w, ib, ab[k]);
@@ -210,7 +216,8 @@ void BruteForceIrradiance(std::span<const Vpl> vpls, std::span<const Rgb> intens
     auto run = [&](uint32_t p0, uint32_t p1) {
       for (uint32_t p = p0; p < p1; ++p) {
         const uint32_t j0 = p * kReceiversPerPass;
-        SimdPass(soa, receivers, visibility, out, j0, std::min(kReceiversPerPass, m - j0));
+        SimdPass(soa, receivers, visibility, out, j0, std::min(kReceiversPerPass, m - j0),
+                 options.clamp);
       }
     };
     if (options.parallel) {
@@ -223,12 +230,13 @@ void BruteForceIrradiance(std::span<const Vpl> vpls, std::span<const Rgb> intens
   }
 #endif
   if (options.parallel) {
-    tbb::parallel_for(
-        tbb::blocked_range<uint32_t>(0, m, 16), [&](const tbb::blocked_range<uint32_t>& r) {
-          ScalarRange(vpls, intensity, receivers, visibility, out, r.begin(), r.end());
-        });
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, m, 16),
+                      [&](const tbb::blocked_range<uint32_t>& r) {
+                        ScalarRange(vpls, intensity, receivers, visibility, out, r.begin(), r.end(),
+                                    options.clamp);
+                      });
   } else {
-    ScalarRange(vpls, intensity, receivers, visibility, out, 0, m);
+    ScalarRange(vpls, intensity, receivers, visibility, out, 0, m, options.clamp);
   }
 }
 

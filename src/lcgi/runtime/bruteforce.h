@@ -18,6 +18,8 @@ struct BruteForceOptions {
   bool vectorised = true;
   /// Run receivers in parallel (oneTBB).
   bool parallel = true;
+  /// Clamp of each light's M * G (1/m^2), 0 = off; the same bias as CutOptions::clamp.
+  float clamp = 0;
 };
 
 /// out[j] = E(receivers[j]), W/m^2, RGB, for VPLs numbered as the visibility matrix's columns

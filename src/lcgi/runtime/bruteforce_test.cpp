@@ -56,6 +56,30 @@ TEST(BruteForce, VectorisedEqualsScalar) {
   EXPECT_EQ(serial, simd);
 }
 
+TEST(BruteForce, ClampLimitsEachLight) {
+  auto room = synthetic::MakeBoxRoom(700, 64, 9);
+  const BitMatrix vis = synthetic::FacingVisibility(room.receivers, room.vpls);
+  const float clamp = 0.5f;
+  std::vector<Rgb> scalar(64), simd(64);
+  BruteForceIrradiance(room.vpls, room.intensity, room.receivers, vis, scalar,
+                       {.vectorised = false, .clamp = clamp});
+  BruteForceIrradiance(room.vpls, room.intensity, room.receivers, vis, simd, {.clamp = clamp});
+  for (size_t j = 0; j < scalar.size(); ++j) {
+    // Independent sum with the clamp.
+    double e = 0;
+    for (size_t i = 0; i < room.vpls.size(); ++i) {
+      if (!vis.Test(static_cast<uint32_t>(j), static_cast<uint32_t>(i))) continue;
+      const Vec3 d = room.vpls[i].position - room.receivers[j].position;
+      const double d2 = Dot(d, d);
+      const double mg = std::max(0.0f, Dot(room.receivers[j].normal, d)) *
+                        std::max(0.0f, -Dot(room.vpls[i].normal, d)) / (d2 * d2);
+      e += room.intensity[i].g * std::min(mg, double{clamp});
+    }
+    EXPECT_NEAR(scalar[j].g, e, 1e-4 * e + 1e-9);
+    EXPECT_NEAR(simd[j].g, e, 2e-4 * e + 1e-9);
+  }
+}
+
 TEST(BruteForce, MismatchedSizesThrow) {
   auto room = synthetic::MakeBoxRoom(10, 5, 6);
   BitMatrix vis(5, 9);

@@ -122,6 +122,21 @@ TEST(Lightcuts, WithoutVisibilityBoundStillWithinTau) {
   EXPECT_GE(without.stats.MeanCutSize(), with.stats.MeanCutSize());
 }
 
+TEST(Lightcuts, ClampedCutsMatchClampedBruteForce) {
+  const Fixture& f = Room(TreeMetric::kSphere);
+  const float clamp = 0.3f;
+  std::vector<Rgb> reference(f.room.receivers.size()), out(f.room.receivers.size());
+  BruteForceIrradiance(f.vpls, f.intensity, f.room.receivers, f.vis, reference,
+                       {.vectorised = false, .clamp = clamp});
+  for (bool reuse : {false, true}) {
+    ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis,
+                      {.clamp = clamp, .reuseCuts = reuse}, out);
+    const ErrorStats e = RelativeErrors(out, reference);
+    EXPECT_LE(e.mean, 0.015);
+    EXPECT_LE(e.p99, 0.05);
+  }
+}
+
 TEST(Lightcuts, MaxCutIsRespected) {
   const Fixture& f = Room(TreeMetric::kSphere);
   const CutRun r = RunCuts(f, {.tau = 0.0001f, .maxCut = 20});
