@@ -28,21 +28,25 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Tree build times are process CPU time, like the rest (see BestMs).
+double CpuMs(std::clock_t c0) {
+  return 1e3 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+}
+
 void BenchTree() {
   for (uint32_t n : {617u, 6506u, 65000u}) {
     const auto room = synthetic::MakeBoxRoom(n, 0, 1);
     for (TreeMetric m : {TreeMetric::kSphere, TreeMetric::kBox}) {
-      auto t0 = std::chrono::steady_clock::now();
+      std::clock_t c0 = std::clock();
       const LightTree tree = BuildLightTree(room.vpls, m);
-      const double agg = Seconds(t0);
-      t0 = std::chrono::steady_clock::now();
+      const double agg = CpuMs(c0);
+      c0 = std::clock();
       const LightTree top = BuildLightTreeTopDown(room.vpls, m);
-      const double td = Seconds(t0);
+      const double td = CpuMs(c0);
       std::printf(
-          "{\"bench\":\"tree_build\",\"vpls\":%u,\"metric\":\"%s\",\"agglomerative_ms\":%.2f,"
-          "\"topdown_ms\":%.2f,\"agglomerative_cost\":%.6g,\"topdown_cost\":%.6g}\n",
-          n, m == TreeMetric::kSphere ? "sphere" : "box", agg * 1e3, td * 1e3, TreeCost(tree),
-          TreeCost(top));
+          "{\"bench\":\"tree_build\",\"vpls\":%u,\"metric\":\"%s\",\"agglomerative_cpu_ms\":%.2f,"
+          "\"topdown_cpu_ms\":%.2f,\"agglomerative_cost\":%.6g,\"topdown_cost\":%.6g}\n",
+          n, m == TreeMetric::kSphere ? "sphere" : "box", agg, td, TreeCost(tree), TreeCost(top));
       std::fflush(stdout);
     }
   }
