@@ -4,6 +4,8 @@
 // signal: no crash), nothing on stdout, and nothing overwritten: the -o output file exists
 // beforehand with known bytes and must keep them, the input files must keep theirs, and no
 // temporary file may be left behind.
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -32,7 +34,9 @@ const std::string kKnownBytes = "KNOWN BYTES: must survive a refused command\n";
 /// A valid cache file (a tiny pre-process of cornell), made once for the cache cases.
 const std::string& ValidCache() {
   static const std::string bytes = [] {
-    const fs::path dir = fs::temp_directory_path() / "lcgi_harden_catalogue_cache";
+    // One folder per process: ctest -j runs the cases as concurrent processes.
+    const fs::path dir =
+        fs::temp_directory_path() / ("lcgi_harden_catalogue_cache." + std::to_string(::getpid()));
     fs::remove_all(dir);
     fs::create_directories(dir);
     const CliResult r = test::RunCli(
