@@ -19,3 +19,10 @@ add_test(NAME install_consumer
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+
+# examples/embed, built against the installed package, prints the irradiance `lcgi probe` computes.
+add_test(NAME embed_example
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/embed_example -DLCGI=$<TARGET_FILE:lcgi_cli>
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_example_test.cmake)
+set_tests_properties(embed_example PROPERTIES TIMEOUT 600)

@@ -1,0 +1,11 @@
+# A ray tracer of its own that takes its indirect light from the installed lcgi library.
+cmake_minimum_required(VERSION 3.22)
+project(lcgi_embed LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+find_package(lcgi REQUIRED)
+add_executable(embed embed.cpp)
+target_link_libraries(embed PRIVATE lcgi::lcgi)

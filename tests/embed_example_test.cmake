@@ -1,0 +1,147 @@
+# Installs lcgi into a scratch prefix, builds examples/embed against the installed package, runs it
+# (it builds the pre-process and saves it, then reads it back in a second run) and checks that the
+# indirect irradiance it prints for each frame equals what `lcgi probe` computes for the same
+# point, normal and light pose from the same cache file.
+#
+# -DSOURCE_DIR, -DBINARY_DIR (the lcgi build), -DWORK_DIR (scratch), -DLCGI (the lcgi command).
+file(REMOVE_RECURSE ${WORK_DIR})
+execute_process(COMMAND ${CMAKE_COMMAND} --install ${BINARY_DIR} --prefix ${WORK_DIR}/prefix
+                RESULT_VARIABLE rc OUTPUT_QUIET)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "install failed")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/embed -B ${WORK_DIR}/build
+                        -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix RESULT_VARIABLE rc OUTPUT_QUIET)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "configuring examples/embed failed")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/build RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "building examples/embed failed")
+endif()
+
+set(counts --points 2000 --vpls 300)
+set(cache ${WORK_DIR}/embed.lcgi)
+
+function(run_embed out_var)
+  execute_process(COMMAND ${WORK_DIR}/build/embed cornell --cache ${cache} --frames 3 ${counts}
+                          --image ${WORK_DIR}/embed.ppm
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "examples/embed failed (${rc}): ${out}${err}")
+  endif()
+  set(${out_var} "${out}" PARENT_SCOPE)
+endfunction()
+
+# "d.dddddde+XX" -> mantissa as a 7-digit integer and the exponent.
+function(split_number text mantissa_var exponent_var)
+  if(NOT text MATCHES "^(-?)([0-9])\\.([0-9]+)e([-+][0-9]+)$")
+    message(FATAL_ERROR "not a number in %e form: '${text}'")
+  endif()
+  set(m "${CMAKE_MATCH_2}${CMAKE_MATCH_3}")
+  string(REGEX REPLACE "^0+([0-9])" "\\1" m "${m}")
+  string(REGEX REPLACE "^\\+" "" e "${CMAKE_MATCH_4}")
+  set(${mantissa_var} "${CMAKE_MATCH_1}${m}" PARENT_SCOPE)
+  set(${exponent_var} "${e}" PARENT_SCOPE)
+endfunction()
+
+# Fails unless a and b (printed with %.6e) agree to 1e-4 relative, or both are below 1e-12.
+function(check_close a b what)
+  split_number(${a} ma ea)
+  split_number(${b} mb eb)
+  if(ma EQUAL 0 AND mb EQUAL 0)
+    return()
+  endif()
+  # Bring both to the larger exponent (a mantissa is 7 digits, so one decade is a factor 10).
+  if(ea GREATER eb)
+    math(EXPR d "${ea} - ${eb}")
+    if(d GREATER 1)
+      message(FATAL_ERROR "${what}: ${a} vs ${b}")
+    endif()
+    math(EXPR mb "${mb} / 10")
+  elseif(eb GREATER ea)
+    math(EXPR d "${eb} - ${ea}")
+    if(d GREATER 1)
+      message(FATAL_ERROR "${what}: ${a} vs ${b}")
+    endif()
+    math(EXPR ma "${ma} / 10")
+  endif()
+  math(EXPR diff "${ma} - ${mb}")
+  if(diff LESS 0)
+    math(EXPR diff "0 - ${diff}")
+  endif()
+  if(diff GREATER 100)  # 100 units of the 7th digit: 1e-4 relative
+    message(FATAL_ERROR "${what}: ${a} vs ${b}")
+  endif()
+endfunction()
+
+run_embed(first)
+message(STATUS "${first}")
+if(NOT first MATCHES "pre-process built")
+  message(FATAL_ERROR "the first run should build the pre-process: ${first}")
+endif()
+run_embed(second)
+if(NOT second MATCHES "pre-process read from")
+  message(FATAL_ERROR "the second run should read the cache: ${second}")
+endif()
+if(NOT EXISTS ${WORK_DIR}/embed.ppm)
+  message(FATAL_ERROR "examples/embed wrote no image")
+endif()
+
+set(num "[-+0-9.e]+")
+set(vec "${num},${num},${num}")
+string(REGEX MATCHALL "frame [0-9]+ time ${num} hit ${vec} normal ${vec} irradiance ${num} ${num} ${num}"
+       lines "${first}")
+string(REGEX MATCHALL "frame [0-9]+ time ${num} hit ${vec} normal ${vec} irradiance ${num} ${num} ${num}"
+       lines2 "${second}")
+list(LENGTH lines count)
+if(NOT count EQUAL 3)
+  message(FATAL_ERROR "expected 3 frame lines from examples/embed, got ${count}: ${first}")
+endif()
+if(NOT "${lines}" STREQUAL "${lines2}")
+  message(FATAL_ERROR "the run from the cache differs from the run that built it:\n${first}\n${second}")
+endif()
+
+set(seen_nonzero FALSE)
+set(previous "")
+foreach(line IN LISTS lines)
+  string(REGEX MATCH
+         "frame ([0-9]+) time (${num}) hit (${vec}) normal (${vec}) irradiance (${num}) (${num}) (${num})"
+         _ "${line}")
+  set(frame ${CMAKE_MATCH_1})
+  set(time ${CMAKE_MATCH_2})
+  set(at ${CMAKE_MATCH_3})
+  set(normal ${CMAKE_MATCH_4})
+  set(mine ${CMAKE_MATCH_5} ${CMAKE_MATCH_6} ${CMAKE_MATCH_7})
+  execute_process(COMMAND ${LCGI} probe cornell --cache ${cache} ${counts} --light-time ${time}
+                          --at ${at} --normal ${normal}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "lcgi probe failed (${rc}): ${out}${err}")
+  endif()
+  if(NOT out MATCHES "irradiance (${num}) (${num}) (${num}) W/m\\^2")
+    message(FATAL_ERROR "unexpected lcgi probe output: ${out}")
+  endif()
+  set(theirs ${CMAKE_MATCH_1} ${CMAKE_MATCH_2} ${CMAKE_MATCH_3})
+  if(NOT out MATCHES "read ")
+    message(FATAL_ERROR "lcgi probe did not read the example's cache: ${out}")
+  endif()
+  message(STATUS "frame ${frame}: embed ${mine}, lcgi probe ${theirs}")
+  foreach(c 0 1 2)
+    list(GET mine ${c} a)
+    list(GET theirs ${c} b)
+    check_close(${a} ${b} "frame ${frame} channel ${c}: embed vs lcgi probe")
+    split_number(${a} m e)
+    if(NOT m EQUAL 0)
+      set(seen_nonzero TRUE)
+    endif()
+  endforeach()
+  # The light moves between frames, so the irradiance must change.
+  if("${mine}" STREQUAL "${previous}")
+    message(FATAL_ERROR "frame ${frame}: the irradiance did not change although the light moved")
+  endif()
+  set(previous "${mine}")
+endforeach()
+if(NOT seen_nonzero)
+  message(FATAL_ERROR "the irradiance is zero in every frame")
+endif()
