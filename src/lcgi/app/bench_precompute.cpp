@@ -1,20 +1,25 @@
 // `lcgi bench precompute <scene> [--points N --vpls M]`: times the pre-process stages.
 //
 // Measurements (one JSON line each):
-// - "precompute": the whole pre-process and its stages (darts, trees, visibility);
+// - "precompute": the whole pre-process and its stages (darts, trees, visibility), wall clock;
 // - "visibility": the visibility calculator against raw Embree rtcOccluded1M on the same rays
 //   in the same run: the rays of a sample of points (every k-th, up to --sample-rays rays) are
 //   built once (untimed) and traced by RayTracer::raw().Occluded1M, one stream per point, in a
 //   tbb::parallel_for over the points; the calculator computes the rows of the same points
-//   (ray setup, facing tests and bit packing included). Both are timed by wall clock, the best
-//   of --repeat runs each, interleaved. visibility_ratio = calculator rays/s / raw rays/s;
+//   (ray setup, facing tests and bit packing included). Runs alternate, --repeat times each,
+//   the best run of each counts. visibility_ratio = calculator rays per CPU-second over raw
+//   rays per CPU-second (process CPU time: robust when other programs share the cores);
+//   visibility_ratio_wall is the same by wall clock;
 // - "trees": BuildLightTree time for both metrics;
 // - "compression": ratio, compression and decode time of the thesis scheme, Roaring per row and
-//   Roaring deltas, and the speed of AnyInRange on random (point, tree node) ranges, against
-//   raw bits (query_ratio = scheme ns / raw ns).
+//   Roaring deltas, and the speed of AnyInRange on random (point, tree node) ranges, 32 nodes
+//   per point, against raw bits: thread CPU time, schemes alternating, best of --repeat
+//   (query_ratio = scheme ns / raw ns).
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -35,6 +40,22 @@ using Clock = std::chrono::steady_clock;
 
 double Since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+/// CPU time of this process (all threads) or of the calling thread, s.
+double CpuSeconds(clockid_t clock) {
+  timespec t{};
+  clock_gettime(clock, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+/// Wall and process CPU time of f(), s.
+template <class F>
+std::pair<double, double> Timed(F&& f) {
+  const auto wall = Clock::now();
+  const double cpu = CpuSeconds(CLOCK_PROCESS_CPUTIME_ID);
+  f();
+  return {Since(wall), CpuSeconds(CLOCK_PROCESS_CPUTIME_ID) - cpu};
 }
 
 struct Args {
@@ -68,36 +89,35 @@ RaySample SampleRays(const Precomputed& pre, float eps, uint64_t maxRays) {
   return s;
 }
 
-/// Wall time of one raw pass over the sample (the rays are copied back first: tracing changes
-/// tfar).
-double RawPass(const RayTracer& tracer, const RaySample& s, std::vector<Ray>& work) {
+/// One raw pass over the sample; returns {wall, cpu} seconds. The rays are copied back first
+/// (tracing changes tfar), untimed.
+std::pair<double, double> RawPass(const RayTracer& tracer, const RaySample& s,
+                                  std::vector<Ray>& work) {
   work = s.rays;
   const RayTracer::Raw raw = tracer.raw();
-  const auto t = Clock::now();
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, s.points.size(), 4), [&](const auto& range) {
-    for (size_t i = range.begin(); i < range.end(); ++i)
-      raw.Occluded1M(work.data() + s.begin[i], static_cast<unsigned>(s.begin[i + 1] - s.begin[i]));
+  return Timed([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, s.points.size(), 4), [&](const auto& range) {
+      for (size_t i = range.begin(); i < range.end(); ++i)
+        raw.Occluded1M(work.data() + s.begin[i],
+                       static_cast<unsigned>(s.begin[i + 1] - s.begin[i]));
+    });
   });
-  return Since(t);
 }
 
 struct Query {
   uint32_t row, begin, end;
 };
 
-/// ns per query of f over the queries (best of repeat), and the number of true answers.
+/// Thread CPU ns per query of f over the queries; trues = the number of true answers.
 template <class F>
-std::pair<double, uint64_t> TimeQueries(const std::vector<Query>& queries, int repeat, F&& f) {
-  double best = 1e30;
-  uint64_t trues = 0;
-  for (int r = 0; r < repeat; ++r) {
-    uint64_t n = 0;
-    const auto t = Clock::now();
-    for (const Query& q : queries) n += f(q.row, q.begin, q.end);
-    best = std::min(best, Since(t));
-    trues = n;
-  }
-  return {best * 1e9 / static_cast<double>(std::max<size_t>(1, queries.size())), trues};
+double TimeQueries(const std::vector<Query>& queries, F&& f, uint64_t& trues) {
+  uint64_t n = 0;
+  const double t = CpuSeconds(CLOCK_THREAD_CPUTIME_ID);
+  for (const Query& q : queries) n += f(q.row, q.begin, q.end);
+  const double ns = (CpuSeconds(CLOCK_THREAD_CPUTIME_ID) - t) * 1e9 /
+                    static_cast<double>(std::max<size_t>(1, queries.size()));
+  trues = n;
+  return ns;
 }
 
 int Run(const Args& args) {
@@ -133,14 +153,16 @@ int Run(const Args& args) {
   // Visibility calculator vs raw rtcOccluded1M on the same rays.
   const RaySample sample = SampleRays(pre, RayEpsilon(scene), args.sampleRays);
   std::vector<Ray> work;
-  double oursBest = 1e30, rawBest = 1e30;
+  double oursWall = 1e30, oursCpu = 1e30, rawWall = 1e30, rawCpu = 1e30;
   VisibilityStats vs;
   for (int r = 0; r < std::max(1, args.repeat); ++r) {
-    t = Clock::now();
-    const BitMatrix m =
-        ComputeVisibility(tracer, sample.points, pre.vpls, args.options.visibility, {}, &vs);
-    oursBest = std::min(oursBest, Since(t));
-    rawBest = std::min(rawBest, RawPass(tracer, sample, work));
+    const auto [wall, cpu] = Timed([&] {
+      const BitMatrix m =
+          ComputeVisibility(tracer, sample.points, pre.vpls, args.options.visibility, {}, &vs);
+    });
+    oursWall = std::min(oursWall, wall), oursCpu = std::min(oursCpu, cpu);
+    const auto [rw, rc] = RawPass(tracer, sample, work);
+    rawWall = std::min(rawWall, rw), rawCpu = std::min(rawCpu, rc);
   }
   const double rays = static_cast<double>(sample.rays.size());
   j = base;
@@ -150,9 +172,12 @@ int Run(const Args& args) {
   j["sample_points"] = sample.points.size();
   j["rays"] = sample.rays.size();
   j["rays_agree"] = vs.rays == sample.rays.size();
-  j["rays_per_second"] = rays / oursBest;
-  j["raw_occluded1m_rays_per_second"] = rays / rawBest;
-  j["visibility_ratio"] = rawBest / oursBest;
+  j["rays_per_cpu_second"] = rays / oursCpu;
+  j["raw_occluded1m_rays_per_cpu_second"] = rays / rawCpu;
+  j["rays_per_second"] = rays / oursWall;
+  j["raw_occluded1m_rays_per_second"] = rays / rawWall;
+  j["visibility_ratio"] = rawCpu / oursCpu;
+  j["visibility_ratio_wall"] = rawWall / oursWall;
   PrintJsonLine(j);
 
   // Tree builds.
@@ -189,59 +214,75 @@ int Run(const Args& args) {
     }
   }
   const int repeat = std::max(1, args.repeat);
-  const auto [rawNs, rawTrues] =
-      TimeQueries(queries, repeat,
-                  [&](uint32_t r, uint32_t b, uint32_t e) { return vis.Row(r).AnyInRange(b, e); });
-  j = base;
-  j["measure"] = "compression";
-  j["scheme"] = "raw";
-  j["bytes"] = uint64_t{vis.rows()} * vis.stride() * 8;
-  j["ratio"] = 1.0;
-  j["query_ns"] = rawNs;
-  PrintJsonLine(j);
-
-  auto report = [&](const char* scheme, uint64_t bytes, double compressSeconds,
-                    double decodeSeconds, bool exact, double ns, uint64_t trues,
-                    nlohmann::json extra) {
-    nlohmann::json o = base;
-    o["measure"] = "compression";
-    o["scheme"] = scheme;
-    o["bytes"] = bytes;
-    o["ratio"] = static_cast<double>(uint64_t{vis.rows()} * vis.stride() * 8) /
-                 static_cast<double>(std::max<uint64_t>(1, bytes));
-    o["compress_seconds"] = compressSeconds;
-    o["decode_seconds"] = decodeSeconds;
-    o["exact"] = exact;
-    o["query_ns"] = ns;
-    o["query_ratio"] = ns / rawNs;
-    o["queries_agree"] = trues == rawTrues;
-    o.update(extra);
-    PrintJsonLine(o);
+  const uint64_t rawBytes = uint64_t{vis.rows()} * vis.stride() * 8;
+  struct Scheme {
+    std::string name;
+    uint64_t bytes = 0;
+    double compressSeconds = 0, decodeSeconds = 0;
+    bool exact = true;
+    nlohmann::json extra = nlohmann::json::object();
   };
-  {
-    t = Clock::now();
-    const CompressedVisibility c = CompressedVisibility::Compress(vis);
-    const double compressSeconds = Since(t);
-    t = Clock::now();
-    const BitMatrix d = c.Decode();
-    const double decodeSeconds = Since(t);
-    const auto [ns, trues] = TimeQueries(
-        queries, repeat, [&](uint32_t r, uint32_t b, uint32_t e) { return c.AnyInRange(r, b, e); });
-    report("thesis", c.SizeInBytes(), compressSeconds, decodeSeconds, d == vis, ns, trues,
-           {{"bases", c.baseCount()}, {"h", c.maxDistance()}, {"block_bits", c.blockBits()}});
-  }
+  std::vector<Scheme> schemes;
+  schemes.push_back({"raw", rawBytes});
+  t = Clock::now();
+  const CompressedVisibility thesis = CompressedVisibility::Compress(vis);
+  Scheme s{"thesis", thesis.SizeInBytes(), Since(t)};
+  t = Clock::now();
+  s.exact = thesis.Decode() == vis;
+  s.decodeSeconds = Since(t);
+  s.extra = {{"bases", thesis.baseCount()},
+             {"h", thesis.maxDistance()},
+             {"block_bits", thesis.blockBits()}};
+  schemes.push_back(s);
+  std::vector<RoaringVisibility> roaring;
   for (const auto& [name, mode] : {std::pair{"roaring_rows", RoaringVisibility::Mode::kRows},
                                    std::pair{"roaring_deltas", RoaringVisibility::Mode::kDeltas}}) {
     t = Clock::now();
-    const RoaringVisibility c = RoaringVisibility::Compress(vis, mode);
-    const double compressSeconds = Since(t);
+    roaring.push_back(RoaringVisibility::Compress(vis, mode));
+    Scheme r{name, roaring.back().SizeInBytes(), Since(t)};
     t = Clock::now();
-    const BitMatrix d = c.Decode();
-    const double decodeSeconds = Since(t);
-    const auto [ns, trues] = TimeQueries(
-        queries, repeat, [&](uint32_t r, uint32_t b, uint32_t e) { return c.AnyInRange(r, b, e); });
-    report(name, c.SizeInBytes(), compressSeconds, decodeSeconds, d == vis, ns, trues,
-           nlohmann::json::object());
+    r.exact = roaring.back().Decode() == vis;
+    r.decodeSeconds = Since(t);
+    schemes.push_back(r);
+  }
+  // Schemes alternate within each repetition; the best time of each counts.
+  std::vector<double> ns(schemes.size(), 1e30);
+  std::vector<uint64_t> trues(schemes.size(), 0);
+  for (int r = 0; r < repeat; ++r) {
+    auto best = [&](size_t i, double v) { ns[i] = std::min(ns[i], v); };
+    best(0, TimeQueries(
+                queries,
+                [&](uint32_t row, uint32_t b, uint32_t e) { return vis.Row(row).AnyInRange(b, e); },
+                trues[0]));
+    best(1, TimeQueries(
+                queries,
+                [&](uint32_t row, uint32_t b, uint32_t e) { return thesis.AnyInRange(row, b, e); },
+                trues[1]));
+    for (size_t k = 0; k < roaring.size(); ++k)
+      best(2 + k, TimeQueries(
+                      queries,
+                      [&](uint32_t row, uint32_t b, uint32_t e) {
+                        return roaring[k].AnyInRange(row, b, e);
+                      },
+                      trues[2 + k]));
+  }
+  for (size_t i = 0; i < schemes.size(); ++i) {
+    j = base;
+    j["measure"] = "compression";
+    j["scheme"] = schemes[i].name;
+    j["bytes"] = schemes[i].bytes;
+    j["ratio"] = static_cast<double>(rawBytes) /
+                 static_cast<double>(std::max<uint64_t>(1, schemes[i].bytes));
+    j["query_ns"] = ns[i];
+    if (i > 0) {
+      j["compress_seconds"] = schemes[i].compressSeconds;
+      j["decode_seconds"] = schemes[i].decodeSeconds;
+      j["exact"] = schemes[i].exact;
+      j["query_ratio"] = ns[i] / ns[0];
+      j["queries_agree"] = trues[i] == trues[0];
+    }
+    j.update(schemes[i].extra);
+    PrintJsonLine(j);
   }
   return 0;
 }

@@ -85,7 +85,8 @@ bool TraceSurface(const RayTracer& tracer, Vec3 org, Vec3 dir, float tfar, Surfa
 }
 
 /// Uniform grid of cells hashed into an open-addressing table; each cell holds a linked list of
-/// point indices (newest first). Cells are about the largest search radius.
+/// point indices (newest first). Cells are twice the largest search radius, so a query visits
+/// at most 2 x 2 x 2 cells.
 class PointGrid {
  public:
   explicit PointGrid(float cellSize) : inv_(1.0f / cellSize), table_(1024) {}
@@ -237,7 +238,7 @@ PoissonSet ThrowDarts(const RayTracer& tracer, std::span<const DartSource> sourc
   const uint32_t maxFailures = std::max(1u, options.maxFailures);
   std::vector<SurfacePoint>& points = result.points;
   DartStats& stats = result.stats;
-  PointGrid grid(baseRadius);
+  PointGrid grid(2 * baseRadius);
   std::vector<Candidate> batch(batchSize);
 
   // An earlier point q blocks a candidate at p (normal n) when p lies in q's disc (|p - q| <

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <mutex>
 #include <vector>
 
@@ -57,46 +58,62 @@ struct VplArrays {
   }
 };
 
-/// Row of point p with 16-ray packets; returns {rays, visible}. The facing test and the rays
-/// are Facing() and ShadowRay() written for 16 lanes, operation for operation (same results).
+/// The 16 shadow rays from point p to VPLs c0..c0+15 in structure-of-arrays form: Facing()
+/// and ShadowRay() written for 16 lanes, operation for operation (the same results), so the
+/// compiler vectorises them.
+struct Lanes {
+  alignas(64) float dirX[16], dirY[16], dirZ[16], tfar[16];
+  alignas(64) int32_t valid[16];  ///< -1: facing (trace it), 0: not
+};
+
+/// Fills lanes; returns whether any lane faces.
+inline bool BuildLanes(Vec3 x, Vec3 n, Vec3 o, const VplArrays& v, uint32_t c0, Lanes& l) {
+  constexpr float m2 = kMinFacingCos * kMinFacingCos;
+  int32_t active = 0;
+  for (uint32_t k = 0; k < 16; ++k) {
+    const uint32_t c = c0 + k;
+    const float dx = v.x[c] - x.x, dy = v.y[c] - x.y, dz = v.z[c] - x.z;
+    const float cx = n.x * dx + n.y * dy + n.z * dz;
+    const float cy = -(v.nx[c] * dx + v.ny[c] * dy + v.nz[c] * dz);
+    const float l2 = m2 * (dx * dx + dy * dy + dz * dz);
+    const bool facing = (cx > 0) & (cy > 0) & (cx * cx > l2) & (cy * cy > l2);
+    const float rx = v.ex[c] - o.x, ry = v.ey[c] - o.y, rz = v.ez[c] - o.z;
+    const float len = std::sqrt(rx * rx + ry * ry + rz * rz);
+    const float inv = 1.0f / len;
+    const bool ok = len > 0;
+    l.dirX[k] = ok ? rx * inv : 0.0f;
+    l.dirY[k] = ok ? ry * inv : 0.0f;
+    l.dirZ[k] = ok ? rz * inv : 1.0f;
+    l.tfar[k] = len;
+    l.valid[k] = facing ? -1 : 0;
+    active |= l.valid[k];
+  }
+  return active != 0;
+}
+
+/// Row of point p with 16-ray packets; returns {rays, visible}.
 std::pair<uint64_t, uint64_t> RowPackets(const RayTracer& tracer, const SurfacePoint& p,
                                          const VplArrays& v, uint32_t cols, float eps,
                                          uint64_t* row) {
   alignas(64) RayHit16 packet;
-  alignas(64) int32_t valid[16];
+  Lanes lanes;
   for (int k = 0; k < 16; ++k) packet.Set(k, Ray{});
   const Vec3 x = p.position, n = p.normal;
   const Vec3 o = x + n * eps;
-  constexpr float m2 = kMinFacingCos * kMinFacingCos;
+  for (int k = 0; k < 16; ++k) packet.orgX[k] = o.x, packet.orgY[k] = o.y, packet.orgZ[k] = o.z;
   uint64_t rays = 0, visible = 0;
   for (uint32_t c0 = 0; c0 < cols; c0 += 16) {
-    int32_t active = 0;
-    for (uint32_t k = 0; k < 16; ++k) {
-      const uint32_t c = c0 + k;
-      const float dx = v.x[c] - x.x, dy = v.y[c] - x.y, dz = v.z[c] - x.z;
-      const float cx = n.x * dx + n.y * dy + n.z * dz;
-      const float cy = -(v.nx[c] * dx + v.ny[c] * dy + v.nz[c] * dz);
-      const float l2 = m2 * (dx * dx + dy * dy + dz * dz);
-      const bool facing = cx > 0 && cy > 0 && cx * cx > l2 && cy * cy > l2;
-      const float rx = v.ex[c] - o.x, ry = v.ey[c] - o.y, rz = v.ez[c] - o.z;
-      const float len = std::sqrt(rx * rx + ry * ry + rz * rz);
-      const float inv = 1.0f / len;
-      const bool ok = len > 0;
-      packet.orgX[k] = o.x, packet.orgY[k] = o.y, packet.orgZ[k] = o.z;
-      packet.dirX[k] = ok ? rx * inv : 0.0f;
-      packet.dirY[k] = ok ? ry * inv : 0.0f;
-      packet.dirZ[k] = ok ? rz * inv : 1.0f;
-      packet.tfar[k] = len;
-      valid[k] = facing ? -1 : 0;
-      active |= valid[k];
+    if (!BuildLanes(x, n, o, v, c0, lanes)) continue;
+    for (int k = 0; k < 16; ++k) {
+      packet.dirX[k] = lanes.dirX[k], packet.dirY[k] = lanes.dirY[k];
+      packet.dirZ[k] = lanes.dirZ[k], packet.tfar[k] = lanes.tfar[k];
     }
-    if (!active) continue;
-    tracer.Occluded16(valid, packet);
+    tracer.Occluded16(lanes.valid, packet);
     uint64_t bits = 0;
     int traced = 0;
     for (uint32_t k = 0; k < 16; ++k) {
-      traced += valid[k] != 0;
-      bits |= uint64_t{valid[k] != 0 && packet.tfar[k] >= 0} << k;
+      traced += lanes.valid[k] != 0;
+      bits |= uint64_t{lanes.valid[k] != 0 && packet.tfar[k] >= 0} << k;
     }
     rays += static_cast<uint64_t>(traced);
     visible += static_cast<uint64_t>(std::popcount(bits));
@@ -105,23 +122,35 @@ std::pair<uint64_t, uint64_t> RowPackets(const RayTracer& tracer, const SurfaceP
   return {rays, visible};
 }
 
-/// Row r with one ray stream.
+/// Row of point p with one ray stream (the facing rays, compacted); returns {rays, visible}.
 std::pair<uint64_t, uint64_t> RowStream(const RayTracer& tracer, const SurfacePoint& p,
-                                        std::span<const Vpl> vpls, float eps, uint64_t* row,
+                                        const VplArrays& v, uint32_t cols, float eps, uint64_t* row,
                                         std::vector<Ray>& buffer) {
-  buffer.clear();
-  for (uint32_t c = 0; c < vpls.size(); ++c) {
-    const Vpl& v = vpls[c];
-    if (!Facing(p.position, p.normal, v.position, v.normal)) continue;
-    Ray r = ShadowRay(p.position, p.normal, v.position, v.normal, eps);
-    r.id = c;
-    buffer.push_back(r);
+  buffer.resize(cols + 16);
+  Lanes lanes;
+  const Vec3 x = p.position, n = p.normal;
+  const Vec3 o = x + n * eps;
+  Ray r;
+  r.org = o;
+  r.tnear = 0;
+  size_t count = 0;
+  for (uint32_t c0 = 0; c0 < cols; c0 += 16) {
+    if (!BuildLanes(x, n, o, v, c0, lanes)) continue;
+    for (uint32_t k = 0; k < 16; ++k) {  // branchless compaction
+      r.dir = {lanes.dirX[k], lanes.dirY[k], lanes.dirZ[k]};
+      r.tfar = lanes.tfar[k];
+      r.id = c0 + k;
+      buffer[count] = r;
+      count += static_cast<size_t>(lanes.valid[k] & 1);
+    }
   }
-  tracer.OccludedStream(buffer);
+  static const bool skip = std::getenv("LCGI_NOTRACE") != nullptr;
+  if (!skip) tracer.OccludedStream(std::span(buffer.data(), count));
   uint64_t visible = 0;
-  for (const Ray& r : buffer)
-    if (r.tfar >= 0) row[r.id >> 6] |= uint64_t{1} << (r.id & 63), ++visible;
-  return {buffer.size(), visible};
+  for (size_t i = 0; i < count; ++i)
+    if (buffer[i].tfar >= 0)
+      row[buffer[i].id >> 6] |= uint64_t{1} << (buffer[i].id & 63), ++visible;
+  return {count, visible};
 }
 
 }  // namespace
@@ -143,8 +172,10 @@ BitMatrix ComputeVisibility(const RayTracer& tracer, std::span<const SurfacePoin
     std::vector<Ray> buffer;
     for (uint32_t r = range.begin(); r < range.end(); ++r) {
       const auto [nr, nv] = options.method == VisibilityMethod::kPackets
-                                ? RowPackets(tracer, points[r], arrays, cols, eps, m.RowWords(r))
-                                : RowStream(tracer, points[r], vpls, eps, m.RowWords(r), buffer);
+                                ? RowPackets(tracer, points[r], arrays, cols, eps,
+                                             m.words().data() + size_t{r} * m.stride())
+                                : RowStream(tracer, points[r], arrays, cols, eps,
+                                            m.words().data() + size_t{r} * m.stride(), buffer);
       localRays += nr;
       localVisible += nv;
     }
@@ -167,8 +198,8 @@ BitMatrix PermuteColumns(const BitMatrix& m, std::span<const uint32_t> order) {
   const uint32_t cols = std::min<uint32_t>(m.cols(), static_cast<uint32_t>(order.size()));
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, m.rows(), 64), [&](const auto& range) {
     for (uint32_t r = range.begin(); r < range.end(); ++r) {
-      const BitRow in = m.Row(r);
-      uint64_t* words = out.RowWords(r);
+      const BitRow in(m.words().data() + size_t{r} * m.stride(), m.cols());
+      uint64_t* words = out.words().data() + size_t{r} * out.stride();
       for (uint32_t c = 0; c < cols; ++c)
         if (in.Test(order[c])) words[c >> 6] |= uint64_t{1} << (c & 63);
     }

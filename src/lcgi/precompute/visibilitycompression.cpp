@@ -4,6 +4,9 @@
 #include "lcgi/precompute/visibilitycompression.h"
 
 #include <roaring/roaring.h>
+#if defined(__BMI2__)
+#include <immintrin.h>
+#endif
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -19,6 +22,14 @@ namespace lcgi {
 namespace {
 
 constexpr uint32_t kNone = 0xffffffffu;
+
+/// Row r's words (also for a matrix without columns, where BitMatrix::RowWords cannot be used).
+inline const uint64_t* RowOf(const BitMatrix& m, uint32_t r) {
+  return m.words().data() + size_t{r} * m.stride();
+}
+inline uint64_t* RowOf(BitMatrix& m, uint32_t r) {
+  return m.words().data() + size_t{r} * m.stride();
+}
 
 /// Appends bit fields, least significant bit first, to 64-bit words.
 class BitWriter {
@@ -150,7 +161,7 @@ RowClustering ClusterRows(const BitMatrix& m, uint32_t maxDistance) {
   c.rowBase.resize(m.rows());
   std::vector<SegmentCounts> baseSegments;
   for (uint32_t r = 0; r < m.rows(); ++r) {
-    const uint64_t* row = m.RowWords(r);
+    const uint64_t* row = RowOf(m, r);
     const SegmentCounts seg = Segments(row, stride);
     uint32_t best = kNone, bound = maxDistance + 1;
     for (uint32_t b = static_cast<uint32_t>(c.baseRows.size()); b-- > 0;) {
@@ -159,7 +170,7 @@ RowClustering ClusterRows(const BitMatrix& m, uint32_t maxDistance) {
       for (uint32_t s = 0; s < kSegments; ++s)
         lower += bs[s] > seg[s] ? bs[s] - seg[s] : seg[s] - bs[s];
       if (lower >= bound) continue;
-      const uint32_t d = HammingBounded(row, m.RowWords(c.baseRows[b]), stride, bound);
+      const uint32_t d = HammingBounded(row, RowOf(m, c.baseRows[b]), stride, bound);
       if (d < bound) {
         bound = d, best = b;
         if (d == 0) break;
@@ -181,25 +192,35 @@ RowClustering ClusterRows(const BitMatrix& m, uint32_t maxDistance) {
 CompressedVisibility CompressedVisibility::Compress(const BitMatrix& m,
                                                     const CompressionOptions& options) {
   const uint32_t b = options.blockBits;
-  if (b != 8 && b != 16 && b != 32 && b != 64)
+  if (b != 0 && b != 8 && b != 16 && b != 32 && b != 64)
     throw Error("visibility compression: block size must be 8, 16, 32 or 64 bits, not " +
                 std::to_string(b));
-  if (options.maxDistance) return Build(m, options.maxDistance, b);
-  // Automatic h: the smallest result of a few candidates, compressed in parallel.
+  // Automatic h and b: the smallest result of the candidates; one clustering per h (in
+  // parallel), every block size encoded from it. Ties go to the earlier candidate.
   const uint32_t cols = std::max(1u, m.cols());
-  const std::array<uint32_t, 4> candidates = {std::max(1u, cols / 64), std::max(1u, cols / 32),
-                                              std::max(1u, cols / 16), std::max(1u, cols / 8)};
-  std::array<CompressedVisibility, 4> results;
-  tbb::parallel_for(size_t{0}, candidates.size(),
-                    [&](size_t i) { results[i] = Build(m, candidates[i], b); });
+  std::vector<uint32_t> hs = {options.maxDistance};
+  if (!options.maxDistance)
+    hs = {std::max(1u, cols / 128), std::max(1u, cols / 64), std::max(1u, cols / 32),
+          std::max(1u, cols / 16)};
+  std::vector<uint32_t> bs = {b};
+  if (!b) bs = {16, 32, 64};
+  std::vector<CompressedVisibility> results(hs.size());
+  tbb::parallel_for(size_t{0}, hs.size(), [&](size_t i) {
+    const RowClustering clusters = ClusterRows(m, hs[i]);
+    for (uint32_t block : bs) {
+      CompressedVisibility v = Encode(m, clusters, hs[i], block);
+      if (block == bs.front() || v.SizeInBytes() < results[i].SizeInBytes())
+        results[i] = std::move(v);
+    }
+  });
   size_t best = 0;
   for (size_t i = 1; i < results.size(); ++i)
     if (results[i].SizeInBytes() < results[best].SizeInBytes()) best = i;
   return std::move(results[best]);
 }
 
-CompressedVisibility CompressedVisibility::Build(const BitMatrix& m, uint32_t h,
-                                                 uint32_t blockBits) {
+CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowClustering& clusters,
+                                                  uint32_t h, uint32_t blockBits) {
   CompressedVisibility c;
   c.rows_ = m.rows();
   c.cols_ = m.cols();
@@ -207,11 +228,10 @@ CompressedVisibility CompressedVisibility::Build(const BitMatrix& m, uint32_t h,
   c.maxDistance_ = h;
   c.blockBits_ = blockBits;
   c.blockShift_ = static_cast<uint32_t>(std::countr_zero(blockBits));
-  const RowClustering clusters = ClusterRows(m, h);
   c.baseCount_ = static_cast<uint32_t>(clusters.baseRows.size());
   c.bases_.resize(size_t{c.baseCount_} * c.stride_);
   for (uint32_t b = 0; b < c.baseCount_; ++b)
-    std::copy_n(m.RowWords(clusters.baseRows[b]), c.stride_, &c.bases_[size_t{b} * c.stride_]);
+    std::copy_n(RowOf(m, clusters.baseRows[b]), c.stride_, c.bases_.data() + size_t{b} * c.stride_);
   c.rowBase_ = clusters.rowBase;
   c.rowOffset_.assign(size_t{c.rows_} + 1, 0);
   BitWriter out(c.stream_);
@@ -221,12 +241,12 @@ CompressedVisibility CompressedVisibility::Build(const BitMatrix& m, uint32_t h,
   std::vector<uint64_t> delta(c.stride_);
   for (uint32_t r = 0; r < c.rows_; ++r) {
     c.rowOffset_[r] = out.bits();
-    const uint64_t* row = m.RowWords(r);
-    const uint64_t* base = &c.bases_[size_t{c.rowBase_[r]} * c.stride_];
+    const uint64_t* row = RowOf(m, r);
+    const uint64_t* base = c.bases_.data() + size_t{c.rowBase_[r]} * c.stride_;
     bool any = false;
     for (uint32_t w = 0; w < c.stride_; ++w) any |= (delta[w] = row[w] ^ base[w]) != 0;
     if (!any) continue;
-    // Flags, then the flagged blocks' counts and positions.
+    // Flags, then the flagged blocks' counts, then their positions.
     auto block = [&](uint32_t k) {
       return (delta[k / perWord] >> ((k % perWord) * blockBits)) & blockMask;
     };
@@ -236,14 +256,14 @@ CompressedVisibility CompressedVisibility::Build(const BitMatrix& m, uint32_t h,
       for (uint32_t k = 0; k < n; ++k) flags |= uint64_t{block(k0 + k) != 0} << k;
       out.Put(flags, n);
     }
-    for (uint32_t k = 0; k < blocks; ++k) {
-      uint64_t x = block(k);
-      if (!x) continue;
-      const auto ones = static_cast<uint32_t>(std::popcount(x));
-      out.Ones(ones - 1);
-      out.Put(0, 1);
-      for (; x; x &= x - 1) out.Put(static_cast<uint64_t>(std::countr_zero(x)), c.blockShift_);
-    }
+    for (uint32_t k = 0; k < blocks; ++k)
+      if (const uint64_t x = block(k)) {
+        out.Ones(static_cast<uint32_t>(std::popcount(x)) - 1);
+        out.Put(0, 1);
+      }
+    for (uint32_t k = 0; k < blocks; ++k)
+      for (uint64_t x = block(k); x; x &= x - 1)
+        out.Put(static_cast<uint64_t>(std::countr_zero(x)), c.blockShift_);
   }
   c.rowOffset_[c.rows_] = out.bits();
   c.stream_.push_back(0);  // padding: Get64 may read one word past the last bit
@@ -255,12 +275,36 @@ uint64_t CompressedVisibility::SizeInBytes() const {
          (deltaBits() + 63) / 64 * 8;
 }
 
+namespace {
+
+/// Bit offset, from pos, just past the k-th zero (k counted from 0) of a bit string: the start
+/// of the (k + 1)-th unary count. The caller guarantees that many zeros exist.
+inline uint64_t SkipZeros(const uint64_t* s, uint64_t pos, uint32_t k) {
+  for (;; pos += 64) {
+    const uint64_t zeros = ~Get64(s, pos);
+    const auto z = static_cast<uint32_t>(std::popcount(zeros));
+    if (k < z) {
+#if defined(__BMI2__)
+      const uint64_t bit = _pdep_u64(uint64_t{1} << k, zeros);
+#else
+      uint64_t x = zeros;
+      for (uint32_t i = 0; i < k; ++i) x &= x - 1;
+      const uint64_t bit = x & (~x + 1);
+#endif
+      return pos + static_cast<uint64_t>(std::countr_zero(bit)) + 1;
+    }
+    k -= z;
+  }
+}
+
+}  // namespace
+
 bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) const {
   end = std::min(end, cols_);
   if (begin >= end) return false;
-  const BitRow base(&bases_[size_t{rowBase_[r]} * stride_], cols_);
+  const uint64_t* base = bases_.data() + size_t{rowBase_[r]} * stride_;
   const uint64_t o0 = rowOffset_[r], o1 = rowOffset_[r + 1];
-  if (o0 == o1) return base.AnyInRange(begin, end);
+  if (o0 == o1) return BitRow(base, cols_).AnyInRange(begin, end);
   const uint64_t* s = stream_.data();
   const uint32_t shift = blockShift_;
   const uint32_t kb = begin >> shift, ke = (end - 1) >> shift;
@@ -271,53 +315,81 @@ bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) 
     const uint64_t f = Get64(s, o0 + k);
     flagged = (n == 64 ? f : f & ((uint64_t{1} << n) - 1)) != 0;
   }
-  if (!flagged) return base.AnyInRange(begin, end);
-  // Walk the flagged blocks up to ke. Row bit = base bit XOR delta bit, so the row has a one in
-  // the range iff the delta turns on a zero of the base there, or the base has more ones there
-  // than the delta turns off.
+  if (!flagged) return BitRow(base, cols_).AnyInRange(begin, end);
+  // The counts start after the flags, the positions after the counts (one count bit per one of
+  // the delta: ones = (length - blocks) / (1 + shift)). Skip the counts of the flagged blocks
+  // before the range (popcount of the flags, then the k-th zero of the counts); the positions
+  // of the first block in the range start after as many positions as count bits were skipped.
   const uint32_t blocks = (cols_ + blockBits_ - 1) >> shift;
-  uint64_t pos = o0 + blocks;
-  uint32_t turnedOff = 0;
-  for (uint32_t k0 = 0; k0 <= ke; k0 += 64) {
-    const uint32_t n = std::min(64u, blocks - k0);
-    uint64_t f = Get64(s, o0 + k0);
-    if (n < 64) f &= (uint64_t{1} << n) - 1;
-    for (; f; f &= f - 1) {
-      const uint32_t k = k0 + static_cast<uint32_t>(std::countr_zero(f));
-      if (k > ke) break;
-      const uint32_t count = static_cast<uint32_t>(std::countr_one(Get64(s, pos))) + 1;
-      pos += count;
-      if (k < kb) {
-        pos += uint64_t{count} * shift;
-        continue;
-      }
-      for (uint32_t j = 0; j < count; ++j, pos += shift) {
-        const uint32_t c = (k << shift) + static_cast<uint32_t>(Get(s, pos, shift));
-        if (c < begin || c >= end) continue;
-        if (!base.Test(c)) return true;
-        ++turnedOff;
-      }
-    }
+  const uint64_t counts = o0 + blocks;
+  const uint64_t positions = counts + (o1 - counts) / (1 + shift);
+  uint32_t before = 0;
+  for (uint32_t k0 = 0; k0 < kb; k0 += 64) {
+    const uint32_t n = std::min(64u, kb - k0);
+    const uint64_t f = Get64(s, o0 + k0);
+    before += static_cast<uint32_t>(std::popcount(n == 64 ? f : f & ((uint64_t{1} << n) - 1)));
   }
-  return base.CountInRange(begin, end) > turnedOff;
+  uint64_t u = before ? SkipZeros(s, counts, before - 1) - counts : 0;
+  // Walk the words of the range, XORing the delta's ones into the base's words as the flagged
+  // blocks come; stop at the first non-zero word.
+  uint32_t k0 = kb & ~63u;
+  uint64_t f = Get64(s, o0 + k0) & (~uint64_t{0} << (kb - k0));
+  if (blocks - k0 < 64) f &= (uint64_t{1} << (blocks - k0)) - 1;
+  uint32_t left = 0;  // positions left in the current block
+  uint32_t block = 0;
+  uint64_t pos = 0;
+  uint32_t next = 0xffffffffu;  // the next delta position, or none
+  auto advance = [&] {
+    while (left == 0) {
+      while (f == 0) {
+        k0 += 64;
+        if (k0 > ke) return void(next = 0xffffffffu);
+        f = Get64(s, o0 + k0);
+        if (blocks - k0 < 64) f &= (uint64_t{1} << (blocks - k0)) - 1;
+      }
+      block = k0 + static_cast<uint32_t>(std::countr_zero(f));
+      f &= f - 1;
+      if (block > ke) return void(next = 0xffffffffu);
+      left = static_cast<uint32_t>(std::countr_one(Get64(s, counts + u))) + 1;
+      pos = positions + u * shift;
+      u += left;
+    }
+    next = (block << shift) + static_cast<uint32_t>(Get(s, pos, shift));
+    pos += shift;
+    --left;
+  };
+  advance();
+  while (next < begin) advance();
+  const uint32_t w0 = begin >> 6, w1 = (end - 1) >> 6;
+  for (uint32_t w = w0; w <= w1; ++w) {
+    uint64_t word = base[w];
+    for (; next < (w + 1) * 64; advance()) word ^= uint64_t{1} << (next & 63);
+    if (w == w0) word &= ~uint64_t{0} << (begin & 63);
+    if (w == w1) word &= ~uint64_t{0} >> (63 - ((end - 1) & 63));
+    if (word) return true;
+  }
+  return false;
 }
 
 void CompressedVisibility::DecodeRow(uint32_t r, uint64_t* words) const {
-  std::copy_n(&bases_[size_t{rowBase_[r]} * stride_], stride_, words);
+  std::copy_n(bases_.data() + size_t{rowBase_[r]} * stride_, stride_, words);
   const uint64_t o0 = rowOffset_[r], o1 = rowOffset_[r + 1];
   if (o0 == o1) return;
   const uint64_t* s = stream_.data();
   const uint32_t shift = blockShift_;
   const uint32_t blocks = (cols_ + blockBits_ - 1) >> shift;
-  uint64_t pos = o0 + blocks;
+  const uint64_t counts = o0 + blocks;
+  const uint64_t positions = counts + (o1 - counts) / (1 + shift);
+  uint64_t u = 0;
   for (uint32_t k0 = 0; k0 < blocks; k0 += 64) {
     const uint32_t n = std::min(64u, blocks - k0);
     uint64_t f = Get64(s, o0 + k0);
     if (n < 64) f &= (uint64_t{1} << n) - 1;
     for (; f; f &= f - 1) {
       const uint32_t k = k0 + static_cast<uint32_t>(std::countr_zero(f));
-      const uint32_t count = static_cast<uint32_t>(std::countr_one(Get64(s, pos))) + 1;
-      pos += count;
+      const uint32_t count = static_cast<uint32_t>(std::countr_one(Get64(s, counts + u))) + 1;
+      uint64_t pos = positions + u * shift;
+      u += count;
       for (uint32_t j = 0; j < count; ++j, pos += shift) {
         const uint32_t c = (k << shift) + static_cast<uint32_t>(Get(s, pos, shift));
         words[c >> 6] ^= uint64_t{1} << (c & 63);
@@ -329,7 +401,7 @@ void CompressedVisibility::DecodeRow(uint32_t r, uint64_t* words) const {
 BitMatrix CompressedVisibility::Decode() const {
   BitMatrix m(rows_, cols_);
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, rows_, 256), [&](const auto& range) {
-    for (uint32_t r = range.begin(); r < range.end(); ++r) DecodeRow(r, m.RowWords(r));
+    for (uint32_t r = range.begin(); r < range.end(); ++r) DecodeRow(r, RowOf(m, r));
   });
   return m;
 }
@@ -391,27 +463,34 @@ void CompressedVisibility::Validate(const std::string& where) const {
   if (rowOffset_[0] != 0) throw Error(where + ": the first row's stream does not start at 0");
   if (rowOffset_[rows_] > totalBits || totalBits - rowOffset_[rows_] >= 64)
     throw Error(where + ": the delta streams' length does not match their offsets");
+  for (uint32_t r = 0; r < rows_; ++r)  // so every offset is within the streams
+    if (rowOffset_[r + 1] < rowOffset_[r])
+      throw Error(where + ": row " + std::to_string(r) + ": stream offsets decrease");
   const uint64_t* s = stream_.data();
   const uint32_t shift = blockShift_;
   const uint32_t blocks = (cols_ + blockBits_ - 1) >> shift;
   for (uint32_t r = 0; r < rows_; ++r) {
     const uint64_t o0 = rowOffset_[r], o1 = rowOffset_[r + 1];
     const std::string row = where + ": row " + std::to_string(r) + ": ";
-    if (o1 < o0) throw Error(row + "stream offsets decrease");
     if (o0 == o1) continue;
     if (o1 - o0 < blocks) throw Error(row + "stream shorter than its block flags");
-    uint64_t pos = o0 + blocks;
+    if ((o1 - o0 - blocks) % (1 + shift) != 0)
+      throw Error(row + "stream length is not flags + (1 + log2 b) bits per one");
+    const uint64_t counts = o0 + blocks, ones = (o1 - counts) / (1 + shift);
+    const uint64_t positions = counts + ones;
+    uint64_t u = 0;
     for (uint32_t k0 = 0; k0 < blocks; k0 += 64) {
       const uint32_t n = std::min(64u, blocks - k0);
       uint64_t f = Get64(s, o0 + k0);
       if (n < 64) f &= (uint64_t{1} << n) - 1;
       for (; f; f &= f - 1) {
         const uint32_t k = k0 + static_cast<uint32_t>(std::countr_zero(f));
-        if (pos >= o1) throw Error(row + "stream ends inside block " + std::to_string(k));
-        const uint32_t count = static_cast<uint32_t>(std::countr_one(Get64(s, pos))) + 1;
-        if (count > blockBits_ || o1 - pos < count + uint64_t{count} * shift)
+        if (u >= ones) throw Error(row + "no count for block " + std::to_string(k));
+        const uint32_t count = static_cast<uint32_t>(std::countr_one(Get64(s, counts + u))) + 1;
+        if (count > blockBits_ || ones - u < count)
           throw Error(row + "block " + std::to_string(k) + " has a bad count");
-        pos += count;
+        uint64_t pos = positions + u * shift;
+        u += count;
         uint32_t previous = 0;
         for (uint32_t j = 0; j < count; ++j, pos += shift) {
           const auto i = static_cast<uint32_t>(Get(s, pos, shift));
@@ -422,7 +501,7 @@ void CompressedVisibility::Validate(const std::string& where) const {
         }
       }
     }
-    if (pos != o1) throw Error(row + "stream length does not match its blocks");
+    if (u != ones) throw Error(row + "more counts than flagged blocks");
   }
 }
 
@@ -465,16 +544,16 @@ RoaringVisibility RoaringVisibility::Compress(const BitMatrix& m, Mode mode,
     v.rowBase_ = clusters.rowBase;
     v.bases_.resize(clusters.baseRows.size() * size_t{v.stride_});
     for (size_t b = 0; b < clusters.baseRows.size(); ++b)
-      std::copy_n(m.RowWords(clusters.baseRows[b]), v.stride_, &v.bases_[b * v.stride_]);
+      std::copy_n(RowOf(m, clusters.baseRows[b]), v.stride_, v.bases_.data() + b * v.stride_);
   }
   v.bitmaps_.assign(v.rows_, nullptr);
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, v.rows_, 64), [&](const auto& range) {
     std::vector<uint32_t> ones;
     std::vector<uint64_t> delta(v.stride_);
     for (uint32_t r = range.begin(); r < range.end(); ++r) {
-      const uint64_t* row = m.RowWords(r);
+      const uint64_t* row = RowOf(m, r);
       if (mode == Mode::kDeltas) {
-        const uint64_t* base = &v.bases_[size_t{v.rowBase_[r]} * v.stride_];
+        const uint64_t* base = v.bases_.data() + size_t{v.rowBase_[r]} * v.stride_;
         for (uint32_t w = 0; w < v.stride_; ++w) delta[w] = row[w] ^ base[w];
         row = delta.data();
       }
@@ -491,7 +570,7 @@ RoaringVisibility RoaringVisibility::Compress(const BitMatrix& m, Mode mode,
 
 void RoaringVisibility::DecodeRow(uint32_t r, uint64_t* words) const {
   if (mode_ == Mode::kDeltas)
-    std::copy_n(&bases_[size_t{rowBase_[r]} * stride_], stride_, words);
+    std::copy_n(bases_.data() + size_t{rowBase_[r]} * stride_, stride_, words);
   else
     std::fill_n(words, stride_, 0);
   roaring_uint32_iterator_t it;
@@ -504,7 +583,7 @@ void RoaringVisibility::DecodeRow(uint32_t r, uint64_t* words) const {
 BitMatrix RoaringVisibility::Decode() const {
   BitMatrix m(rows_, cols_);
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, rows_, 256), [&](const auto& range) {
-    for (uint32_t r = range.begin(); r < range.end(); ++r) DecodeRow(r, m.RowWords(r));
+    for (uint32_t r = range.begin(); r < range.end(); ++r) DecodeRow(r, RowOf(m, r));
   });
   return m;
 }
@@ -517,7 +596,7 @@ bool RoaringVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) con
   if (mode_ == Mode::kRows)
     return roaring_move_uint32_iterator_equalorlarger(&it, begin) && it.current_value < end;
   // Same rule as CompressedVisibility::AnyInRange.
-  const BitRow base(&bases_[size_t{rowBase_[r]} * stride_], cols_);
+  const BitRow base(bases_.data() + size_t{rowBase_[r]} * stride_, cols_);
   uint32_t turnedOff = 0;
   for (bool ok = roaring_move_uint32_iterator_equalorlarger(&it, begin);
        ok && it.current_value < end; ok = roaring_advance_uint32_iterator(&it)) {

@@ -18,23 +18,36 @@ struct roaring_bitmap_s;
 
 namespace lcgi {
 
+/// The clustering both schemes share (thesis §3.5): for each row in order, the nearest earlier
+/// base vector within Hamming distance maxDistance, or a new base equal to the row. Returns the
+/// base rows (indices of the rows that became bases) and each row's base index.
+struct RowClustering {
+  std::vector<uint32_t> baseRows;  ///< row index of each base
+  std::vector<uint32_t> rowBase;   ///< base index of each row
+};
+[[nodiscard]] RowClustering ClusterRows(const BitMatrix& m, uint32_t maxDistance);
+
 struct CompressionOptions {
   /// h: largest Hamming distance between a row and its base; 0 = automatic (the smallest result
-  /// of a few candidates between cols / 64 and cols / 8).
+  /// of the candidates cols / 128, cols / 64, cols / 32 and cols / 16).
   uint32_t maxDistance = 0;
-  /// b: bits per block of the bit-block compression: 8, 16, 32 or 64.
-  uint32_t blockBits = 32;
+  /// b: bits per block of the bit-block compression: 8, 16, 32 or 64; 0 = automatic (the
+  /// smallest result of 16, 32 and 64).
+  uint32_t blockBits = 0;
 };
 
 /// The thesis' compressed visibility.
 ///
 /// Delta stream of a row (bits, least significant first, 64-bit little-endian words): empty
-/// when the row equals its base; else the thesis' BC signature of the delta with the blocks'
-/// "any ones" bits gathered up front so a range query can skip the blocks outside it:
-///   - ceil(cols / b) flag bits, bit k set when block k of the delta holds a one;
-///   - for every flagged block in order: its count n of ones as n - 1 one bits and a zero, then
-///     the n positions in the block in increasing order, log2(b) bits each.
-/// The size is exactly that of the thesis' interleaved layout.
+/// when the row equals its base; else the thesis' BC signature of the delta with its three
+/// parts gathered per row, so that a range query can skip to the blocks it needs:
+///   - K = ceil(cols / b) flag bits, bit k set when block k of the delta holds a one;
+///   - for every flagged block in order, its count n of ones as n - 1 one bits and a zero;
+///   - for every flagged block in order, the n positions in the block in increasing order,
+///     log2(b) bits each.
+/// The size is exactly that of the thesis' interleaved layout. A query counts the flags before
+/// its range (popcount), skips as many counts (the k-th zero of the counts, PDEP), and the
+/// positions start after as many positions as count bits were skipped.
 class CompressedVisibility {
  public:
   CompressedVisibility() = default;
@@ -75,9 +88,9 @@ class CompressedVisibility {
   bool operator==(const CompressedVisibility&) const = default;
 
  private:
-  /// Compression with one h.
-  [[nodiscard]] static CompressedVisibility Build(const BitMatrix& m, uint32_t h,
-                                                  uint32_t blockBits);
+  /// The encoding of m for a clustering made with h, with b-bit blocks.
+  [[nodiscard]] static CompressedVisibility Encode(const BitMatrix& m, const RowClustering& c,
+                                                   uint32_t h, uint32_t blockBits);
   /// Throws Error("<where>: ...") unless every row's stream is well formed.
   void Validate(const std::string& where) const;
 
@@ -126,14 +139,5 @@ class RoaringVisibility {
   std::vector<uint64_t> bases_;             ///< kDeltas: base vectors
   std::vector<uint32_t> rowBase_;           ///< kDeltas: base of each row
 };
-
-/// The clustering both schemes share (thesis §3.5): for each row in order, the nearest earlier
-/// base vector within Hamming distance maxDistance, or a new base equal to the row. Returns the
-/// base rows (indices of the rows that became bases) and each row's base index.
-struct RowClustering {
-  std::vector<uint32_t> baseRows;  ///< row index of each base
-  std::vector<uint32_t> rowBase;   ///< base index of each row
-};
-[[nodiscard]] RowClustering ClusterRows(const BitMatrix& m, uint32_t maxDistance);
 
 }  // namespace lcgi

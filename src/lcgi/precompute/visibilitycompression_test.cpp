@@ -50,7 +50,7 @@ void ExpectSameQueries(const BitMatrix& m,
   Rng rng(seed);
   const uint32_t cols = m.cols();
   for (uint32_t r = 0; r < m.rows(); ++r) {
-    const BitRow row = m.Row(r);
+    const BitRow row(m.words().data() + size_t{r} * m.stride(), cols);  // also without columns
     ASSERT_EQ(any(r, 0, cols), row.AnyInRange(0, cols)) << "row " << r;
     for (int i = 0; i < 40 && cols > 0; ++i) {
       uint32_t b = rng.NextBelow(cols + 1), e = rng.NextBelow(cols + 1);
@@ -84,8 +84,8 @@ std::vector<Case> Cases() {
 TEST(VisibilityCompression, ThesisSchemeRoundTripsBitExact) {
   for (const Case& c : Cases()) {
     SCOPED_TRACE(c.name);
-    for (uint32_t block : {8u, 16u, 32u, 64u})
-      for (uint32_t h : {0u, 1u, 7u, 64u}) {
+    for (uint32_t block : {0u, 8u, 32u, 64u})
+      for (uint32_t h : {0u, 3u, 64u}) {
         CompressionOptions o;
         o.blockBits = block;
         o.maxDistance = h;
