@@ -3,10 +3,12 @@
 //
 // Dart sources are the vertices of a few diffuse bounces of particles shot from the scene's
 // lights, so darts only reach surfaces a light path can reach: never the inside of a (watertight)
-// solid nor the outside of a closed scene. A dart that hits a surface becomes a point when no
-// point with a similar normal lies within its search radius; the radius shrinks with the ambient
-// occlusion at the hit (denser points near corners and contacts), and a neighbour whose normal
-// differs beyond a threshold does not count (creases and thin walls get points on each side).
+// solid nor the outside of a closed scene. A dart that hits a surface becomes a point when it
+// lies in no earlier point's disc (thesis: "no other point exists within the search radius");
+// each point's radius shrinks with the ambient occlusion at it (denser points near corners and
+// contacts), and a neighbour whose normal differs beyond a threshold does not count (creases
+// and both sides of thin walls get points). Using the existing points' radii, only the darts
+// that can still become points need ambient occlusion rays.
 #pragma once
 
 #include <cmath>
