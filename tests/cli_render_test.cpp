@@ -1,6 +1,7 @@
 // End-to-end tests of `lcgi render` and `lcgi bench rays`: the built command (LCGI_BINARY) is
 // run through the shell; its exit code, stdout, stderr and files are checked.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "lcgi/render/image.h"
@@ -35,12 +37,21 @@ std::string ReadText(const fs::path& path) {
   return ss.str();
 }
 
-fs::path ScratchDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("lcgi_cli_render_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+/// A fresh folder for one test, removed when the test ends. Unique per process: other build
+/// folders may run the same tests at the same time.
+struct Scratch {
+  fs::path dir;
+  explicit Scratch(const std::string& name)
+      : dir(fs::temp_directory_path() /
+            ("lcgi_cli_render_test_" + name + "_" + std::to_string(::getpid()))) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  ~Scratch() {
+    std::error_code ignored;
+    fs::remove_all(dir, ignored);
+  }
+};
 
 /// Runs `lcgi <args>` in dir, capturing its output.
 Result Lcgi(const fs::path& dir, const std::string& args) {
@@ -61,7 +72,8 @@ int Lines(const std::string& text) {
 }
 
 TEST(CliRender, RendersCornellToPng) {
-  const fs::path dir = ScratchDir("png");
+  const Scratch scratch("png");
+  const fs::path& dir = scratch.dir;
   const Result r = Lcgi(dir, "render cornell -o x.png");
   ASSERT_EQ(r.code, 0) << r.err;
   const Image image = ReadImage((dir / "x.png").string());
@@ -75,7 +87,8 @@ TEST(CliRender, RendersCornellToPng) {
 
 TEST(CliRender, ExrHoldsTheRenderersLinearRadiance) {
   // The command's --float EXR is the library's render of the same scene, bit for bit.
-  const fs::path dir = ScratchDir("exr");
+  const Scratch scratch("exr");
+  const fs::path& dir = scratch.dir;
   const Result r = Lcgi(dir, "render cornell -o x.exr --float --width 40 --height 30 --spp 2");
   ASSERT_EQ(r.code, 0) << r.err;
   const Image got = ReadImage((dir / "x.exr").string());
@@ -91,7 +104,8 @@ TEST(CliRender, ExrHoldsTheRenderersLinearRadiance) {
 }
 
 TEST(CliRender, BadOptionsFailWithOneLineAndKeepTheOutput) {
-  const fs::path dir = ScratchDir("bad");
+  const Scratch scratch("bad");
+  const fs::path& dir = scratch.dir;
   const std::vector<std::string> cases = {
       "render no-such-scene -o x.png",
       "render cornell -o x.png --width 0",
@@ -126,7 +140,8 @@ TEST(CliRender, BadOptionsFailWithOneLineAndKeepTheOutput) {
 }
 
 TEST(CliRender, CompareAcceptsTheSameImageAndRejectsAnother) {
-  const fs::path dir = ScratchDir("compare");
+  const Scratch scratch("compare");
+  const fs::path& dir = scratch.dir;
   ASSERT_EQ(Lcgi(dir, "render cornell -o ref.exr --width 32 --height 24").code, 0);
   const Result same = Lcgi(dir, "render cornell -o a.exr --width 32 --height 24 --compare ref.exr");
   EXPECT_EQ(same.code, 0) << same.err;
@@ -138,7 +153,8 @@ TEST(CliRender, CompareAcceptsTheSameImageAndRejectsAnother) {
 }
 
 TEST(CliRender, BenchRaysPrintsJsonLines) {
-  const fs::path dir = ScratchDir("bench");
+  const Scratch scratch("bench");
+  const fs::path& dir = scratch.dir;
   const Result r = Lcgi(dir, "bench rays cornell --width 64 --height 48 --frames 1");
   ASSERT_EQ(r.code, 0) << r.err;
   std::istringstream lines(r.out);

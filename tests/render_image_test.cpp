@@ -1,10 +1,12 @@
 // Image files: EXR round trips, PNG tone mapping against the sRGB formula, bad names.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <system_error>
 
 #include "lcgi/render/image.h"
 #include "lcgi/util/error.h"
@@ -15,12 +17,21 @@ namespace {
 namespace fs = std::filesystem;
 
 /// A fresh folder for one test.
-fs::path ScratchDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("lcgi_render_image_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+/// A fresh folder for one test, removed when the test ends. Unique per process: other build
+/// folders may run the same tests at the same time.
+struct Scratch {
+  fs::path dir;
+  explicit Scratch(const std::string& name)
+      : dir(fs::temp_directory_path() /
+            ("lcgi_render_image_test_" + name + "_" + std::to_string(::getpid()))) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  ~Scratch() {
+    std::error_code ignored;
+    fs::remove_all(dir, ignored);
+  }
+};
 
 Image Gradient(int w, int h) {
   Image image(w, h);
@@ -39,7 +50,8 @@ int Entries(const fs::path& dir) {
 }
 
 TEST(RenderImage, ExrFloatRoundTripIsExact) {
-  const fs::path dir = ScratchDir("exr_float");
+  const Scratch scratch("exr_float");
+  const fs::path& dir = scratch.dir;
   const Image image = Gradient(19, 7);
   ImageWriteOptions o;
   o.halfFloat = false;
@@ -52,7 +64,8 @@ TEST(RenderImage, ExrFloatRoundTripIsExact) {
 }
 
 TEST(RenderImage, ExrHalfRoundTripIsWithinHalfPrecision) {
-  const fs::path dir = ScratchDir("exr_half");
+  const Scratch scratch("exr_half");
+  const fs::path& dir = scratch.dir;
   const Image image = Gradient(33, 12);
   WriteImage((dir / "a.EXR").string(), image);  // the extension is case-insensitive
   const Image back = ReadImage((dir / "a.EXR").string());
@@ -66,7 +79,8 @@ TEST(RenderImage, ExrHalfRoundTripIsWithinHalfPrecision) {
 }
 
 TEST(RenderImage, PngIsExposedSrgbEncoded) {
-  const fs::path dir = ScratchDir("png");
+  const Scratch scratch("png");
+  const fs::path& dir = scratch.dir;
   Image image(4, 2);
   const float values[4] = {0.0f, 0.002f, 0.18f, 0.5f};
   for (int x = 0; x < 4; ++x) image.At(x, 0) = Rgb{values[x]};
@@ -107,7 +121,8 @@ TEST(RenderImage, SrgbCurveInvertsItself) {
 }
 
 TEST(RenderImage, UnknownExtensionNamesTheFileAndWritesNothing) {
-  const fs::path dir = ScratchDir("ext");
+  const Scratch scratch("ext");
+  const fs::path& dir = scratch.dir;
   const std::string path = (dir / "a.jpg").string();
   try {
     WriteImage(path, Gradient(2, 2));
@@ -121,7 +136,8 @@ TEST(RenderImage, UnknownExtensionNamesTheFileAndWritesNothing) {
 }
 
 TEST(RenderImage, FailedWriteKeepsTheOldFile) {
-  const fs::path dir = ScratchDir("keep");
+  const Scratch scratch("keep");
+  const fs::path& dir = scratch.dir;
   const std::string path = (dir / "a.png").string();
   { std::ofstream(path) << "old"; }
   EXPECT_THROW(WriteImage(path, Image{}), Error);  // empty image
@@ -134,7 +150,8 @@ TEST(RenderImage, FailedWriteKeepsTheOldFile) {
 }
 
 TEST(RenderImage, CorruptFileIsAnError) {
-  const fs::path dir = ScratchDir("corrupt");
+  const Scratch scratch("corrupt");
+  const fs::path& dir = scratch.dir;
   for (const char* name : {"bad.png", "bad.exr"}) {
     const std::string path = (dir / name).string();
     { std::ofstream(path) << "not an image"; }

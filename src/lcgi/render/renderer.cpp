@@ -78,7 +78,8 @@ static_assert(sizeof(Renderer::TriangleShading) == 16);
 /// One tile's working set, reused from tile to tile by a thread. Lane i of the tile is lane
 /// i % 16 of packet i / 16; packet k covers the 4 x 4 pixel block number k of the tile in
 /// row-major block order. Per-lane data are structure-of-arrays so the arithmetic vectorises.
-/// About 60 KiB: the primary and shadow packets (2 x 20 KiB) and the lanes (256 x 88 B).
+/// 80.5 KiB: the primary and shadow packets with their masks (2 x 21 KiB) and the per-lane
+/// arrays (256 lanes x 154 B); it stays in L2, the arrays of one phase mostly in L1.
 struct alignas(64) TileWork {
   RayHit16 primary[kMaxPackets];
   PacketMask valid[kMaxPackets];
@@ -109,6 +110,7 @@ struct alignas(64) TileWork {
   // The tile's accumulated pixels, row-major tileSize x tileSize.
   Rgb acc[kMaxLanes];
 };
+static_assert(sizeof(TileWork) == 82496);
 
 void Append(RayPackets& packets, const RayHit16& rays, const PacketMask& valid) {
   packets.rays.push_back(rays);
