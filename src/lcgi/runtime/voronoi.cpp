@@ -1,4 +1,5 @@
-// Voronoi cell areas on the sphere and in the disc with Qhull (thesis §3.4, Laine et al. 2007).
+// Voronoi cell areas on the sphere and in the disc with Qhull or by cell clipping (thesis §3.4,
+// Laine et al. 2007).
 #include "lcgi/runtime/voronoi.h"
 
 #include <tbb/blocked_range.h>
@@ -10,6 +11,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <numbers>
 #include <numeric>
 #include <string>
@@ -17,6 +19,8 @@
 extern "C" {
 #include <libqhull_r/qhull_ra.h>
 }
+
+#include "lcgi/runtime/voronoicells.h"
 
 namespace lcgi {
 
@@ -83,12 +87,18 @@ class QhullRun {
   QhullRun& operator=(const QhullRun&) = delete;
 
   /// Runs Qhull on a copy of the coordinates; true on success.
-  bool Run(int dim, std::vector<double> coords, const char* command) {
+  /// Adds the CPU time spent in Qhull to *clockNs.
+  bool Run(int dim, std::vector<double> coords, const char* command,
+           std::atomic<int64_t>* clockNs) {
     coords_ = std::move(coords);
     std::string cmd = command;
     const int n = static_cast<int>(coords_.size()) / dim;
+    timespec t0, t1;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t0);
     const int code =
         qh_new_qhull(&qh_, dim, n, coords_.data(), False, cmd.data(), nullptr, QhullErrorFile());
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t1);
+    *clockNs += (t1.tv_sec - t0.tv_sec) * int64_t{1000000000} + (t1.tv_nsec - t0.tv_nsec);
     return code == 0;
   }
   qhT* qh() { return &qh_; }
@@ -135,6 +145,18 @@ bool AreasValid(const std::vector<double>& area, double total) {
     sum += a;
   }
   return std::abs(sum - total) <= 1e-6 * total;
+}
+
+// Areas from clipping: all of them as AreasValid; only the first `needed` computed: finite,
+// non-negative and not more than the total.
+bool ClippedAreasValid(const std::vector<double>& area, size_t needed, double total) {
+  if (needed >= area.size()) return AreasValid(area, total);
+  double sum = 0;
+  for (size_t k = 0; k < needed; ++k) {
+    if (!std::isfinite(area[k]) || area[k] < 0) return false;
+    sum += area[k];
+  }
+  return sum <= total * (1 + 1e-9);
 }
 
 // Clamps tiny negatives and rescales so the areas sum to exactly total.
@@ -217,7 +239,8 @@ enum class RunStatus { kOk, kFailed, kUncovered };
 // Spherical cells of the core sites of one slab (over all valid sites when unbounded) into
 // area[] (indexed like s).
 RunStatus QhullSphereAreas(std::span<const D3> s, std::span<const int> valid, const Slab& slab,
-                           const char* command, std::vector<double>& area) {
+                           const char* command, std::atomic<int64_t>* clockNs,
+                           std::vector<double>& area) {
   std::vector<int> subset;
   std::vector<double> coords;
   for (int i : valid)
@@ -227,7 +250,7 @@ RunStatus QhullSphereAreas(std::span<const D3> s, std::span<const int> valid, co
     }
   if (subset.size() < 4) return RunStatus::kFailed;
   QhullRun run;
-  if (!run.Run(3, std::move(coords), command)) return RunStatus::kFailed;
+  if (!run.Run(3, std::move(coords), command, clockNs)) return RunStatus::kFailed;
   qhT* qh = run.qh();
   // Voronoi vertex of a hull facet = centre of its empty spherical cap = its outward normal.
   std::vector<D3> vertex;
@@ -297,7 +320,8 @@ std::vector<Slab> MakeSlabs(std::vector<double> coord, int count, double domainA
 // All cells, by parallel slab runs when there are many sites (falling back to one run when a
 // slab's cells are not covered), else by one run.
 bool QhullSphereAll(std::span<const D3> s, std::span<const int> valid, const char* command,
-                    const VoronoiOptions& options, std::vector<double>& area, int& slabsUsed) {
+                    const VoronoiOptions& options, std::atomic<int64_t>* clockNs,
+                    std::vector<double>& area, int& slabsUsed) {
   slabsUsed = 1;
   const int count = SlabCount(valid.size(), options);
   if (count > 1) {
@@ -310,7 +334,7 @@ bool QhullSphereAll(std::span<const D3> s, std::span<const int> valid, const cha
       // a doubled margin, twice at most, before giving up on the slabs.
       Slab slab = slabs[k];
       for (int attempt = 0; attempt < 3; ++attempt, slab.margin *= 2) {
-        status[k] = QhullSphereAreas(s, valid, slab, command, area);
+        status[k] = QhullSphereAreas(s, valid, slab, command, clockNs, area);
         if (status[k] != RunStatus::kUncovered) break;
       }
     });
@@ -325,7 +349,7 @@ bool QhullSphereAll(std::span<const D3> s, std::span<const int> valid, const cha
     }
     for (int i : valid) area[i] = 0;
   }
-  if (QhullSphereAreas(s, valid, Slab{}, command, area) != RunStatus::kOk) return false;
+  if (QhullSphereAreas(s, valid, Slab{}, command, clockNs, area) != RunStatus::kOk) return false;
   std::vector<double> local;
   for (int i : valid) local.push_back(area[i]);
   return AreasValid(local, 4 * kPiD);
@@ -409,7 +433,8 @@ std::vector<Point2> ClipToDiscPolygon(std::vector<Point2> poly, double r) {
 // Clipped cells of the core real sites of one slab into area[] (indexed like all[0, numReal));
 // the ghosts (all[numReal, ...)) take part in every run.
 RunStatus QhullDiscAreas(std::span<const Point2> all, int numReal, double radius, const Slab& slab,
-                         const char* command, std::vector<double>& area) {
+                         const char* command, std::atomic<int64_t>* clockNs,
+                         std::vector<double>& area) {
   std::vector<int> subset;
   std::vector<double> coords;
   for (int i = 0; i < static_cast<int>(all.size()); ++i)
@@ -418,7 +443,7 @@ RunStatus QhullDiscAreas(std::span<const Point2> all, int numReal, double radius
       coords.insert(coords.end(), {all[i].x, all[i].y});
     }
   QhullRun run;
-  if (!run.Run(2, std::move(coords), command)) return RunStatus::kFailed;
+  if (!run.Run(2, std::move(coords), command, clockNs)) return RunStatus::kFailed;
   qhT* qh = run.qh();
   std::vector<Point2> vertex;
   bool ok = true;
@@ -478,7 +503,8 @@ RunStatus QhullDiscAreas(std::span<const Point2> all, int numReal, double radius
 }
 
 bool QhullDiscAll(std::span<const Point2> all, int numReal, double radius, const char* command,
-                  const VoronoiOptions& options, std::vector<double>& area, int& slabsUsed) {
+                  const VoronoiOptions& options, std::atomic<int64_t>* clockNs,
+                  std::vector<double>& area, int& slabsUsed) {
   slabsUsed = 1;
   const double total = kPiD * radius * radius;
   area.assign(numReal, 0.0);
@@ -491,7 +517,7 @@ bool QhullDiscAll(std::span<const Point2> all, int numReal, double radius, const
     tbb::parallel_for(0, count, [&](int k) {
       Slab slab = slabs[k];  // redone with a doubled margin when not covered, as on the sphere
       for (int attempt = 0; attempt < 3; ++attempt, slab.margin *= 2) {
-        status[k] = QhullDiscAreas(all, numReal, radius, slab, command, area);
+        status[k] = QhullDiscAreas(all, numReal, radius, slab, command, clockNs, area);
         if (status[k] != RunStatus::kUncovered) break;
       }
     });
@@ -503,7 +529,7 @@ bool QhullDiscAll(std::span<const Point2> all, int numReal, double radius, const
     }
     area.assign(numReal, 0.0);
   }
-  return QhullDiscAreas(all, numReal, radius, Slab{}, command, area) == RunStatus::kOk &&
+  return QhullDiscAreas(all, numReal, radius, Slab{}, command, clockNs, area) == RunStatus::kOk &&
          AreasValid(area, total);
 }
 
@@ -602,19 +628,39 @@ VoronoiAreas SphereVoronoiAreas(std::span<const Vec3> directions, const VoronoiO
       Normalise(out.area, 4 * kPiD);
       return out;
     }
+    if (options.algorithm == VoronoiAlgorithm::kClipping) {
+      std::vector<double> unit(3 * valid.size()), local;
+      for (size_t k = 0; k < valid.size(); ++k) {
+        const D3 v = s[valid[k]];
+        unit[3 * k] = v.x, unit[3 * k + 1] = v.y, unit[3 * k + 2] = v.z;
+      }
+      // Needed cells: those of the valid sites whose input index is below cellsNeeded (valid
+      // is increasing, so they come first).
+      const size_t needed = static_cast<size_t>(
+          std::lower_bound(valid.begin(), valid.end(), options.cellsNeeded,
+                           [](int i, size_t n) { return static_cast<size_t>(i) < n; }) -
+          valid.begin());
+      if (ClipSphereCells(unit, local, needed) && ClippedAreasValid(local, needed, 4 * kPiD)) {
+        for (size_t k = 0; k < valid.size(); ++k) out.area[valid[k]] = local[k];
+        out.method = VoronoiMethod::kClipping;
+        if (needed >= valid.size()) Normalise(out.area, 4 * kPiD);
+        return out;
+      }
+    }
     // Qhull: the default run merges co-circular facets (non-simplicial facets are fine here);
     // if it fails, joggle the input.
-    if (QhullSphereAll(s, valid, "qhull", options, out.area, out.slabs)) {
-      out.method = VoronoiMethod::kQhull;
-      Normalise(out.area, 4 * kPiD);
-      return out;
+    std::atomic<int64_t> clockNs = 0;
+    for (const bool joggle : {false, true}) {
+      std::fill(out.area.begin(), out.area.end(), 0.0);
+      if (QhullSphereAll(s, valid, joggle ? "qhull QJ" : "qhull", options, &clockNs, out.area,
+                         out.slabs)) {
+        out.method = joggle ? VoronoiMethod::kJoggle : VoronoiMethod::kQhull;
+        out.qhullMs = 1e-6 * static_cast<double>(clockNs.load());
+        Normalise(out.area, 4 * kPiD);
+        return out;
+      }
     }
-    std::fill(out.area.begin(), out.area.end(), 0.0);
-    if (QhullSphereAll(s, valid, "qhull QJ", options, out.area, out.slabs)) {
-      out.method = VoronoiMethod::kJoggle;
-      Normalise(out.area, 4 * kPiD);
-      return out;
-    }
+    out.qhullMs = 1e-6 * static_cast<double>(clockNs.load());
     std::fill(out.area.begin(), out.area.end(), 0.0);
   }
   SampledSphereAreas(s, valid, options, out.area);
@@ -650,6 +696,19 @@ VoronoiAreas DiscVoronoiAreas(std::span<const Point2> points, double radius,
     // a disc point is within 3 radius of every kept site (they lie within 2 radius) and at least
     // 4.5 radius from every ghost, so the ghosts bound all cells without claiming disc area.
     const int numReal = static_cast<int>(all.size());
+    if (options.algorithm == VoronoiAlgorithm::kClipping) {
+      std::vector<double> local;
+      const size_t needed = static_cast<size_t>(
+          std::lower_bound(valid.begin(), valid.end(), options.cellsNeeded,
+                           [](int i, size_t n) { return static_cast<size_t>(i) < n; }) -
+          valid.begin());
+      if (ClipDiscCells(all, radius, local, needed) && ClippedAreasValid(local, needed, total)) {
+        for (int k = 0; k < numReal; ++k) out.area[valid[k]] = local[k];
+        out.method = VoronoiMethod::kClipping;
+        if (needed >= valid.size()) Normalise(out.area, total);
+        return out;
+      }
+    }
     constexpr int kGhosts = 24;
     for (int g = 0; g < kGhosts; ++g) {
       const double phi = 2 * kPiD * (g + 0.3 * std::sin(1.7 * g)) / kGhosts;
@@ -657,15 +716,18 @@ VoronoiAreas DiscVoronoiAreas(std::span<const Point2> points, double radius,
       all.push_back({rg * std::cos(phi), rg * std::sin(phi)});
     }
     std::vector<double> local;
+    std::atomic<int64_t> clockNs = 0;
     for (const bool joggle : {false, true}) {
       if (QhullDiscAll(all, numReal, radius, joggle ? "qhull d Qbb QJ" : "qhull d Qbb", options,
-                       local, out.slabs)) {
+                       &clockNs, local, out.slabs)) {
         for (int k = 0; k < numReal; ++k) out.area[valid[k]] = local[k];
         out.method = joggle ? VoronoiMethod::kJoggle : VoronoiMethod::kQhull;
+        out.qhullMs = 1e-6 * static_cast<double>(clockNs.load());
         Normalise(out.area, total);
         return out;
       }
     }
+    out.qhullMs = 1e-6 * static_cast<double>(clockNs.load());
   }
   std::vector<Point2> compact(points.begin(), points.end());
   SampledDiscAreas(compact, valid, radius, options, out.area);

@@ -1,9 +1,16 @@
 // Voronoi cell areas of sites on the unit sphere and in a disc: the solid-angle measure behind
 // the VPL energy update (thesis §3.4, after Laine et al. 2007, "Incremental Instant Radiosity").
-// Both use Qhull (reentrant libqhull_r): on the sphere the Delaunay triangulation is the convex
-// hull of the unit vectors, in the plane it is Qhull's lifted-paraboloid Delaunay ('d').
+// Two algorithms (VoronoiOptions::algorithm):
+// - Qhull (reentrant libqhull_r): on the sphere the Delaunay triangulation is the convex hull of
+//   the unit vectors, in the plane it is Qhull's lifted-paraboloid Delaunay ('d'). Measured on
+//   this machine: about 6-9 us of CPU per site whatever the options ('Qt', 'Qz', 'Q3 Q5 Q8' change
+//   it by +-15%), i.e. 40 ms at 6.5k and 0.6 s at 65k sites: too slow for a frame.
+// - Cell clipping (voronoicells.h): every cell clipped on its own by its grid neighbours'
+//   bisectors, exact and parallel, about 1.1 (disc) and 1.7 (sphere) us of CPU per site; falls
+//   back to Qhull when a cell is too large for it (sites on one side of the sphere only).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -24,6 +31,13 @@ enum class VoronoiMethod : uint8_t {
   kQhull,     ///< Qhull with its default facet merging
   kJoggle,    ///< Qhull with joggled input ('QJ'), after the default run failed
   kSampling,  ///< dense stratified samples assigned to their nearest site (last resort)
+  kClipping,  ///< each cell clipped on its own (voronoicells.h)
+};
+
+/// Which algorithm to try first (both are exact; see the file comment).
+enum class VoronoiAlgorithm : uint8_t {
+  kQhull,     ///< Qhull, then Qhull with joggle, then dense sampling
+  kClipping,  ///< per-cell clipping, then the Qhull chain when a cell does not fit it
 };
 
 /// Options of the Voronoi area computations.
@@ -37,13 +51,20 @@ struct VoronoiOptions {
   /// one global run when a check fails): 0 = automatic (one per thread from 20000 sites on),
   /// 1 = always one run, k = k slabs (at most one per 1000 sites).
   int slabs = 0;
+  /// The algorithm tried first.
+  VoronoiAlgorithm algorithm = VoronoiAlgorithm::kQhull;
+  /// Only the first cellsNeeded sites need their areas; the others only bound those cells.
+  /// Clipping then computes just those cells (the others' areas are 0, and the areas sum to
+  /// the domain's area minus the others' share); Qhull computes all anyway.
+  size_t cellsNeeded = SIZE_MAX;
 };
 
 /// Cell areas and how they were obtained.
 struct VoronoiAreas {
   std::vector<double> area;  ///< per input site; sr on the sphere, units^2 in the disc
   VoronoiMethod method = VoronoiMethod::kNone;
-  int slabs = 1;  ///< parallel Qhull runs that produced the areas
+  int slabs = 1;       ///< parallel Qhull runs that produced the areas
+  double qhullMs = 0;  ///< for benchmarks: CPU time inside qh_new_qhull, summed over the runs
 };
 
 /// Areas (sr) of the spherical Voronoi cells of the given directions (normalised here; zero or

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <numbers>
 
 #include "lcgi/runtime/pointgrid.h"
@@ -17,6 +18,19 @@ namespace lcgi {
 namespace {
 
 constexpr int kRayBlock = 256;  // rays per occlusion stream call
+
+// Stage clock for the statistics: process CPU time, ms (all threads; the machine is shared).
+double CpuMs() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
+double MsSince(double& t) {
+  const double now = CpuMs();
+  const double ms = now - t;
+  t = now;
+  return ms;
+}
 
 // Marks the VPLs that are sites of the light: facing it, in front of a spot (inside its cut-off
 // cone), and unoccluded (shadow ray from the VPL, offset along its normal, to the light).
@@ -63,25 +77,29 @@ std::vector<uint8_t> SiteMask(const RayTracer& tracer, std::span<const Vpl> vpls
   return site;
 }
 
-// Hit (1) or miss (0) of rays from the light along the given directions.
+// Hit (1) or miss (0) of rays from the light along the given directions. The directions come
+// in grid order, so consecutive ones are coherent: packets of 16 (Embree's coherent path).
 std::vector<uint8_t> TraceFromLight(const RayTracer& tracer, Vec3 origin,
                                     std::span<const Vec3> dirs) {
   std::vector<uint8_t> hit(dirs.size(), 0);
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, dirs.size(), kRayBlock),
       [&](const auto& r) {
-        Ray rays[kRayBlock];
-        int count = 0;
-        for (size_t j = r.begin(); j < r.end(); ++j) {
-          Ray& ray = rays[count++];
-          ray = Ray{};
-          ray.org = origin;
-          ray.dir = dirs[j];
-          ray.tnear = 0;
-          ray.tfar = kInfinity;
+        RayHit16 packet;
+        alignas(64) int32_t valid[16];
+        for (size_t b = r.begin(); b < r.end(); b += 16) {
+          const int count = static_cast<int>(std::min<size_t>(16, r.end() - b));
+          for (int i = 0; i < 16; ++i) {
+            valid[i] = i < count ? -1 : 0;
+            const Vec3 d = dirs[b + std::min(i, count - 1)];
+            packet.orgX[i] = origin.x, packet.orgY[i] = origin.y, packet.orgZ[i] = origin.z;
+            packet.dirX[i] = d.x, packet.dirY[i] = d.y, packet.dirZ[i] = d.z;
+            packet.tnear[i] = 0, packet.tfar[i] = kInfinity, packet.time[i] = 0;
+            packet.mask[i] = 0xffffffffu, packet.id[i] = 0, packet.flags[i] = 0;
+          }
+          tracer.Occluded16(valid, packet);
+          for (int i = 0; i < count; ++i) hit[b + i] = packet.tfar[i] < 0;
         }
-        tracer.OccludedStream(std::span<Ray>(rays, count));
-        for (int k = 0; k < count; ++k) hit[r.begin() + k] = rays[k].tfar < 0;
       },
       tbb::simple_partitioner());  // ranges of at most kRayBlock
   return hit;
@@ -235,7 +253,10 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
   const double discRadius = std::sqrt(1 - c * c);
   if (spot && !(discRadius > 0)) return fraction;
 
+  VplEnergyStats local;
+  double clock = CpuMs();
   const std::vector<uint8_t> isSite = SiteMask(tracer, vpls, light, frame);
+  local.shadowMs = MsSince(clock);
   std::vector<uint32_t> siteIndex;
   for (size_t i = 0; i < vpls.size(); ++i)
     if (isSite[i]) siteIndex.push_back(static_cast<uint32_t>(i));
@@ -251,6 +272,7 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
     domain.n = std::max(1, static_cast<int>(std::lround(std::sqrt(perFace))));
     escapes = FindEscapes(tracer, light, domain, std::max(1, options.escapeRefinement));
   }
+  local.escapeMs = MsSince(clock);
   const size_t numSites = siteIndex.size(), numEscape = escapes.escape.size();
 
   // The VPL sites, as directions and as 3D points for the nearest-site search (disc: z = 0).
@@ -268,36 +290,54 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
     const int64_t cell = escapes.refined.empty() ? -1 : domain.CellOf(vplDir[k]);
     if (cell < 0 || !escapes.refined[cell]) inDiagram.push_back(static_cast<uint32_t>(k));
   }
-  const size_t numVplSites = inDiagram.size();
-  const size_t numAll = numVplSites + numEscape + escapes.hit.size();
+  const size_t numVplSites = inDiagram.size(), numHit = escapes.hit.size();
+  const size_t numKept = numVplSites + numHit;  // sites whose cells' power is kept
+  const size_t numAll = numKept + numEscape;
 
-  // Sites in the domain: the VPLs, the escape sites, the hit samples.
+  // Sites in the domain: the VPLs, the hit samples, the escape sites. The escape sites' cells
+  // are not needed (their power is what the others do not get): the clipping method only
+  // uses them to bound the other cells.
   std::vector<Vec3> dirs(numAll);
   for (size_t m = 0; m < numVplSites; ++m) dirs[m] = vplDir[inDiagram[m]];
-  std::copy(escapes.escape.begin(), escapes.escape.end(), dirs.begin() + numVplSites);
-  std::copy(escapes.hit.begin(), escapes.hit.end(), dirs.begin() + numVplSites + numEscape);
+  std::copy(escapes.hit.begin(), escapes.hit.end(), dirs.begin() + numVplSites);
+  std::copy(escapes.escape.begin(), escapes.escape.end(), dirs.begin() + numKept);
   VoronoiAreas cells;
   double domainArea = 0;
+  VoronoiOptions voronoi = options.voronoi;
+  voronoi.algorithm = options.method;
+  voronoi.cellsNeeded = numKept;
   if (spot) {
     std::vector<Point2> points(numAll);
     for (size_t k = 0; k < numAll; ++k) {
       const Vec3 w = frame.ToLocal(dirs[k]);
       points[k] = {w.x, w.y};
     }
-    cells = DiscVoronoiAreas(points, discRadius, options.voronoi);
+    local.projectMs = MsSince(clock);
+    cells = DiscVoronoiAreas(points, discRadius, voronoi);
     domainArea = std::numbers::pi * discRadius * discRadius;
   } else {
-    cells = SphereVoronoiAreas(dirs, options.voronoi);
+    local.projectMs = MsSince(clock);
+    cells = SphereVoronoiAreas(dirs, voronoi);
     domainArea = 4 * std::numbers::pi;
   }
-  for (size_t m = 0; m < numVplSites; ++m)
+  local.cellsMs = MsSince(clock);
+  local.qhullMs = cells.qhullMs;
+  double kept = 0;
+  for (size_t m = 0; m < numVplSites; ++m) {
     fraction[siteIndex[inDiagram[m]]] = cells.area[m] / domainArea;
+    kept += cells.area[m] / domainArea;
+  }
   double esc = 0;
-  for (size_t k = numVplSites; k < numVplSites + numEscape; ++k) esc += cells.area[k] / domainArea;
+  if (cells.method == VoronoiMethod::kClipping && numEscape > 0) {
+    for (size_t k = numVplSites; k < numKept; ++k) kept += cells.area[k] / domainArea;
+    esc = std::max(0.0, 1 - kept);
+  } else {
+    for (size_t k = numKept; k < numAll; ++k) esc += cells.area[k] / domainArea;
+  }
   // The hit samples' cells go to the VPL site nearest to them (whose VPL-only cell holds them).
   if (!escapes.hit.empty()) {
     const PointGrid grid(vplPoint, 0);
-    for (size_t k = numVplSites + numEscape; k < numAll; ++k) {
+    for (size_t k = numVplSites; k < numKept; ++k) {
       const Vec3 w = frame.ToLocal(dirs[k]);
       const int nearest = grid.Nearest(spot ? Vec3(w.x, w.y, 0) : dirs[k]);
       if (nearest >= 0) {
@@ -308,7 +348,14 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
     }
   }
   if (escaped) *escaped = esc;
+  local.assignMs = MsSince(clock);
   if (stats) {
+    stats->shadowMs += local.shadowMs;
+    stats->escapeMs += local.escapeMs;
+    stats->projectMs += local.projectMs;
+    stats->cellsMs += local.cellsMs;
+    stats->qhullMs += local.qhullMs;
+    stats->assignMs += local.assignMs;
     stats->sites += static_cast<int>(numSites);
     stats->escapeSites += static_cast<int>(numEscape);
     stats->hitSamples += static_cast<int>(escapes.hit.size());
@@ -343,6 +390,12 @@ std::vector<Rgb> ComputeVplPower(const RayTracer& tracer, std::span<const Vpl> v
       stats->methods.insert(stats->methods.end(), perLight[l].methods.begin(),
                             perLight[l].methods.end());
       stats->slabs.insert(stats->slabs.end(), perLight[l].slabs.begin(), perLight[l].slabs.end());
+      stats->shadowMs += perLight[l].shadowMs;
+      stats->escapeMs += perLight[l].escapeMs;
+      stats->projectMs += perLight[l].projectMs;
+      stats->cellsMs += perLight[l].cellsMs;
+      stats->qhullMs += perLight[l].qhullMs;
+      stats->assignMs += perLight[l].assignMs;
       stats->emitted += emitted;
       stats->escaped += emitted * static_cast<float>(escaped[l]);
     }

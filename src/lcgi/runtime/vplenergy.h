@@ -25,6 +25,20 @@
 // Limitations: escaping features thinner than a coarse cell (about 0.035 rad) can be missed,
 // and emission that hits geometry without VPLs (or only back faces) still goes to the nearest
 // VPL site. A closed scene adds no sites at all.
+//
+// The cells (VplEnergyOptions::method): by default each cell is clipped on its own from its
+// grid neighbours' bisectors (voronoicells.h). This is exact, not a quadrature: the cells equal
+// Qhull's Delaunay duals to rounding (1e-14 sr on 65k random sites; voronoicells_test checks
+// every cell to 1e-9 of the domain's area, VplEnergy.* run with both methods or with the new
+// default), and the cells are independent, so they are computed in parallel. Only the cells
+// whose power is kept (VPL sites and hit samples) are computed; the escape sites only bound
+// them, and their share is what the others do not get. Qhull (kQhull) costs 6-9 us of CPU per
+// site whatever its options and is the fallback when a spherical cell does not fit the
+// clipping (VPL directions on one side of the sphere only, e.g. escapeSamples = 0 in an open
+// scene). A quadrature (domain samples given to their nearest site) was not needed: for 1% per
+// cell it takes some 10^3 samples per cell, against some 45 neighbour tests for the exact cell.
+// Measured figures: VplEnergyBench.DISABLED_Stages, and the commit that made clipping the
+// default.
 #pragma once
 
 #include <span>
@@ -45,6 +59,8 @@ struct VplEnergyOptions {
   /// Cells of the escape grid that straddle a silhouette are split into this many sub-samples
   /// per side (see the file comment).
   int escapeRefinement = 4;
+  /// How the Voronoi cells are computed (replaces voronoi.algorithm); see the file comment.
+  VoronoiAlgorithm method = VoronoiAlgorithm::kClipping;
   /// Voronoi fallback settings (dense sampling when Qhull fails on degenerate input).
   VoronoiOptions voronoi;
 };
@@ -58,6 +74,14 @@ struct VplEnergyStats {
   Rgb escaped;          ///< power given to escape sites (discarded), W, RGB
   std::vector<VoronoiMethod> methods;  ///< per light: how the cell areas were computed
   std::vector<int> slabs;              ///< per light: parallel Qhull runs used
+  // For benchmarks: process CPU time of the stages (all threads), ms, summed over the lights
+  // (with several lights updated in parallel, each light's stages include the others' work).
+  double shadowMs = 0;   ///< shadow rays from the VPLs to the light (which VPLs are sites)
+  double escapeMs = 0;   ///< escape samples traced from the light (coarse grid + silhouette)
+  double projectMs = 0;  ///< site directions, silhouette band test, projection to the domain
+  double cellsMs = 0;    ///< Voronoi cells and their areas (Qhull or clipping)
+  double qhullMs = 0;    ///< of cellsMs: inside qh_new_qhull, summed over parallel runs
+  double assignMs = 0;   ///< hit samples' cells given to their nearest VPL site
 };
 
 /// The fraction of one light's power (0..1) that each VPL receives; fractions of the escape

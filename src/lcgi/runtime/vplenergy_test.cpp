@@ -11,8 +11,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <map>
 #include <numbers>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -226,27 +229,36 @@ TEST(VplEnergy, ClosedSphereConservesPower) {
   const Scene s = IcoSphere(2, 4);
   const RayTracer tracer(s);
   const std::vector<Vpl> vpls = CentroidVpls(s, Rgb(0.7f));
-  for (const Light& light :
-       {PointLight({0.6f, 0.4f, -0.8f}), PointLight({0, 0, 0}),
-        SpotLight({0.6f, 0.4f, -0.8f}, {1, -1, 0.5f}), SpotLight({-1.2f, 1, 0.7f}, {1, 0, 0}),
-        SpotLight({0, 0, 0}, {0, 1, 0}, Rgb(1.0f), 0.5f)}) {
-    double escaped = -1;
-    VplEnergyStats stats;
-    const std::vector<double> f = LightPowerFractions(tracer, vpls, light, {}, &escaped, &stats);
-    EXPECT_NEAR(Sum(f), 1.0, 1e-3);
-    EXPECT_EQ(escaped, 0);  // closed: no escape sites
-    EXPECT_EQ(stats.escapeSites, 0);
-    ASSERT_EQ(stats.methods.size(), 1u);
-    EXPECT_EQ(stats.methods[0], VoronoiMethod::kQhull);
-    // A spot lights only the VPLs in front of it, and inside its cone.
-    if (light.type == LightType::kSpot)
-      for (size_t i = 0; i < vpls.size(); ++i) {
-        const Vec3 w = Normalize(vpls[i].position - light.position);
-        if (Dot(w, light.direction) < std::max(0.0f, light.cosCutoff) - 1e-4f) {
-          EXPECT_EQ(f[i], 0);
-        }
+  // Both cell algorithms: the default is now clipping; the kQhull pass keeps the original check.
+  for (const VoronoiAlgorithm method : {VoronoiAlgorithm::kQhull, VoronoiAlgorithm::kClipping})
+    for (const Light& light :
+         {PointLight({0.6f, 0.4f, -0.8f}), PointLight({0, 0, 0}),
+          SpotLight({0.6f, 0.4f, -0.8f}, {1, -1, 0.5f}), SpotLight({-1.2f, 1, 0.7f}, {1, 0, 0}),
+          SpotLight({0, 0, 0}, {0, 1, 0}, Rgb(1.0f), 0.5f)}) {
+      double escaped = -1;
+      VplEnergyStats stats;
+      VplEnergyOptions options;
+      options.method = method;
+      const std::vector<double> f =
+          LightPowerFractions(tracer, vpls, light, options, &escaped, &stats);
+      EXPECT_NEAR(Sum(f), 1.0, 1e-3);
+      EXPECT_EQ(escaped, 0);  // closed: no escape sites
+      EXPECT_EQ(stats.escapeSites, 0);
+      ASSERT_EQ(stats.methods.size(), 1u);
+      if (method == VoronoiAlgorithm::kQhull) {
+        EXPECT_EQ(stats.methods[0], VoronoiMethod::kQhull);
+      } else {
+        EXPECT_EQ(stats.methods[0], VoronoiMethod::kClipping);
       }
-  }
+      // A spot lights only the VPLs in front of it, and inside its cone.
+      if (light.type == LightType::kSpot)
+        for (size_t i = 0; i < vpls.size(); ++i) {
+          const Vec3 w = Normalize(vpls[i].position - light.position);
+          if (Dot(w, light.direction) < std::max(0.0f, light.cosCutoff) - 1e-4f) {
+            EXPECT_EQ(f[i], 0);
+          }
+        }
+    }
 }
 
 // DESIGN.md, "An exact test of all of it": inside a sphere of radius R and albedo rho the
@@ -459,6 +471,102 @@ TEST(VplEnergyBench, DISABLED_Timings) {
           "\"ms\": %.2f}\n",
           c.scene, c.light.type == LightType::kSpot ? "spot" : "point", n, stats.sites,
           stats.escapeSites, stats.hitSamples, stats.slabs.empty() ? 0 : stats.slabs[0], best);
+    }
+  }
+}
+
+// An open room for the benchmark: floor, ceiling, back and side walls of [-1, 1] x [0, 2] x
+// [-1, 1] with the front (z = 1) open; n VPLs spread over the five walls by area, facing in.
+struct OpenRoom {
+  Scene scene;
+  std::vector<Vpl> vpls;
+  explicit OpenRoom(int n) {
+    scene.name = "openroom";
+    scene.materials.push_back(Material{});
+    AddQuad(scene, {-1, 0, -1}, {-1, 0, 1}, {1, 0, 1}, {1, 0, -1});    // floor
+    AddQuad(scene, {-1, 2, -1}, {1, 2, -1}, {1, 2, 1}, {-1, 2, 1});    // ceiling
+    AddQuad(scene, {-1, 0, -1}, {1, 0, -1}, {1, 2, -1}, {-1, 2, -1});  // back
+    AddQuad(scene, {-1, 0, -1}, {-1, 2, -1}, {-1, 2, 1}, {-1, 0, 1});  // left
+    AddQuad(scene, {1, 0, -1}, {1, 0, 1}, {1, 2, 1}, {1, 2, -1});      // right
+    struct Wall {
+      Vec3 origin, e1, e2, normal;
+    };
+    const Wall walls[] = {{{-1, 0, -1}, {2, 0, 0}, {0, 0, 2}, {0, 1, 0}},
+                          {{-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, {0, -1, 0}},
+                          {{-1, 0, -1}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}},
+                          {{-1, 0, -1}, {0, 2, 0}, {0, 0, 2}, {1, 0, 0}},
+                          {{1, 0, -1}, {0, 2, 0}, {0, 0, 2}, {-1, 0, 0}}};
+    Rng rng(17);
+    for (int i = 0; i < n; ++i) {
+      const Wall& w = walls[rng.NextBelow(5)];  // five walls of equal area
+      Vpl v;
+      v.position = w.origin + w.e1 * rng.NextFloat() + w.e2 * rng.NextFloat();
+      v.normal = w.normal;
+      v.albedo = Rgb(0.6f);
+      vpls.push_back(v);
+    }
+  }
+};
+
+// Stage timings of ComputeVplPower (not a pass/fail check), one JSON line per case: run with
+// --gtest_also_run_disabled_tests --gtest_filter=VplEnergyBench.DISABLED_Stages. Wall times are
+// the best of the runs (the machine is shared); cpu_ms is the process CPU time of that run.
+// LCGI_VPLBENCH_METHODS=qhull or clipping restricts the methods.
+TEST(VplEnergyBench, DISABLED_Stages) {
+  const Scene sphere = IcoSphere(2, 7);
+  const RayTracer sphereTracer(sphere);
+  const char* only = std::getenv("LCGI_VPLBENCH_METHODS");
+  for (const int n : {617, 6500, 65000}) {
+    const OpenRoom room(n);
+    const RayTracer roomTracer(room.scene);
+    const std::vector<Vpl> sphereVpls = RandomVpls(sphere, n, 1);
+    struct Case {
+      const char* scene;
+      const RayTracer* tracer;
+      const std::vector<Vpl>* vpls;
+      Light light;
+    };
+    const Case cases[] = {
+        {"sphere", &sphereTracer, &sphereVpls, PointLight({0.6f, 0.4f, -0.8f})},
+        {"sphere", &sphereTracer, &sphereVpls, SpotLight({0.6f, 0.4f, -0.8f}, {0, -1, 0.2f})},
+        {"openroom", &roomTracer, &room.vpls, PointLight({0.2f, 1.2f, -0.3f})},
+        {"openroom", &roomTracer, &room.vpls, SpotLight({0, 1.8f, -0.2f}, {0, -1, 0.6f})}};
+    for (const VoronoiAlgorithm method : {VoronoiAlgorithm::kQhull, VoronoiAlgorithm::kClipping}) {
+      const char* name = method == VoronoiAlgorithm::kQhull ? "qhull" : "clipping";
+      if (only && std::string(only) != name) continue;
+      VplEnergyOptions options;
+      options.method = method;
+      for (const Case& c : cases) {
+        (void)ComputeVplPower(*c.tracer, *c.vpls, std::span(&c.light, 1), options);  // warm-up
+        const int runs = method == VoronoiAlgorithm::kQhull && n > 10000 ? 2 : 5;
+        double best = 1e30, cpu = 0;
+        VplEnergyStats stats;
+        for (int r = 0; r < runs; ++r) {
+          VplEnergyStats st;
+          const std::clock_t c0 = std::clock();
+          const auto t0 = std::chrono::steady_clock::now();
+          (void)ComputeVplPower(*c.tracer, *c.vpls, std::span(&c.light, 1), options, &st);
+          const double ms =
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                  .count();
+          if (ms < best) {
+            best = ms, stats = st;
+            cpu = 1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+          }
+        }
+        std::printf(
+            "{\"bench\": \"vplenergy_stages\", \"method\": \"%s\", \"scene\": \"%s\", \"light\": "
+            "\"%s\", \"vpls\": %d, \"sites\": %d, \"escape_sites\": %d, \"hit_samples\": %d, "
+            "\"cells_method\": %d, \"ms\": %.2f, \"cpu_ms\": %.2f, \"shadow_ms\": %.2f, "
+            "\"escape_ms\": %.2f, \"project_ms\": %.2f, \"cells_ms\": %.2f, \"qhull_ms\": %.2f, "
+            "\"assign_ms\": %.2f}\n",
+            name, c.scene, c.light.type == LightType::kSpot ? "spot" : "point", n, stats.sites,
+            stats.escapeSites, stats.hitSamples,
+            stats.methods.empty() ? -1 : static_cast<int>(stats.methods[0]), best, cpu,
+            stats.shadowMs, stats.escapeMs, stats.projectMs, stats.cellsMs, stats.qhullMs,
+            stats.assignMs);
+        std::fflush(stdout);
+      }
     }
   }
 }

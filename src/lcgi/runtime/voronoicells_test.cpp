@@ -1,0 +1,182 @@
+// Cell clipping against Qhull's Delaunay dual (an independent algorithm) cell by cell, and
+// against closed forms, on random, clustered, lattice (co-circular) and duplicate sites.
+#include "lcgi/runtime/voronoicells.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "lcgi/util/rng.h"
+
+namespace lcgi {
+namespace {
+
+constexpr double kPiD = std::numbers::pi;
+
+Vec3 RandomDirection(Rng& rng) {
+  const float z = 1 - 2 * rng.NextFloat();
+  const float r = std::sqrt(std::max(0.0f, 1 - z * z));
+  const float phi = 2 * kPi * rng.NextFloat();
+  return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+VoronoiOptions Clipping() {
+  VoronoiOptions o;
+  o.algorithm = VoronoiAlgorithm::kClipping;
+  return o;
+}
+
+void ExpectSameCells(const VoronoiAreas& clipped, const VoronoiAreas& qhull, double total) {
+  ASSERT_EQ(clipped.area.size(), qhull.area.size());
+  EXPECT_EQ(clipped.method, VoronoiMethod::kClipping);
+  EXPECT_EQ(qhull.method, VoronoiMethod::kQhull);
+  double sum = 0;
+  for (size_t k = 0; k < clipped.area.size(); ++k) {
+    EXPECT_NEAR(clipped.area[k], qhull.area[k], 1e-9 * total) << "site " << k;
+    sum += clipped.area[k];
+  }
+  EXPECT_NEAR(sum, total, 1e-9 * total);
+}
+
+TEST(VoronoiCells, SphereEqualsQhull) {
+  Rng rng(31);
+  // Uniform; a dense cluster in a sparse background; a fine lattice patch (co-circular quads)
+  // next to random sites, like the silhouette samples of the VPL update.
+  std::vector<Vec3> uniform(3000), mixed;
+  for (Vec3& s : uniform) s = RandomDirection(rng);
+  for (int k = 0; k < 3000; ++k) {
+    const Vec3 d = RandomDirection(rng);
+    mixed.push_back(k % 2 ? d : Normalize(d * 0.1f + Vec3(0, 0.6f, 0.8f)));
+  }
+  for (int i = 0; i < 30; ++i)
+    for (int j = 0; j < 30; ++j)
+      mixed.push_back(Normalize(Vec3(0.9f, -0.3f + 0.01f * i, -0.3f + 0.01f * j)));
+  for (const auto* sites : {&uniform, &mixed}) {
+    const VoronoiAreas q = SphereVoronoiAreas(*sites);
+    const VoronoiAreas c = SphereVoronoiAreas(*sites, Clipping());
+    ExpectSameCells(c, q, 4 * kPiD);
+  }
+}
+
+TEST(VoronoiCells, SphereClosedFormsAndDuplicates) {
+  // Octahedron and cube: equal cells (all Voronoi vertices degenerate).
+  const std::vector<Vec3> octa = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                  {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
+  const VoronoiAreas a = SphereVoronoiAreas(octa, Clipping());
+  EXPECT_EQ(a.method, VoronoiMethod::kClipping);
+  for (double x : a.area) EXPECT_NEAR(x, 4 * kPiD / 6, 1e-12);
+  std::vector<Vec3> cube;
+  for (int i = 0; i < 8; ++i)
+    cube.push_back({i & 1 ? 1.f : -1.f, i & 2 ? 1.f : -1.f, i & 4 ? 1.f : -1.f});
+  const VoronoiAreas b = SphereVoronoiAreas(cube, Clipping());
+  EXPECT_EQ(b.method, VoronoiMethod::kClipping);
+  for (double x : b.area) EXPECT_NEAR(x, 4 * kPiD / 8, 1e-12);
+  // Duplicates: the first one owns the cell, as with Qhull.
+  Rng rng(8);
+  std::vector<Vec3> dup(400);
+  for (Vec3& s : dup) s = RandomDirection(rng);
+  dup.push_back(dup[10]);
+  dup.push_back(dup[10]);
+  const VoronoiAreas d = SphereVoronoiAreas(dup, Clipping());
+  EXPECT_EQ(d.method, VoronoiMethod::kClipping);
+  EXPECT_GT(d.area[10], 0);
+  EXPECT_EQ(d.area[400], 0);
+  EXPECT_EQ(d.area[401], 0);
+  dup.resize(400);
+  const VoronoiAreas nd = SphereVoronoiAreas(dup);
+  for (size_t k = 0; k < 400; ++k) EXPECT_NEAR(d.area[k], nd.area[k], 1e-9);
+}
+
+TEST(VoronoiCells, SphereOneSidedSitesFallBackToQhull) {
+  // All sites within 30 degrees of +z: the far cells wrap round the sphere, beyond what the
+  // gnomonic projection holds; the result must still be Qhull's.
+  Rng rng(3);
+  std::vector<Vec3> sites(200);
+  for (Vec3& s : sites) {
+    const float z = 1 - 0.134f * rng.NextFloat(), r = std::sqrt(1 - z * z);
+    const float phi = 2 * kPi * rng.NextFloat();
+    s = {r * std::cos(phi), r * std::sin(phi), z};
+  }
+  std::vector<double> area;
+  std::vector<double> unit;
+  for (const Vec3& s : sites) {
+    const Vec3 u = Normalize(s);
+    unit.insert(unit.end(), {u.x, u.y, u.z});
+  }
+  EXPECT_FALSE(ClipSphereCells(unit, area));
+  const VoronoiAreas c = SphereVoronoiAreas(sites, Clipping());
+  EXPECT_EQ(c.method, VoronoiMethod::kQhull);
+  const VoronoiAreas q = SphereVoronoiAreas(sites);
+  for (size_t k = 0; k < sites.size(); ++k) EXPECT_EQ(c.area[k], q.area[k]);
+}
+
+TEST(VoronoiCells, DiscEqualsQhull) {
+  Rng rng(41);
+  std::vector<Point2> uniform, mixed;
+  while (uniform.size() < 3000) {
+    const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
+    if (x * x + y * y <= 0.64) uniform.push_back({x, y});  // disc of radius 0.8
+  }
+  uniform.push_back({0.85, 0.1});  // outside the disc: clipped to what they own inside
+  uniform.push_back({-1.5, 0.2});
+  // A coarse lattice (cell centres) with a fine one in a band, plus random sites: the escape
+  // and silhouette samples of the VPL update.
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j) {
+      const double x = -0.8 + (i + 0.5) * 0.04, y = -0.8 + (j + 0.5) * 0.04;
+      if (std::abs(x - 0.2) < 0.1)
+        for (int a = 0; a < 4; ++a)
+          for (int b = 0; b < 4; ++b)
+            mixed.push_back({x - 0.02 + (a + 0.5) * 0.01, y - 0.02 + (b + 0.5) * 0.01});
+      else if (x > 0.3)
+        mixed.push_back({x, y});
+    }
+  while (mixed.size() < 5000) {
+    const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
+    if (x * x + y * y <= 0.64 && x < 0.1) mixed.push_back({x, y});
+  }
+  for (const auto* sites : {&uniform, &mixed}) {
+    const VoronoiAreas q = DiscVoronoiAreas(*sites, 0.8);
+    const VoronoiAreas c = DiscVoronoiAreas(*sites, 0.8, Clipping());
+    ExpectSameCells(c, q, kPiD * 0.64);
+  }
+}
+
+TEST(VoronoiCells, DiscClosedFormsAndDuplicates) {
+  // Three sites on a line: cuts at x = -0.25 and 0.25.
+  const std::vector<Point2> line = {{-0.5, 0}, {0, 0}, {0.5, 0}};
+  const VoronoiAreas l = DiscVoronoiAreas(line, 1, Clipping());
+  EXPECT_EQ(l.method, VoronoiMethod::kClipping);
+  const double side = std::acos(0.25) - 0.25 * std::sqrt(1 - 0.0625);
+  EXPECT_NEAR(l.area[0], side, 1e-12);
+  EXPECT_NEAR(l.area[1], kPiD - 2 * side, 1e-12);
+  EXPECT_NEAR(l.area[2], side, 1e-12);
+  // The centre of a regular octagon: the octagon of apothem 0.3.
+  std::vector<Point2> octagon = {{0, 0}};
+  for (int k = 0; k < 8; ++k)
+    octagon.push_back({0.6 * std::cos(kPiD * k / 4), 0.6 * std::sin(kPiD * k / 4)});
+  const VoronoiAreas o = DiscVoronoiAreas(octagon, 1, Clipping());
+  EXPECT_NEAR(o.area[0], 8 * 0.3 * 0.3 * std::tan(kPiD / 8), 1e-12);
+  for (int k = 2; k < 9; ++k) EXPECT_NEAR(o.area[k], o.area[1], 1e-12);
+  // A square lattice: interior cells are the lattice squares.
+  std::vector<Point2> grid;
+  for (int i = -6; i <= 6; ++i)
+    for (int j = -6; j <= 6; ++j) grid.push_back({0.1 * i, 0.1 * j});
+  const VoronoiAreas g = DiscVoronoiAreas(grid, 1, Clipping());
+  EXPECT_NEAR(g.area[6 * 13 + 6], 0.01, 1e-12);  // the centre
+  // Exact and near duplicates.
+  const std::vector<Point2> dup = {
+      {0.1, 0.1}, {0.1, 0.1}, {0.1, 0.1 + 1e-13}, {-0.5, 0.2}, {0.3, -0.6}};
+  const VoronoiAreas d = DiscVoronoiAreas(dup, 1, Clipping());
+  EXPECT_EQ(d.method, VoronoiMethod::kClipping);
+  EXPECT_EQ(d.area[1], 0);
+  const std::vector<Point2> nodup = {{0.1, 0.1}, {-0.5, 0.2}, {0.3, -0.6}};
+  const VoronoiAreas nd = DiscVoronoiAreas(nodup, 1);
+  EXPECT_NEAR(d.area[0] + d.area[2], nd.area[0], 1e-9);
+  EXPECT_NEAR(d.area[3], nd.area[1], 1e-9);
+}
+
+}  // namespace
+}  // namespace lcgi
