@@ -9,7 +9,8 @@ target_include_directories(lcgi_tests PRIVATE ${STB_INCLUDE_DIR})
 target_compile_options(lcgi_tests PRIVATE ${LCGI_WARNINGS} ${LCGI_ARCH_FLAGS})
 target_compile_definitions(lcgi_tests PRIVATE
   LCGI_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  LCGI_BINARY="$<TARGET_FILE:lcgi_cli>")
+  LCGI_BINARY="$<TARGET_FILE:lcgi_cli>"
+  LCGI_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work")
 add_dependencies(lcgi_tests lcgi_cli)
 gtest_discover_tests(lcgi_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 

@@ -22,7 +22,7 @@ using test::ReadBytes;
 using test::RunCli;
 
 std::vector<std::string> Small() {
-  const fs::path cache = fs::temp_directory_path() / "lcgi_animate_test_cornell_2000_300.lcgi";
+  const fs::path cache = test::SharedCacheFile("animate_test_cornell_2000_300");
   return {"--points",     "2000",    "--vpls", "300",      "--cache",
           cache.string(), "--width", "64",     "--height", "48"};
 }

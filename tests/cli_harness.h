@@ -20,6 +20,8 @@
 #include <thread>
 #include <vector>
 
+#include "lcgi/precompute/cache.h"
+
 namespace lcgi::test {
 
 namespace fs = std::filesystem;
@@ -32,14 +34,25 @@ struct CliResult {
   std::string out, err;
 };
 
-/// A fresh empty folder under the system's temporary folder, named after the running test.
+/// A fresh empty folder under the system's temporary folder, named after the running test and
+/// the process (other build folders may run the same tests at the same time).
 inline fs::path ScratchFolder() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() /
-                       (std::string("lcgi_harden_") + info->test_suite_name() + "_" + info->name());
+  const fs::path dir =
+      fs::temp_directory_path() / (std::string("lcgi_harden_") + info->test_suite_name() + "_" +
+                                   info->name() + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
+}
+
+/// A cache file shared by the tests of one build folder (the test processes reuse what the first
+/// one wrote; writes are atomic). It lives in the build folder and its name carries the cache
+/// format version, so a file left by another build or an older format is never read.
+inline fs::path SharedCacheFile(const std::string& name) {
+  const fs::path dir = LCGI_TEST_WORK_DIR;
+  fs::create_directories(dir);
+  return dir / (name + ".v" + std::to_string(kCacheVersion) + ".lcgi");
 }
 
 inline std::string ReadBytes(const fs::path& path) {

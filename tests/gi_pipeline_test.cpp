@@ -1,6 +1,7 @@
 // End-to-end tests of the run-time stage on the built-in scenes: the exact sphere interior
 // (DESIGN.md "An exact test of all of it"), Lightcuts against the brute force, additivity.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -169,7 +170,9 @@ TEST(GiPipeline, ATinyLightStepChangesTheResultByATinyAmount) {
 
 // The `--indirect-only` EXR of the sphere shows radiance rho^2 I / (pi R^2) everywhere.
 TEST(RenderGi, SphereIndirectOnlyRadianceIsRho2IOverPiR2) {
-  const std::string out = (std::filesystem::temp_directory_path() / "lcgi_sphere_gi.exr").string();
+  const std::string out = (std::filesystem::temp_directory_path() /
+                           ("lcgi_sphere_gi." + std::to_string(::getpid()) + ".exr"))
+                              .string();
   const std::string cmd = std::string(LCGI_BINARY) +
                           " render sphere --indirect-only --points 1500 --vpls 400 --width 64 "
                           "--height 48 --float -o " +

@@ -85,7 +85,7 @@ CliResult RunProgram(const fs::path& dir, const std::vector<std::string>& args,
 
 /// The small GI setup of these tests, sharing one cache file between the runs.
 std::vector<std::string> SmallGi() {
-  const fs::path cache = fs::temp_directory_path() / "lcgi_view_test_cornell_2000_300.lcgi";
+  const fs::path cache = test::SharedCacheFile("view_test_cornell_2000_300");
   return {"--points", "2000", "--vpls", "300", "--cache", cache.string()};
 }
 

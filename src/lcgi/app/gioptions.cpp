@@ -75,7 +75,11 @@ GiSession::GiSession(const Scene& scene, const RayTracer& tracer, const GiArgs& 
     CacheLoadOptions load;
     load.sceneHash = scene.GeometryHash();
     load.parameterHash = wanted.Hash();
-    pre_ = std::make_unique<Precomputed>(LoadCache(args.cache, load));
+    try {
+      pre_ = std::make_unique<Precomputed>(LoadCache(args.cache, load));
+    } catch (const Error& e) {
+      throw Error(std::string(e.what()) + " (--rebuild replaces the file)");
+    }
     origin_ = "read " + args.cache;
   } else {
     const auto start = std::chrono::steady_clock::now();

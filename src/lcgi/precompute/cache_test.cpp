@@ -145,9 +145,9 @@ TEST(Cache, RefusesBadFilesEachWithItsOwnMessage) {
   refused(dir / "stub.lcgi", "shorter than its 64-byte header");
   // Another version.
   b = bytes;
-  b[8] = 2;
+  b[8] = static_cast<uint8_t>(kCacheVersion + 1);
   WriteBytes(dir / "version.lcgi", b);
-  refused(dir / "version.lcgi", "version 2");
+  refused(dir / "version.lcgi", ("version " + std::to_string(kCacheVersion + 1)).c_str());
   // Not a cache file at all.
   WriteBytes(dir / "text.lcgi", std::vector<uint8_t>(200, 'x'));
   refused(dir / "text.lcgi", "not an lcgi cache file");
