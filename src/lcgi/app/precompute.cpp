@@ -1,8 +1,10 @@
 // `lcgi precompute <scene> -o scene.lcgi`: runs the pre-process and writes the cache file.
+#include <signal.h>
 #include <unistd.h>
 
 #include <tbb/global_control.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -14,6 +16,7 @@
 #include "lcgi/precompute/cache.h"
 #include "lcgi/precompute/precompute.h"
 #include "lcgi/rt/raytracer.h"
+#include "lcgi/util/error.h"
 
 namespace lcgi::app {
 
@@ -59,6 +62,37 @@ class ProgressBar {
   std::chrono::steady_clock::time_point start_;
 };
 
+/// The signal (SIGINT, SIGTERM) that asked the pre-process to stop, or 0. The handler only
+/// stores it; the progress callback throws Interrupted at the next report, so the stages unwind
+/// and the cache file is never touched (the old one stays as it was). A second signal of the
+/// same kind ends the process at once (SA_RESETHAND), still before the cache file is renamed.
+std::atomic<int> gStopSignal{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+
+extern "C" void OnStopSignal(int sig) {
+  gStopSignal.store(sig, std::memory_order_relaxed);
+}
+
+struct Interrupted : Error {
+  using Error::Error;
+};
+
+void InstallStopHandlers() {
+  struct sigaction action = {};
+  action.sa_handler = OnStopSignal;
+  action.sa_flags = SA_RESETHAND;
+  sigemptyset(&action.sa_mask);
+  ::sigaction(SIGINT, &action, nullptr);
+  ::sigaction(SIGTERM, &action, nullptr);
+}
+
+void ThrowIfStopped(std::string_view stage, const std::string& output) {
+  if (const int sig = gStopSignal.load(std::memory_order_relaxed))
+    throw Interrupted(std::string(sig == SIGINT ? "interrupted (SIGINT)" : "stopped (SIGTERM)") +
+                      " during " + std::string(stage) + "; " + output +
+                      " was not written (an existing file is unchanged)");
+}
+
 struct Args {
   SceneArgs scene;
   std::string output;
@@ -73,12 +107,27 @@ int Run(const Args& args) {
     threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                     static_cast<size_t>(*args.threads));
   const auto start = std::chrono::steady_clock::now();
+  InstallStopHandlers();
+  // Fail fast, before the scene is even loaded, when the requested counts cannot fit in memory
+  // (the pre-process checks again with the counts it found, before allocating the visibility).
+  if (args.options.pointSpacing == 0 && args.options.vplSpacing == 0)
+    CheckPrecomputeMemory(args.options.points, args.options.vpls, args.options.memoryLimit);
   const Scene scene = LoadSceneFromArgs(args.scene);
   const RayTracer tracer(scene);
   ProgressBar bar;
-  ProgressFn progress;
-  if (!args.quiet) progress = [&bar](std::string_view stage, double f) { bar(stage, f); };
-  const Precomputed pre = Precompute(scene, tracer, args.options, progress);
+  ProgressFn progress = [&bar, &args](std::string_view stage, double f) {
+    ThrowIfStopped(stage, args.output);
+    if (!args.quiet) bar(stage, f);
+  };
+  Precomputed pre;
+  try {
+    pre = Precompute(scene, tracer, args.options, progress);
+    ThrowIfStopped("the pre-process", args.output);
+  } catch (const Interrupted& e) {
+    bar.Finish();
+    std::fprintf(stderr, "lcgi: %s\n", e.what());
+    return 128 + gStopSignal.load();
+  }
   bar.Finish();
   SaveCache(args.output, pre);
   const double seconds =

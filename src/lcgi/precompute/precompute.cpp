@@ -1,10 +1,14 @@
 // The pre-process pipeline (thesis §3.2, Figure 3.2(a)).
 #include "lcgi/precompute/precompute.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <numeric>
 #include <string>
 
@@ -75,6 +79,41 @@ uint64_t PrecomputeParameters::Hash() const {
   return h;
 }
 
+uint64_t EstimatePrecomputeBytes(uint64_t points, uint64_t vpls) {
+  // In long double: absurd requests must not wrap around; saturate at 2^64 - 1.
+  const long double matrix = static_cast<long double>(points) * ((vpls + 63) / 64) * 8;
+  const long double sets = (static_cast<long double>(points) + vpls) * sizeof(SurfacePoint);
+  const long double trees = 2.0L * (2.0L * vpls * sizeof(TreeNode) + 8.0L * vpls);
+  const long double total = 3 * matrix + 3 * (sets + trees);
+  return total >= 1.8e19L ? UINT64_MAX : static_cast<uint64_t>(total);
+}
+
+uint64_t AvailableMemoryBytes() {
+  std::ifstream meminfo("/proc/meminfo");
+  for (std::string key; meminfo >> key;) {
+    uint64_t kib = 0;
+    if (key == "MemAvailable:" && meminfo >> kib) return kib * 1024;
+    meminfo.ignore(1 << 10, '\n');
+  }
+  const long pages = ::sysconf(_SC_AVPHYS_PAGES), size = ::sysconf(_SC_PAGESIZE);
+  return pages > 0 && size > 0 ? static_cast<uint64_t>(pages) * static_cast<uint64_t>(size) : 0;
+}
+
+void CheckPrecomputeMemory(uint64_t points, uint64_t vpls, uint64_t limit) {
+  const uint64_t need = EstimatePrecomputeBytes(points, vpls);
+  const uint64_t available = limit ? limit : AvailableMemoryBytes();
+  if (available == 0 || need <= available) return;
+  const auto gib = [](uint64_t b) {
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.3g GiB", static_cast<double>(b) / (1ull << 30));
+    return std::string(text);
+  };
+  throw Error("precompute: " + std::to_string(points) + " points x " + std::to_string(vpls) +
+              " VPLs need about " + gib(need) + " of memory, more than the " + gib(available) +
+              " available; ask for fewer points or VPLs (--points, --vpls, or larger "
+              "--point-spacing, --vpl-spacing)");
+}
+
 void SortMorton(std::vector<SurfacePoint>& points) {
   Bounds3 b;
   for (const SurfacePoint& p : points) b.Extend(p.position);
@@ -133,6 +172,9 @@ Precomputed Precompute(const Scene& scene, const RayTracer& tracer,
   pre.stats.vplSeconds = Seconds(t0);
   if (pointSet.points.empty() || vplSet.points.empty())
     throw Error(scene.name + ": the dart thrower found no surface reachable from the lights");
+  // Before the light trees and the visibility matrix are allocated.
+  if (options.memoryLimit != UINT64_MAX)
+    CheckPrecomputeMemory(pointSet.points.size(), vplSet.points.size(), options.memoryLimit);
   pre.parameters.pointSpacing = pointSet.baseRadius;
   pre.parameters.vplSpacing = vplSet.baseRadius;
   pre.stats.pointDarts = pointSet.stats;

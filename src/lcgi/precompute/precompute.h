@@ -24,7 +24,25 @@ struct PrecomputeOptions {
   DartSourceOptions sources;     ///< its seed is replaced by one derived from seed
   DartOptions darts;             ///< its seed is replaced by one derived from seed
   VisibilityOptions visibility;  ///< does not change the result
+  /// Bytes the pre-process may use: a point and VPL count whose EstimatePrecomputeBytes exceeds
+  /// it is refused (Error, after the darts, before the trees and the visibility are allocated).
+  /// 0 = the memory available when the check runs (AvailableMemoryBytes); UINT64_MAX = no check.
+  uint64_t memoryLimit = 0;
 };
+
+/// Estimated peak bytes of a pre-process (and of saving it) with this many points and VPLs:
+/// the visibility matrix, up to twice its size again while it is compressed and serialised
+/// into the cache payload, and the point set, the VPLs and the two light trees (each thrice:
+/// built, stored and serialised). An estimate to fail fast, not an exact figure.
+[[nodiscard]] uint64_t EstimatePrecomputeBytes(uint64_t points, uint64_t vpls);
+
+/// The memory available to a new allocation now: MemAvailable of /proc/meminfo, else
+/// sysconf(_SC_AVPHYS_PAGES) x page size; 0 when unknown.
+[[nodiscard]] uint64_t AvailableMemoryBytes();
+
+/// Throws Error in one line when EstimatePrecomputeBytes(points, vpls) exceeds `limit` bytes
+/// (0 = AvailableMemoryBytes(), when that is known), suggesting fewer points or VPLs.
+void CheckPrecomputeMemory(uint64_t points, uint64_t vpls, uint64_t limit = 0);
 
 /// The parameters a pre-process was made with, as stored in the cache file.
 struct PrecomputeParameters {
