@@ -191,6 +191,8 @@ LightTree GetTree(SectionReader& r, uint32_t leaves, TreeMetric expected) {
     const TreeNode& b = t.nodes[n.right];
     if (a.first != n.first || b.first != n.first + a.count || a.count + b.count != n.count)
       r.Fail(node + "children's leaf ranges do not split the node's");
+    if (n.left != i + 1 || n.right != i + 2 * uint64_t{a.count})
+      r.Fail(node + "not in depth-first pre-order");
   }
   std::vector<uint8_t> seen(leaves, 0);
   for (uint32_t i = 0; i < leaves; ++i) {

@@ -240,14 +240,7 @@ class GroupCutter {
       nx[k] = receivers[j].normal.x, ny[k] = receivers[j].normal.y, nz[k] = receivers[j].normal.z;
       addr[k] = reinterpret_cast<int64_t>(visibility.RowWords(j));
     }
-    addrLo_ = _mm512_load_si512(addr);
-    addrHi_ = _mm512_load_si512(addr + 8);
-    // One line per word of the rows when they are short enough, so nothing is gathered twice.
-    const uint32_t lines =
-        std::min(kMaxCacheLines, std::bit_ceil(std::max(1u, visibility.stride())));
-    if (cache_.size() != lines) cache_.resize(lines);
-    cacheMask_ = lines - 1;
-    for (WordLine& line : cache_) line.tag = kNoWord;
+    Transpose(addr, visibility.stride());
     X = F16::Load(px), Y = F16::Load(py), Z = F16::Load(pz);
     NX = F16::Load(nx), NY = F16::Load(ny), NZ = F16::Load(nz);
     active_ = (1u << count) - 1;
@@ -259,7 +252,7 @@ class GroupCutter {
     fr_ = fg_ = fb_ = F16(0.0f);
     uint32_t start = 0, vis = active_;
     if (o_.visibilityBound) {
-      vis = VisibleLanes(0);
+      vis = VisibleLanes(nodes_[0].first, nodes_[0].first + nodes_[0].count);
       if (vis == 0) {
         for (uint32_t k = 0; k < count; ++k) out[js[k]] = Rgb();
         return;
@@ -309,52 +302,50 @@ class GroupCutter {
     uint32_t node;
     uint16_t leftVis, rightVis;  // lanes that see a light of the left / right child
   };
-  static constexpr uint32_t kSlotFloats = 64;       // bound, estimate r, g, b: 16 lanes each
-  static constexpr uint32_t kMaxCacheLines = 4096;  // 128 B each
-  static constexpr uint32_t kNoWord = 0xffffffffu;
+  static constexpr uint32_t kSlotFloats = 64;  // bound, estimate r, g, b: 16 lanes each
   struct alignas(64) WordLine {
     int64_t lo[8], hi[8];  // word w of the rows of lanes 0-7 and 8-15
-    uint32_t tag = kNoWord;
   };
 
   float* SlotData(uint32_t slot) { return &slotData_[size_t{slot} * kSlotFloats]; }
 
-  // The 16 lanes' visibility words at word index w (gathered from the 16 rows).
-  [[nodiscard]] __m512i WordsLo(uint32_t w) const {
-    return _mm512_mask_i64gather_epi64(_mm512_setzero_si512(), 0xff,
-                                       _mm512_add_epi64(addrLo_, _mm512_set1_epi64(int64_t{w} * 8)),
-                                       static_cast<const void*>(nullptr), 1);
-  }
-  [[nodiscard]] __m512i WordsHi(uint32_t w) const {
-    return _mm512_mask_i64gather_epi64(_mm512_setzero_si512(), 0xff,
-                                       _mm512_add_epi64(addrHi_, _mm512_set1_epi64(int64_t{w} * 8)),
-                                       static_cast<const void*>(nullptr), 1);
-  }
-  // The 16 receivers' bits w*64..w*64+63 through a small direct-mapped cache of gathered
-  // words (a lazily transposed block of the group's visibility rows): the cut visits the same
-  // words again and again (a node, its children, their representatives).
-  [[nodiscard]] uint32_t TestWords(uint32_t w, uint64_t mask) {
-    WordLine& line = cache_[w & cacheMask_];
-    if (line.tag != w) {
-      line.tag = w;
-      _mm512_store_si512(line.lo, WordsLo(w));
-      _mm512_store_si512(line.hi, WordsHi(w));
+  // The group's 16 visibility rows transposed, word by word (the cut visits the same words again
+  // and again: a node, its children, their representatives), and for every word the lanes whose
+  // word is not zero. Gathers of consecutive words are independent: this streams.
+  void Transpose(const int64_t* addr, uint32_t stride) {
+    if (words_.size() < stride) {
+      words_.resize(stride);
+      any_.resize(stride);
     }
+    __m512i lo = _mm512_load_si512(addr), hi = _mm512_load_si512(addr + 8);
+    const __m512i step = _mm512_set1_epi64(8);
+    for (uint32_t w = 0; w < stride; ++w) {
+      const __m512i a = _mm512_mask_i64gather_epi64(_mm512_setzero_si512(), 0xff, lo,
+                                                    static_cast<const void*>(nullptr), 1);
+      const __m512i b = _mm512_mask_i64gather_epi64(_mm512_setzero_si512(), 0xff, hi,
+                                                    static_cast<const void*>(nullptr), 1);
+      _mm512_store_si512(words_[w].lo, a);
+      _mm512_store_si512(words_[w].hi, b);
+      any_[w] = static_cast<uint16_t>(_mm512_test_epi64_mask(a, a) |
+                                      uint32_t{_mm512_test_epi64_mask(b, b)} << 8);
+      lo = _mm512_add_epi64(lo, step), hi = _mm512_add_epi64(hi, step);
+    }
+  }
+  // The lanes with a bit of mask set in word w.
+  [[nodiscard]] uint32_t TestWords(uint32_t w, uint64_t mask) const {
+    const WordLine& line = words_[w];
     const __m512i m = _mm512_set1_epi64(static_cast<int64_t>(mask));
     return _mm512_test_epi64_mask(_mm512_load_si512(line.lo), m) |
            uint32_t{_mm512_test_epi64_mask(_mm512_load_si512(line.hi), m)} << 8;
   }
   // Bit k: receiver k sees a light of node `node` (eq. 4.11 as word masks).
-  [[nodiscard]] uint32_t VisibleLanes(uint32_t node) {
-    const CutNode& n = nodes_[node];
-    const uint32_t begin = n.first, end = n.first + n.count;
+  [[nodiscard]] uint32_t VisibleLanes(uint32_t begin, uint32_t end) const {
     const uint32_t w0 = begin >> 6, w1 = (end - 1) >> 6;
     const uint64_t m0 = ~uint64_t{0} << (begin & 63);
     const uint64_t m1 = ~uint64_t{0} >> (63 - ((end - 1) & 63));
     if (w0 == w1) return TestWords(w0, m0 & m1) & active_;
     uint32_t found = TestWords(w0, m0) | TestWords(w1, m1);
-    for (uint32_t w = w0 + 1; w < w1 && (found & active_) != active_; ++w)
-      found |= TestWords(w, ~uint64_t{0});
+    for (uint32_t w = w0 + 1; w < w1 && (found & active_) != active_; ++w) found |= any_[w];
     return found & active_;
   }
   [[nodiscard]] uint32_t RepLanes(uint32_t node) {
@@ -364,13 +355,17 @@ class GroupCutter {
   // §4.2.1 for the group: skip children that no receiver of the group sees, then add.
   void Descend(uint32_t node, uint32_t vis, uint32_t& cutSize) {
     uint32_t lv = active_, rv = active_;
+    // The children's leaf ranges come from the node itself: no child is touched until it is
+    // descended into or added.
     while (nodes_[node].left != kNoChild) {
       if (!o_.visibilityBound) break;
-      lv = VisibleLanes(nodes_[node].left);
-      rv = lv ? VisibleLanes(nodes_[node].right) : vis;  // all of it is on the right
+      const CutNode& n = nodes_[node];
+      const uint32_t split = n.first + n.leftCount;
+      lv = VisibleLanes(n.first, split);
+      rv = lv ? VisibleLanes(split, n.first + n.count) : vis;  // all of it is on the right
       if (lv && rv) break;
       vis = lv ? lv : rv;
-      node = lv ? nodes_[node].left : nodes_[node].right;
+      node = lv ? n.left : n.right;
       lv = rv = active_;
     }
     Add(node, vis, lv, rv, cutSize);
@@ -461,12 +456,11 @@ class GroupCutter {
   std::vector<uint8_t> inserted_;
   uint32_t slots_ = 0;
   uint32_t active_ = 0;
-  __m512i addrLo_, addrHi_;  // the 16 receivers' visibility rows
-  std::vector<WordLine> cache_;
-  uint32_t cacheMask_ = 0;
-  F16 X, Y, Z, NX, NY, NZ;  // the 16 receivers
-  F16 tr_, tg_, tb_;        // running estimate (refinement keys)
-  F16 fr_, fg_, fb_;        // sum of the exact nodes of the cut (leaves, zero bounds)
+  std::vector<WordLine> words_;  // the group's rows, transposed
+  std::vector<uint16_t> any_;    // per word, the lanes whose word is not zero
+  F16 X, Y, Z, NX, NY, NZ;       // the 16 receivers
+  F16 tr_, tg_, tb_;             // running estimate (refinement keys)
+  F16 fr_, fg_, fb_;             // sum of the exact nodes of the cut (leaves, zero bounds)
 };
 #endif
 

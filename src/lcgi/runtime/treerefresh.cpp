@@ -1,8 +1,12 @@
 // Per-frame light tree update: cluster intensities and representatives, bottom-up.
 #include "lcgi/runtime/treerefresh.h"
 
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "lcgi/util/error.h"
 
@@ -22,39 +26,77 @@ void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
     if (!(c.r >= 0 && c.g >= 0 && c.b >= 0) || !std::isfinite(c.r + c.g + c.b))
       throw Error("RefreshTree: intensity[" + std::to_string(i) + "] is negative or not finite");
   }
-  const size_t count = tree.nodes.size();
+  const auto count = static_cast<uint32_t>(tree.nodes.size());
+  // The static part of the hot nodes (bounds, ranges, links) is written when the tree changes.
+  const bool topology = out.tree != &tree || out.nodes.size() != count;
+  if (topology)
+    for (uint32_t k = 0; k < count; ++k) {
+      const TreeNode& node = tree.nodes[k];
+      if (!node.IsLeaf() && (node.left != k + 1 || node.right >= count ||
+                             node.right != k + 2 * tree.nodes[node.left].count))
+        throw Error("RefreshTree: the tree is not in depth-first pre-order (node " +
+                    std::to_string(k) + ")");
+    }
   out.intensity.resize(count);
   out.representative.resize(count);
   out.nodes.resize(count);
-  // Children have larger indices than their parent (pre-order): one reverse sweep is bottom-up.
-  for (size_t k = count; k-- > 0;) {
-    const TreeNode& node = tree.nodes[k];
-    CutNode& hot = out.nodes[k];
-    hot.geometry = MakeClusterGeometry(node);
-    hot.first = node.first;
-    hot.count = node.count;
-    hot.left = node.left;
-    hot.right = node.right;
-    uint32_t rep;
-    Rgb intensity;
-    if (node.IsLeaf()) {
-      rep = node.first;
-      intensity = leafIntensity[rep];
-    } else {
-      const Rgb l = out.intensity[node.left], r = out.intensity[node.right];
-      intensity = l + r;
-      const float ll = l.Luminance(), lr = r.Luminance();
-      const float p = ll + lr > 0 ? ll / (ll + lr) : 0.5f;
-      rep = node.u < p ? out.representative[node.left] : out.representative[node.right];
+  out.tree = &tree;
+  // Bottom-up over nodes [begin, end) in reverse: the tree is in depth-first pre-order (built so,
+  // checked by LoadCache), so node k's subtree is [k, k + 2 count - 1) and its children come
+  // later.
+  auto sweep = [&](uint32_t begin, uint32_t end) {
+    for (uint32_t k = end; k-- > begin;) {
+      const TreeNode& node = tree.nodes[k];
+      CutNode& hot = out.nodes[k];
+      if (topology) {
+        hot.geometry = MakeClusterGeometry(node);
+        hot.first = node.first;
+        hot.count = node.count;
+        hot.left = node.left;
+        hot.right = node.right;
+        hot.leftCount = node.IsLeaf() ? 0 : tree.nodes[node.left].count;
+      }
+      uint32_t rep;
+      Rgb intensity;
+      if (node.IsLeaf()) {
+        rep = node.first;
+        intensity = leafIntensity[rep];
+      } else {
+        const Rgb l = out.intensity[node.left], r = out.intensity[node.right];
+        intensity = l + r;
+        const float ll = l.Luminance(), lr = r.Luminance();
+        const float p = ll + lr > 0 ? ll / (ll + lr) : 0.5f;
+        rep = node.u < p ? out.representative[node.left] : out.representative[node.right];
+      }
+      out.intensity[k] = intensity;
+      out.representative[k] = rep;
+      hot.intensity = intensity;
+      hot.luminance = intensity.Luminance();
+      hot.representative = rep;
+      hot.repPosition = vplsInLeafOrder[rep].position;
+      hot.repNormal = vplsInLeafOrder[rep].normal;
     }
-    out.intensity[k] = intensity;
-    out.representative[k] = rep;
-    hot.intensity = intensity;
-    hot.luminance = intensity.Luminance();
-    hot.representative = rep;
-    hot.repPosition = vplsInLeafOrder[rep].position;
-    hot.repNormal = vplsInLeafOrder[rep].normal;
+  };
+  // Subtrees of at most kGrain leaves in parallel, then the nodes above them (a few per subtree).
+  constexpr uint32_t kGrain = 2048;
+  std::vector<uint32_t> subtrees, above;
+  for (std::vector<uint32_t> stack = {0}; !stack.empty();) {
+    const uint32_t k = stack.back();
+    stack.pop_back();
+    if (tree.nodes[k].count <= kGrain || tree.nodes[k].IsLeaf()) {
+      subtrees.push_back(k);
+    } else {
+      above.push_back(k);
+      stack.push_back(tree.nodes[k].left);
+      stack.push_back(tree.nodes[k].right);
+    }
   }
+  tbb::parallel_for(size_t{0}, subtrees.size(), [&](size_t i) {
+    const uint32_t k = subtrees[i];
+    sweep(k, k + 2 * tree.nodes[k].count - 1);
+  });
+  std::sort(above.begin(), above.end());
+  for (size_t i = above.size(); i-- > 0;) sweep(above[i], above[i] + 1);
 }
 
 TreeLighting RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,

@@ -27,7 +27,7 @@ struct alignas(64) CutNode {
   uint32_t left = kNoChild;  ///< children (node indices), kNoChild for a leaf
   uint32_t right = kNoChild;
   uint32_t representative = 0;  ///< leaf index of the representative light
-  uint32_t pad = 0;
+  uint32_t leftCount = 0;       ///< leaves of the left child (its range starts at first)
 };
 static_assert(sizeof(CutNode) == 128);
 
@@ -39,14 +39,19 @@ struct TreeLighting {
   std::vector<uint32_t> representative;
   /// The hot node array of the cut loop (same indices as LightTree::nodes).
   std::vector<CutNode> nodes;
+  /// The tree whose bounds, ranges and links `nodes` hold: RefreshTree copies them when it is
+  /// called with another tree (or one of another size), else only updates the lighting. A tree
+  /// edited in place needs a fresh TreeLighting.
+  const LightTree* tree = nullptr;
 };
 
 /// Refreshes the tree for this frame's VPL intensities (W/sr, RGB, one per leaf, in leaf order;
-/// vplsInLeafOrder[i] = vpls[tree.order[i]]). Bottom-up: a node's intensity is the sum of its
-/// children's; its representative is its left child's when u_node < I_left / (I_left + I_right)
-/// (luminance; 1/2 when both are black), else its right child's: a fixed random number per node
-/// keeps the choice temporally stable. Throws lcgi::Error on mismatched sizes or a negative or
-/// non-finite intensity.
+/// vplsInLeafOrder[i] = vpls[tree.order[i]]). The tree must be in depth-first pre-order (as
+/// BuildLightTree makes it and LoadCache checks). Bottom-up, subtrees in parallel (oneTBB): a
+/// node's intensity is the sum of its children's; its representative is its left child's when
+/// u_node < I_left / (I_left + I_right) (luminance; 1/2 when both are black), else its right
+/// child's: a fixed random number per node keeps the choice temporally stable. Throws lcgi::Error
+/// on mismatched sizes or a negative or non-finite intensity.
 void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
                  std::span<const Rgb> leafIntensity, TreeLighting& out);
 

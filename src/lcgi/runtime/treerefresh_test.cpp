@@ -48,6 +48,12 @@ TEST(TreeRefresh, IntensitiesAreLeafSumsAndRepresentativesAreOwnLeaves) {
     EXPECT_EQ(hot.count, node.count);
     EXPECT_EQ(hot.left, node.left);
     EXPECT_EQ(hot.geometry.radius, node.radius);
+    if (!node.IsLeaf()) {  // the children's ranges split the node's at first + leftCount
+      EXPECT_EQ(hot.leftCount, tree.nodes[node.left].count);
+      EXPECT_EQ(tree.nodes[node.left].first, node.first);
+      EXPECT_EQ(tree.nodes[node.right].first, node.first + hot.leftCount);
+      EXPECT_EQ(tree.nodes[node.right].count, node.count - hot.leftCount);
+    }
   }
 }
 
