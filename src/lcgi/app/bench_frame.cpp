@@ -2,9 +2,11 @@
 // while the light moves: per frame the run-time stage (GiSession::Update: VPL update, tree
 // refresh, cuts) at the next pose of the light animation, then a render with the indirect light.
 // One untimed warm-up frame; then --frames frames at 1/30 s steps of animation time. Prints one
-// JSON line: fps from the median frame, the mean, and the per-stage medians.
+// JSON line: fps from the median frame, the mean, and the per-stage medians. The machine may be
+// shared: the process CPU time of the GI update and of the render is reported too, with the frame
+// rate the CPU time allows on idle cores (threads / CPU time per frame; an upper estimate).
 #include <sys/resource.h>
-#include <tbb/info.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
@@ -70,15 +72,21 @@ int Run(const BenchFrameArgs& a) {
   const Precomputed& pre = session.precomputed();
   Image image;
   using Clock = std::chrono::steady_clock;
+  double giCpu = 0, renderCpu = 0;  // s, summed over the measured frames
   auto frame = [&](int f, GiFrameStats& s, RenderStats& r) {
     const std::vector<Light> lights = MovingLights(scene, static_cast<float>(f * a.step));
+    const double c0 = ProcessCpuSeconds();
     session.Update(lights, &s);
+    const double c1 = ProcessCpuSeconds();
     renderer.RenderInto(image, scene.camera, lights, options, &session.indirect(), &r);
+    giCpu += c1 - c0;
+    renderCpu += ProcessCpuSeconds() - c1;
   };
   {
     GiFrameStats s;
     RenderStats r;
     frame(0, s, r);  // warm-up: first touches of the buffers
+    giCpu = renderCpu = 0;
   }
   std::vector<double> total, vpl, tree, cuts, render, cut;
   const double cpu0 = ProcessCpuSeconds();
@@ -99,6 +107,9 @@ int Run(const BenchFrameArgs& a) {
   const double cpu = ProcessCpuSeconds() - cpu0;
   const double median = Median(total);
   const bool brute = session.pipeline().usesBruteForce();
+  const int threads = static_cast<int>(
+      tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+  const double cpuPerFrame = 1e3 * cpu / a.frames;  // ms
   PrintJsonLine({
       {"bench", "frame"},
       {"scene", scene.name},
@@ -109,7 +120,7 @@ int Run(const BenchFrameArgs& a) {
       {"vpls", pre.vpls.size()},
       {"method", brute ? "brute" : (a.gi.bound == "auto" ? "sphere" : a.gi.bound)},
       {"tau", a.gi.gi.cuts.tau},
-      {"threads", tbb::info::default_concurrency()},
+      {"threads", threads},
       {"light_moves", true},
       {"own_animation", HasOwnAnimation(scene)},
       {"fps", median > 0 ? 1e3 / median : 0},
@@ -124,6 +135,10 @@ int Run(const BenchFrameArgs& a) {
       {"gi_ms", Median(vpl) + Median(tree) + Median(cuts)},
       {"mean_cut", Mean(cut)},
       {"cpu_utilisation", wall > 0 ? cpu / wall : 0},
+      {"gi_cpu_ms", 1e3 * giCpu / a.frames},
+      {"render_cpu_ms", 1e3 * renderCpu / a.frames},
+      {"frame_cpu_ms", cpuPerFrame},
+      {"fps_idle_estimate", cpuPerFrame > 0 ? threads * 1e3 / cpuPerFrame : 0},
   });
   return 0;
 }
