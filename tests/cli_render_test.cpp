@@ -120,6 +120,9 @@ TEST(CliRender, BadOptionsFailWithOneLineAndKeepTheOutput) {
       "render cornell -o missing/x.png",
       "render cornell",
       "render cornell -o x.png --compare none.exr",
+      "render cornell -o x.png --gi --clamp -1",
+      "render cornell -o x.png --gi --clamp 1e40",
+      "render cornell -o x.png --gi --clamp sometimes",
   };
   for (const std::string& args : cases) {
     {

@@ -168,6 +168,44 @@ TEST(GiPipeline, ATinyLightStepChangesTheResultByATinyAmount) {
   EXPECT_LT(diff / total, 2e-3);
 }
 
+// The clamp reaches both methods: the brute force equals an independent clamped double sum,
+// Lightcuts stays within tau of it, and the clamp removes energy only where M * G exceeds it.
+TEST(GiPipeline, ClampAppliesToBothMethods) {
+  const Prepared& p = Prepare("cornell", 3000, 1500);
+  const float clamp = 1 / (p.pre.parameters.vplSpacing * p.pre.parameters.vplSpacing);
+  GiOptions o;
+  o.method = GiMethod::kBruteForce;
+  o.cuts.clamp = clamp;
+  GiPipeline brute(*p.tracer, p.pre, o);
+  const std::vector<Rgb> eb = brute.Update(p.scene.lights);
+  const std::vector<Rgb>& power = brute.vplPower();
+  const std::vector<Rgb> intensity = VplIntensities(p.pre.vpls, power);
+  size_t clamped = 0;
+  for (size_t j = 0; j < p.pre.points.size(); j += 7) {
+    const SurfacePoint& x = p.pre.points[j];
+    const BitRow row = p.pre.visibility.Row(static_cast<uint32_t>(j));
+    double sum[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < p.pre.vpls.size(); ++i) {
+      if (!row.Test(i)) continue;
+      const Vpl& v = p.pre.vpls[i];
+      const Vec3 d = v.position - x.position;
+      const double d2 = Dot(d, d);
+      const double mg = std::max(0.0, double(Dot(x.normal, d))) *
+                        std::max(0.0, -double(Dot(v.normal, d))) / (d2 * d2);
+      clamped += mg > clamp;
+      for (int c = 0; c < 3; ++c) sum[c] += intensity[i][c] * std::min(mg, double(clamp));
+    }
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(eb[j][c], sum[c], 1e-3 * (sum[c] + 1e-3)) << j;
+  }
+  EXPECT_GT(clamped, 0u) << "the clamp should bind somewhere in the corners of the box";
+  o.method = GiMethod::kLightcuts;
+  GiPipeline cuts(*p.tracer, p.pre, o);
+  EXPECT_LE(RelativeErrors(cuts.Update(p.scene.lights), eb).mean, 0.015);
+  const auto exact = Irradiance(p, p.scene.lights, GiMethod::kBruteForce);
+  for (size_t j = 0; j < exact.size(); ++j)
+    EXPECT_LE(eb[j].Luminance(), exact[j].Luminance() * (1 + 1e-5f) + 1e-6f) << j;
+}
+
 // The `--indirect-only` EXR of the sphere shows radiance rho^2 I / (pi R^2) everywhere.
 TEST(RenderGi, SphereIndirectOnlyRadianceIsRho2IOverPiR2) {
   const std::string out = (std::filesystem::temp_directory_path() /

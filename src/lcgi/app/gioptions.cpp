@@ -3,7 +3,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "lcgi/precompute/cache.h"
@@ -44,7 +46,26 @@ void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch) {
          "cluster bound: sphere, box, brute (exact sum) or auto (fastest for the VPL count)")
       ->capture_default_str()
       ->check(CLI::IsMember({"sphere", "box", "brute", "auto"}));
+  app.add_option("--clamp", args.clamp,
+                 "largest M*G of one VPL, 1/m^2: auto (1 / VPL spacing^2), off, or a value")
+      ->capture_default_str()
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            if (v == "auto" || v == "off") return "";
+            char* end = nullptr;
+            const float f = std::strtof(v.c_str(), &end);
+            if (v.empty() || *end != '\0' || !std::isfinite(f) || !(f > 0))
+              return "must be auto, off or a positive number (1/m^2), not '" + v + "'";
+            return "";
+          },
+          "auto|off|VALUE"));
   app.add_flag("--nearest", args.nearest, "nearest-point lookup instead of interpolation");
+}
+
+float ResolveClamp(const std::string& clamp, float vplSpacing) {
+  if (clamp == "off") return 0;
+  if (clamp == "auto") return vplSpacing > 0 ? 1 / (vplSpacing * vplSpacing) : 0;
+  return std::strtof(clamp.c_str(), nullptr);
 }
 
 namespace {
@@ -101,7 +122,9 @@ GiSession::GiSession(const Scene& scene, const RayTracer& tracer, const GiArgs& 
       origin_ += ", written to " + args.cache;
     }
   }
-  pipeline_ = std::make_unique<GiPipeline>(tracer, *pre_, ResolveGiOptions(args));
+  GiOptions options = ResolveGiOptions(args);
+  options.cuts.clamp = ResolveClamp(args.clamp, pre_->parameters.vplSpacing);
+  pipeline_ = std::make_unique<GiPipeline>(tracer, *pre_, options);
   points_ = std::make_unique<PointSet>(pre_->points);
   lookup_ = args.nearest ? Lookup::kNearest : Lookup::kInterpolate;
 }

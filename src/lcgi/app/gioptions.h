@@ -22,7 +22,11 @@ struct GiArgs {
   std::string bound = "sphere";  ///< --bound sphere|box|brute|auto
   GiOptions gi;                  ///< --tau, --max-cut, --no-visibility-bound
   bool nearest = false;          ///< --nearest: nearest-point lookup instead of interpolation
-  bool quiet = false;            ///< no progress bar
+  /// --clamp: largest M * G of one VPL, 1/m^2: "auto" = 1 / s^2 with s the VPL spacing (a VPL
+  /// stands for a patch about s wide, so nearer than s its 1/d^2 is no longer meaningful),
+  /// "off", or a value.
+  std::string clamp = "auto";
+  bool quiet = false;  ///< no progress bar
 };
 
 /// Adds the pre-process options (counts, spacings, seed) to a command.
@@ -30,8 +34,11 @@ void AddPrecomputeOptions(CLI::App& app, PrecomputeOptions& options,
                           const std::string& seedName = "--seed");
 
 /// Adds --gi (when withSwitch), --cache, --rebuild, the pre-process options, --tau, --bound,
-/// --max-cut, --nearest.
+/// --max-cut, --clamp, --nearest.
 void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch = true);
+
+/// The M * G clamp --clamp asks for with VPLs of this spacing (m): 0 = off.
+[[nodiscard]] float ResolveClamp(const std::string& clamp, float vplSpacing);
 
 /// A ray tracer's indirect light: the pre-process, the run-time pipeline and the point lookup.
 class GiSession {

@@ -45,7 +45,9 @@ const std::vector<Rgb>& GiPipeline::Update(std::span<const Light> lights, GiFram
 
   t0 = std::chrono::steady_clock::now();
   if (brute_) {
-    BruteForceIrradiance(*vpls_, intensity_, pre_.points, *visibility_, irradiance_);
+    BruteForceOptions brute;
+    brute.clamp = options_.cuts.clamp;
+    BruteForceIrradiance(*vpls_, intensity_, pre_.points, *visibility_, irradiance_, brute);
   } else {
     ComputeIrradiance(*tree_, lighting_, pre_.points, *visibility_, options_.cuts, irradiance_,
                       &s.cuts);

@@ -25,7 +25,7 @@ enum class GiMethod : uint8_t {
 /// Options of the run-time stage.
 struct GiOptions {
   GiMethod method = GiMethod::kLightcuts;
-  CutOptions cuts;          ///< tau, maximum cut, bound variant, visibility bound
+  CutOptions cuts;  ///< tau, maximum cut, bound variant, visibility bound, clamp (both methods)
   VplEnergyOptions energy;  ///< the VPL intensity updater
   /// kAuto: below this many VPLs the vectorised brute force is as fast (bench gi measures it).
   uint32_t autoThreshold = 4000;
