@@ -153,6 +153,23 @@ TEST_F(ExperimentsQuick, CsvTablesAreWellFormed) {
     EXPECT_LE(counts.Number(r, "mean_cut"), counts.Number(r, "vpls"));
   }
   EXPECT_EQ(taus, (std::set<std::string>{"0.02", "0.05", "0.1", "0.2"}));
+  // Lightcuts' guarantees, checked on what the run measured: the mean error against the brute
+  // force stays below tau (each cut stops when every cluster's bound is below tau of the
+  // estimate), and a larger tau never needs a larger mean cut (the same refinement order stops
+  // earlier).
+  std::map<std::string, std::map<double, double>> cutByTau;  // vpls -> tau -> mean cut
+  for (size_t r = 0; r < counts.rows.size(); ++r) {
+    const double tau = counts.Number(r, "tau");
+    EXPECT_LT(counts.Number(r, "err_mean"), tau) << "vplcount.csv row " << r + 1;
+    cutByTau[counts.rows[r][counts.Column("vpls")]][tau] = counts.Number(r, "mean_cut");
+  }
+  for (const auto& [vpls, cuts] : cutByTau) {
+    double previous = INFINITY;
+    for (const auto& [tau, cut] : cuts) {
+      EXPECT_LE(cut, previous) << vpls << " VPLs, tau " << tau;
+      previous = cut;
+    }
+  }
 
   const Table bounds = ReadCsv(Out() / "csv" / "bounds.csv");
   ExpectNumbers(bounds, {"frame", "cuts_cpu_ms", "mean_cut"}, "bounds.csv");
@@ -184,6 +201,7 @@ TEST_F(ExperimentsQuick, CsvTablesAreWellFormed) {
       "differences.csv");
   std::map<std::string, double> minOwn;
   for (size_t r = 0; r < diff.rows.size(); ++r) {
+    EXPECT_LT(diff.Number(r, "err_mean"), diff.Number(r, "tau")) << "differences.csv row " << r + 1;
     const double d = diff.Number(r, "max_diff_8bit"), own = diff.Number(r, "magnification_own");
     if (d > 0) {
       EXPECT_LE(d * own, 255);
