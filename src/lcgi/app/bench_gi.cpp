@@ -119,14 +119,15 @@ int Run(const BenchGiArgs& args) {
     bo.method = GiMethod::kBruteForce;
     GiPipeline brute(tracer, pre, bo);
     std::vector<std::vector<Rgb>> reference;
-    std::vector<double> bruteMs;
+    std::vector<double> bruteMs, bruteCpu;
     for (const auto& lights : poses) {
       GiFrameStats s;
       reference.push_back(brute.Update(lights, &s));
       bruteMs.push_back(s.cutsMs);
+      bruteCpu.push_back(s.cutsCpuMs);
     }
     const double pairs = static_cast<double>(pre.points.size()) * pre.vpls.size();
-    const double bruteMedian = Median(bruteMs);
+    const double bruteMedian = Median(bruteMs), bruteCpuMedian = Median(bruteCpu);
     double scalarMs = 0;
     if (args.scalar) {
       std::vector<Rgb> out(pre.points.size());
@@ -144,7 +145,7 @@ int Run(const BenchGiArgs& args) {
         o.cuts.tau = tau;
         o.cuts.bound = b == "box" ? Bound::kBox : Bound::kSphere;
         GiPipeline cuts(tracer, pre, o);
-        std::vector<double> vplMs, treeMs, cutMs, meanCut, errMean, errP99;
+        std::vector<double> vplMs, treeMs, cutMs, cutCpu, frameCpu, meanCut, errMean, errP99;
         double nodes = 0;
         for (size_t f = 0; f < poses.size(); ++f) {
           GiFrameStats s;
@@ -152,13 +153,15 @@ int Run(const BenchGiArgs& args) {
           vplMs.push_back(s.vplMs);
           treeMs.push_back(s.treeMs);
           cutMs.push_back(s.cutsMs);
+          cutCpu.push_back(s.cutsCpuMs);
+          frameCpu.push_back(s.vplCpuMs + s.treeCpuMs + s.cutsCpuMs);
           meanCut.push_back(s.meanCut);
           nodes += s.meanCut * pre.points.size();
           const auto [mean, p99] = RelativeError(e, reference[f]);
           errMean.push_back(mean);
           errP99.push_back(p99);
         }
-        const double cutMedian = Median(cutMs);
+        const double cutMedian = Median(cutMs), cutCpuMedian = Median(cutCpu);
         double meanCutAll = 0;
         for (double c : meanCut) meanCutAll += c / meanCut.size();
         nlohmann::json j = {
@@ -179,6 +182,10 @@ int Run(const BenchGiArgs& args) {
             {"brute_ns_per_pair", bruteMedian * 1e6 * threads / pairs},
             {"mean_cut", meanCutAll},
             {"ns_per_cut_node", nodes > 0 ? cutMedian * 1e6 * threads / (nodes / poses.size()) : 0},
+            {"cuts_cpu_ms", cutCpuMedian},
+            {"brute_cpu_ms", bruteCpuMedian},
+            {"speedup_cpu", cutCpuMedian > 0 ? bruteCpuMedian / cutCpuMedian : 0},
+            {"frame_cpu_ms", Median(frameCpu)},
             {"err_mean", Median(errMean)},
             {"err_p99", Median(errP99)},
         };

@@ -1,5 +1,7 @@
 #include "lcgi/runtime/gipipeline.h"
 
+#include <time.h>
+
 #include <chrono>
 
 #include "lcgi/runtime/bruteforce.h"
@@ -7,10 +9,27 @@
 namespace lcgi {
 
 namespace {
-double MsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
+
+/// Wall-clock and process CPU time (all threads) of one stage, ms.
+class StageTimer {
+ public:
+  StageTimer() : wall_(std::chrono::steady_clock::now()), cpu_(CpuMs()) {}
+  void Stop(double& wallMs, double& cpuMs) const {
+    wallMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall_).count();
+    cpuMs = CpuMs() - cpu_;
+  }
+
+ private:
+  static double CpuMs() {
+    timespec t{};
+    ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+  }
+  std::chrono::steady_clock::time_point wall_;
+  double cpu_;
+};
+
 }  // namespace
 
 GiPipeline::GiPipeline(const RayTracer& tracer, const Precomputed& pre, const GiOptions& options)
@@ -34,16 +53,16 @@ GiPipeline::GiPipeline(const RayTracer& tracer, const Precomputed& pre, const Gi
 const std::vector<Rgb>& GiPipeline::Update(std::span<const Light> lights, GiFrameStats* stats) {
   GiFrameStats s;
   s.bruteForce = brute_;
-  auto t0 = std::chrono::steady_clock::now();
+  const StageTimer vpl;
   power_ = ComputeVplPower(tracer_, *vpls_, lights, options_.energy);
   intensity_ = VplIntensities(*vpls_, power_);
-  s.vplMs = MsSince(t0);
+  vpl.Stop(s.vplMs, s.vplCpuMs);
 
-  t0 = std::chrono::steady_clock::now();
+  const StageTimer tree;
   if (!brute_) RefreshTree(*tree_, *vpls_, intensity_, lighting_);
-  s.treeMs = MsSince(t0);
+  tree.Stop(s.treeMs, s.treeCpuMs);
 
-  t0 = std::chrono::steady_clock::now();
+  const StageTimer cuts;
   if (brute_) {
     BruteForceOptions brute;
     brute.clamp = options_.cuts.clamp;
@@ -53,7 +72,7 @@ const std::vector<Rgb>& GiPipeline::Update(std::span<const Light> lights, GiFram
                       &s.cuts);
     s.meanCut = s.cuts.MeanCutSize();
   }
-  s.cutsMs = MsSince(t0);
+  cuts.Stop(s.cutsMs, s.cutsCpuMs);
   if (stats) *stats = s;
   return irradiance_;
 }

@@ -27,8 +27,11 @@ struct GiOptions {
   GiMethod method = GiMethod::kLightcuts;
   CutOptions cuts;  ///< tau, maximum cut, bound variant, visibility bound, clamp (both methods)
   VplEnergyOptions energy;  ///< the VPL intensity updater
-  /// kAuto: below this many VPLs the vectorised brute force is as fast (bench gi measures it).
-  uint32_t autoThreshold = 4000;
+  /// kAuto: below this many VPLs the vectorised brute force is faster. Measured on colourful,
+  /// 20594 points, tau 0.02, sphere bounds, CPU time of single-threaded BruteForceIrradiance /
+  /// ComputeIrradiance: 6513 VPLs 18 / 61 ms, 30625 VPLs 110 / 126 ms, 65611 VPLs 214 / 118 ms
+  /// (`lcgi bench gi colourful --vpls ...` prints the same as brute_cpu_ms / cuts_cpu_ms).
+  uint32_t autoThreshold = 35000;
 };
 
 /// Where one frame's time went, ms, and what the cuts did.
@@ -37,6 +40,9 @@ struct GiFrameStats {
   double treeMs = 0;   ///< light tree refresh
   double cutsMs = 0;   ///< Lightcuts or brute force over the point set
   double meanCut = 0;  ///< mean cut size (0 for brute force)
+  /// The same stages' process CPU time (summed over the threads; other processes on a shared
+  /// machine do not inflate it), ms.
+  double vplCpuMs = 0, treeCpuMs = 0, cutsCpuMs = 0;
   bool bruteForce = false;
   CutStats cuts;
 };
