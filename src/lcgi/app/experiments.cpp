@@ -132,6 +132,7 @@ int Run(const ExperimentArgs& args, const std::string& commandLine) {
     const Workspace::Loaded* L = workspace.Get(s);
     scenesMd += "| " + s + " | " + (L ? Num(L->scene.triangles.size()) : "-") + " | " +
                 (L ? "used" : "skipped: " + workspace.SkipReason(s)) + " |\n";
+    if (!L) ctx.warnings.push_back("scene " + s + " skipped: " + workspace.SkipReason(s));
   }
 
   const std::string mode = plan.quick     ? "quick (the reduced run of the test suite)"
