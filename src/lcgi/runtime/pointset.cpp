@@ -216,19 +216,29 @@ Rgb PointSet::InterpolateWith(Vec3 p, Vec3 n, ValueOf&& valueOf) const {
             return valueOf(rec[e]);
         }
       }
-      for (size_t k = 0; k < count; ++k) {
-        if (weight[k] > 0) {
-          // Normal agreement weight dot^2 above; another exponent costs a pow per point.
-          float w = weight[k];
-          if (exponent != 2) {
+      if (exponent != 2)  // normal agreement weight dot^2 above; another costs a pow per point
+        for (size_t k = 0; k < count; ++k)
+          if (weight[k] > 0) {
             const size_t e = b + k;
-            const float agree = enx[e] * n.x + eny[e] * n.y + enz[e] * n.z;
-            w *= std::pow(agree, exponent - 2);
+            weight[k] *= std::pow(enx[e] * n.x + eny[e] * n.y + enz[e] * n.z, exponent - 2);
           }
-          sumW += w;
-          sum += valueOf(rec[b + k]) * w;
+      // Branch-free over all candidates (a zero weight adds nothing; which candidates count is
+      // unpredictable, so a branch would mispredict), four independent sums.
+      Rgb part[4];
+      float partW[4] = {0, 0, 0, 0};
+      size_t k = 0;
+      for (; k + 4 <= count; k += 4)
+        for (size_t u = 0; u < 4; ++u) {
+          const float w = weight[k + u];
+          partW[u] += w;
+          part[u] += valueOf(rec[b + k + u]) * w;
         }
+      for (; k < count; ++k) {
+        partW[0] += weight[k];
+        part[0] += valueOf(rec[b + k]) * weight[k];
       }
+      sumW += (partW[0] + partW[1]) + (partW[2] + partW[3]);
+      sum += (part[0] + part[1]) + (part[2] + part[3]);
     }
     if (sumW > 0) return sum / sumW;
   }
