@@ -89,8 +89,9 @@ struct Outcome {
   int untouched = 0;    ///< the old file is still there
 };
 
-/// Copies the old cache to "cache.lcgi", starts the new run on it, sends sig after delay,
-/// and checks the file, `lcgi inspect` and the exit.
+/// Copies the old cache to "cache.lcgi", starts the new run on it, sends sig after `fraction`
+/// of the full run's time (fraction < 0: never, the run ends by itself), and checks the file,
+/// `lcgi inspect` and the exit.
 Outcome StopAt(const Fixture& f, int sig, double fraction, Outcome o) {
   const fs::path cache = f.dir / "cache.lcgi";
   test::WriteBytes(cache, f.oldBytes);
@@ -98,8 +99,10 @@ Outcome StopAt(const Fixture& f, int sig, double fraction, Outcome o) {
   const std::string at = " (signal " + std::to_string(sig) + " at " + std::to_string(fraction) +
                          " of " + std::to_string(f.seconds) + " s)";
   CliProcess p(f.dir, NewRun("cache.lcgi"), "stopped");
-  std::this_thread::sleep_for(std::chrono::duration<double>(fraction * f.seconds));
-  p.Signal(sig);
+  if (fraction >= 0) {
+    std::this_thread::sleep_for(std::chrono::duration<double>(fraction * f.seconds));
+    p.Signal(sig);
+  }
   const CliResult r = p.Wait();
 
   const std::string bytes = ReadBytes(cache);
@@ -144,8 +147,11 @@ TEST(PrecomputeSignal, SigintAtAnyMomentLeavesTheOldCacheIntact) {
   Outcome o;
   for (double fraction : kFractions) o = StopAt(f, SIGINT, fraction, o);
   o = StopAt(f, SIGTERM, 0.5, o);
-  // The handler was exercised, and some runs did finish (the moments span the whole run).
+  // The handler was exercised. The moments are fractions of one timed run, so how many of
+  // the later ones come after the end depends on the machine's load; a run left alone must
+  // finish with the new file.
   EXPECT_GE(o.interrupted, 3);
+  o = StopAt(f, SIGINT, -1, o);
   EXPECT_GE(o.finished, 1);
 }
 
@@ -154,6 +160,7 @@ TEST(PrecomputeSignal, SigkillAtAnyMomentLeavesALoadableCache) {
   Outcome o;
   for (double fraction : kFractions) o = StopAt(f, SIGKILL, fraction, o);
   EXPECT_GE(o.untouched, 3);
+  o = StopAt(f, SIGKILL, -1, o);
   EXPECT_GE(o.finished, 1);
 }
 

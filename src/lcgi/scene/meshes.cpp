@@ -4,9 +4,13 @@
 #include <assimp/scene.h>
 
 #include <assimp/Importer.hpp>
+#include <cctype>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
+#include "lcgi/scene/plycheck.h"
 #include "lcgi/util/error.h"
 
 namespace lcgi {
@@ -119,6 +123,22 @@ MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw Error(path + ": mesh file not found");
   if (std::filesystem::is_directory(path, ec)) throw Error(path + ": is a folder, not a mesh file");
+  // assimp's PLY reader runs off its buffer on a broken header or a short body (SIGSEGV): PLY
+  // files, by name or by content, are checked first.
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(path + ": cannot open the mesh file");
+    std::string ext = std::filesystem::path(path).extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    char head[5] = {};
+    in.read(head, sizeof(head));
+    if (ext == ".ply" || LooksLikePly(std::string_view(head, static_cast<size_t>(in.gcount())))) {
+      in.clear();
+      in.seekg(0);
+      const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+      CheckPlyStructure(bytes, path);
+    }
+  }
   Assimp::Importer importer;
   // Keep every triangle (no degenerate or duplicate removal) so counts match the file.
   // Missing normals are generated here (TriMesh::GenerateSmoothNormals), not by assimp, whose
