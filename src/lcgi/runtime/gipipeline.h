@@ -29,9 +29,9 @@ struct GiOptions {
   VplEnergyOptions energy;  ///< the VPL intensity updater
   /// kAuto: below this many VPLs the vectorised brute force is faster. Measured on colourful,
   /// 20594 points, tau 0.02, sphere bounds, CPU time of single-threaded BruteForceIrradiance /
-  /// ComputeIrradiance: 6513 VPLs 18 / 61 ms, 30625 VPLs 110 / 126 ms, 65611 VPLs 214 / 118 ms
+  /// ComputeIrradiance: 6513 VPLs 20 / 28 ms, 30625 VPLs 84 / 82 ms, 65611 VPLs 197 / 110 ms
   /// (`lcgi bench gi colourful --vpls ...` prints the same as brute_cpu_ms / cuts_cpu_ms).
-  uint32_t autoThreshold = 35000;
+  uint32_t autoThreshold = 30000;
 };
 
 /// Where one frame's time went, ms, and what the cuts did.

@@ -183,6 +183,12 @@ class CutBuilder {
 };
 
 #if defined(__AVX512F__)
+// CutOptions::exactLeaves, with 0 resolved for a tree of this many leaves.
+uint32_t ExactLeaves(const CutOptions& o, uint32_t leaves) {
+  if (o.exactLeaves) return o.exactLeaves;
+  return std::clamp((1u << 20) / std::max(1u, leaves), 32u, 256u);
+}
+
 using lanes::F16;
 using lanes::M16;
 
@@ -222,6 +228,8 @@ class GroupCutter {
  public:
   GroupCutter(const TreeLighting& lighting, const CutOptions& options)
       : nodes_(lighting.nodes),
+        leaves_(lighting.leaves),
+        exactLeaves_(ExactLeaves(options, static_cast<uint32_t>(lighting.leaves.size()))),
         o_(options),
         scalar_(lighting, options),
         heap_(options.maxCut + 2) {}
@@ -269,6 +277,10 @@ class GroupCutter {
       --cutSize;
       const Slot& sl = slotInfo_[slot];
       const CutNode& node = nodes_[sl.node];
+      if (node.count <= exactLeaves_) {  // a small cluster: its exact sum beats refining it
+        AddLeaves(node, cutSize);
+        continue;
+      }
       const uint32_t l = node.left, r = node.right, lv = sl.leftVis, rv = sl.rightVis;
       if (lv) Descend(l, lv, cutSize);
       if (rv) Descend(r, rv, cutSize);
@@ -414,6 +426,26 @@ class GroupCutter {
     heap_.Push(key, slot);
   }
 
+  // The exact sum over the leaves of a cluster, for the 16 receivers (thesis Algorithm 1 would
+  // refine it down to its leaves: about 2 count evaluations instead of count light terms).
+  void AddLeaves(const CutNode& n, uint32_t& cutSize) {
+    F16 er(0.0f), eg(0.0f), eb(0.0f);
+    for (uint32_t i = n.first; i < n.first + n.count; ++i) {
+      const uint32_t lanes = TestWords(i >> 6, uint64_t{1} << (i & 63)) & active_;
+      const LeafLight& leaf = leaves_[i];
+      F16 mg = bounds::LightMG<F16>(leaf.position, leaf.normal, X, Y, Z, NX, NY, NZ);
+      if (o_.clamp > 0) mg = lanes::Min(mg, F16(o_.clamp));
+      mg = lanes::Select(M16{static_cast<__mmask16>(lanes)}, mg, F16(0.0f));
+      er = er + mg * leaf.intensity.r, eg = eg + mg * leaf.intensity.g;
+      eb = eb + mg * leaf.intensity.b;
+    }
+    tr_ = tr_ + er, tg_ = tg_ + eg, tb_ = tb_ + eb;
+    fr_ = fr_ + er, fg_ = fg_ + eg, fb_ = fb_ + eb;
+    ++cutSize;  // one cluster of the cut, with no error
+    evaluated += uint64_t{n.count} * std::popcount(active_);
+    groupEvaluations += n.count;
+  }
+
   Rgb RefineLane(uint32_t k, uint32_t j, std::span<const SurfacePoint> receivers,
                  const BitMatrix& visibility, float r, float g, float b, uint32_t cutSize) {
     ++refined;
@@ -448,6 +480,8 @@ class GroupCutter {
   }
 
   const std::vector<CutNode>& nodes_;
+  const std::vector<LeafLight>& leaves_;
+  uint32_t exactLeaves_;
   const CutOptions& o_;
   CutBuilder scalar_;
   CutHeap heap_;                 // keys: bounds relative to the estimates; values: slots

@@ -31,6 +31,12 @@ struct CutOptions {
   /// group (evaluated 16 wide), refining per receiver where a bound is violated. Off: every
   /// receiver builds its cut from the root. The result obeys the same error criterion either way.
   bool reuseCuts = true;
+  /// Cut reuse: a cluster of at most this many lights that the shared cut would refine is
+  /// summed exactly over its lights for the 16 receivers instead (its error is then 0; refining
+  /// it would take up to 2 count - 1 node evaluations, each dearer than a light term). 1 = the
+  /// plain algorithm; 0 = automatic: 2^20 / VPLs, clamped to [32, 256] (measured best near
+  /// 256 at 6.5k VPLs and near 32-64 at 65k on colourful).
+  uint32_t exactLeaves = 0;
   bool parallel = true;  ///< run receiver groups in parallel (oneTBB)
 };
 

@@ -97,7 +97,8 @@ TEST(Lightcuts, ErrorFallsAsTauFalls) {
     const Fixture& f = Room(b == Bound::kSphere ? TreeMetric::kSphere : TreeMetric::kBox);
     double previous = 1e9, previousCut = 0;
     for (float tau : {0.2f, 0.05f, 0.01f, 0.002f}) {
-      const CutRun r = RunCuts(f, {.tau = tau, .bound = b});
+      // The plain algorithm (exactLeaves = 1): exact sums of small clusters would end cuts early.
+      const CutRun r = RunCuts(f, {.tau = tau, .bound = b, .exactLeaves = 1});
       EXPECT_LT(r.err.mean, previous) << "tau " << tau;
       EXPECT_GT(r.stats.MeanCutSize(), previousCut) << "tau " << tau;
       previous = r.err.mean;
@@ -134,6 +135,21 @@ TEST(Lightcuts, ClampedCutsMatchClampedBruteForce) {
     const ErrorStats e = RelativeErrors(out, reference);
     EXPECT_LE(e.mean, 0.015);
     EXPECT_LE(e.p99, 0.05);
+  }
+}
+
+// Summing small clusters exactly keeps the error within tau for every threshold, and a
+// threshold of all the lights is the brute force.
+TEST(Lightcuts, ExactSmallClustersStayWithinTauAndAllIsTheBruteForce) {
+  for (Bound b : {Bound::kSphere, Bound::kBox}) {
+    const Fixture& f = Room(b == Bound::kSphere ? TreeMetric::kSphere : TreeMetric::kBox);
+    for (uint32_t exact : {1u, 2u, 16u, 64u, 0u}) {
+      const CutRun r = RunCuts(f, {.tau = 0.02f, .bound = b, .exactLeaves = exact});
+      EXPECT_LE(r.err.mean, 0.015) << exact;
+      EXPECT_LE(r.err.p99, 0.05) << exact;
+    }
+    const CutRun all = RunCuts(f, {.tau = 0.02f, .bound = b, .exactLeaves = 3000});
+    EXPECT_LT(all.err.max, 1e-4);
   }
 }
 

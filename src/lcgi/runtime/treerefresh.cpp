@@ -37,6 +37,9 @@ void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
         throw Error("RefreshTree: the tree is not in depth-first pre-order (node " +
                     std::to_string(k) + ")");
     }
+  out.leaves.resize(n);
+  for (uint32_t i = 0; i < n; ++i)
+    out.leaves[i] = {vplsInLeafOrder[i].position, vplsInLeafOrder[i].normal, leafIntensity[i]};
   out.intensity.resize(count);
   out.representative.resize(count);
   out.nodes.resize(count);
