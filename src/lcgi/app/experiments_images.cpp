@@ -235,7 +235,8 @@ void RunDensities(Context& ctx) {
     }
     const std::string list = Join(captions, ", ");
     ctx.Figure(ctx.Picture("strip_densities_patches", Montage(patches)),
-               "Point sets: " + list + " (thesis: 2292, 4216, 8614 and about 19k points).");
+               "Point sets: " + list +
+                   " (thesis: 2292, 4216, 8614 and a fourth count lost in the text we have).");
     ctx.Figure(ctx.Picture("strip_densities_indirect", Montage(indirect)),
                "Interpolated indirect light at these densities.");
     ctx.Figure(ctx.Picture("strip_densities_full", Montage(full)),
