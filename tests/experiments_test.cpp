@@ -172,9 +172,15 @@ TEST_F(ExperimentsQuick, CsvTablesAreWellFormed) {
   }
 
   const Table bounds = ReadCsv(Out() / "csv" / "bounds.csv");
-  ExpectNumbers(bounds, {"frame", "cuts_cpu_ms", "mean_cut"}, "bounds.csv");
+  ExpectNumbers(bounds, {"frame", "cuts_cpu_ms", "mean_cut", "mean_cut_plain"}, "bounds.csv");
   std::map<std::string, int> perBound;
   for (const auto& row : bounds.rows) ++perBound[row[bounds.Column("bound")]];
+  // The plain algorithm (no exactly summed clusters) never has a smaller cut: an exact cluster
+  // is one node where the plain cut refines it into several.
+  for (size_t r = 0; r < bounds.rows.size(); ++r) {
+    EXPECT_GE(bounds.Number(r, "mean_cut_plain"), bounds.Number(r, "mean_cut")) << "row " << r + 1;
+    EXPECT_LE(bounds.Number(r, "mean_cut_plain"), bounds.Number(r, "vpls")) << "row " << r + 1;
+  }
   EXPECT_EQ(perBound["sphere"], 16);
   EXPECT_EQ(perBound["box"], 16);
 

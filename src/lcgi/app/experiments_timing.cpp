@@ -91,6 +91,11 @@ std::string Columns(int from, int to) {
   return "'" + s + "'";
 }
 
+/// "+10.9%": a relative to b.
+std::string Percent(double a, double b) {
+  return b > 0 ? (a >= b ? "+" : "") + Fixed(100 * (a / b - 1), 1) + "%" : "-";
+}
+
 std::string Ratio(double a, double b) {
   return b > 0 ? Fixed(a / b, 2) + "x" : "-";
 }
@@ -543,6 +548,9 @@ namespace {
 
 struct BoundRun {
   std::vector<double> cpu, cut;
+  /// Mean cut size of the plain algorithm (CutOptions::exactLeaves = 1: every cluster of the
+  /// cut is one node estimate, as in the thesis), for cut sizes that compare with the thesis'.
+  std::vector<double> plainCut;
 };
 
 /// Runs the frames of scene `name` with both bounds at each tau; rows into csv.
@@ -555,10 +563,14 @@ std::vector<std::array<BoundRun, 2>> RunBoundFrames(Context& ctx, const std::str
   if (!L) return {};
   auto pre = ctx.workspace->Pre(name, p.points, p.boundsVpls);
   std::vector<std::array<BoundRun, 2>> runs(taus.size());
-  std::vector<std::unique_ptr<TimedPipeline>> pipes;
+  std::vector<std::unique_ptr<TimedPipeline>> pipes, plain;
   for (float tau : taus)
-    for (Bound b : {Bound::kSphere, Bound::kBox})
+    for (Bound b : {Bound::kSphere, Bound::kBox}) {
       pipes.push_back(std::make_unique<TimedPipeline>(*L->tracer, *pre, CutsOptions(tau, b)));
+      GiOptions o = CutsOptions(tau, b);
+      o.cuts.exactLeaves = 1;
+      plain.push_back(std::make_unique<TimedPipeline>(*L->tracer, *pre, o));
+    }
   for (int f = 0; f < frames; ++f) {
     const float t = FrameTime(L->scene, f, frames);
     const std::vector<Light> lights = PoseAt(L->scene, t);
@@ -569,9 +581,11 @@ std::vector<std::array<BoundRun, 2>> RunBoundFrames(Context& ctx, const std::str
         const StageTime c = BestCuts(pipe, ft, p.sweepRepeats - 1);
         runs[i][b].cpu.push_back(c.cpu);
         runs[i][b].cut.push_back(ft.meanCut);
+        const double plainCut = plain[2 * i + b]->Update(lights).meanCut;
+        runs[i][b].plainCut.push_back(plainCut);
         csv.Row({name, Num(pre->vpls.size()), Num(pre->points.size()), Num(f), Num(t, 4),
                  TauName(taus[i]), b ? "box" : "sphere", Num(c.cpu, 5), Num(c.wall, 5),
-                 Num(ft.meanCut, 5)});
+                 Num(ft.meanCut, 5), Num(plainCut, 5)});
       }
     if ((f + 1) % 25 == 0 || f + 1 == frames)
       Log("5.2.3 %s: frame %d/%d", name.c_str(), f + 1, frames);
@@ -594,7 +608,7 @@ void RunBounds(Context& ctx) {
          "of the light animation. Times are cuts CPU times, summed over the frames for the "
          "ratio.\n");
   CsvWriter csv(ctx.Csv("bounds"), {"scene", "vpls", "points", "frame", "t_s", "tau", "bound",
-                                    "cuts_cpu_ms", "cuts_wall_ms", "mean_cut"});
+                                    "cuts_cpu_ms", "cuts_wall_ms", "mean_cut", "mean_cut_plain"});
   const auto colourful = RunBoundFrames(ctx, p.boundsScene, p.boundsFrames, p.boundsTaus, csv);
   std::map<std::string, std::vector<std::array<BoundRun, 2>>> maze;
   for (const std::string& s : p.mazeScenes)
@@ -606,9 +620,9 @@ void RunBounds(Context& ctx) {
   } else {
     ctx.Md("### " + p.boundsScene + ", " + Num(p.boundsFrames) + " frames\n");
     ctx.Md(
-        "| tau | mean cut sphere | mean cut box | sphere cut vs box | cuts ms sphere | cuts ms "
-        "box | box time / sphere time | thesis |");
-    ctx.Md("|---|---|---|---|---|---|---|---|");
+        "| tau | mean cut sphere | mean cut box | sphere cut vs box | plain algorithm: cut sphere "
+        "/ box (sphere vs box) | cuts ms sphere | cuts ms box | box time / sphere time | thesis |");
+    ctx.Md("|---|---|---|---|---|---|---|---|---|");
     for (size_t i = 0; i < p.boundsTaus.size(); ++i) {
       const BoundRun& s = colourful[i][0];
       const BoundRun& b = colourful[i][1];
@@ -619,8 +633,9 @@ void RunBounds(Context& ctx) {
                                                                             : "-";
       ctx.Md("| " + TauName(p.boundsTaus[i]) + " | " + Fixed(cs, 1) + " | " + Fixed(cb, 1) + " | " +
              (cb > 0 ? (cs >= cb ? "+" : "") + Fixed(100 * (cs / cb - 1), 1) + "%" : "-") + " | " +
-             Fixed(Mean(s.cpu), 2) + " | " + Fixed(Mean(b.cpu), 2) + " | " +
-             Ratio(Sum(b.cpu), Sum(s.cpu)) + " | " + thesis + " |");
+             Fixed(Mean(s.plainCut), 1) + " / " + Fixed(Mean(b.plainCut), 1) + " (" +
+             Percent(Mean(s.plainCut), Mean(b.plainCut)) + ") | " + Fixed(Mean(s.cpu), 2) + " | " +
+             Fixed(Mean(b.cpu), 2) + " | " + Ratio(Sum(b.cpu), Sum(s.cpu)) + " | " + thesis + " |");
     }
     ctx.Md("");
     std::vector<std::vector<double>> rows;
@@ -657,14 +672,16 @@ void RunBounds(Context& ctx) {
          }() +
          ", " + Num(p.mazeFrames) + " frames, tau 0.02\n");
   ctx.Md(
-      "| scene | mean cut box | mean cut sphere | cuts ms box | cuts ms sphere | box time / "
-      "sphere time | thesis (box cut, sphere cut, box time / sphere time) |");
-  ctx.Md("|---|---|---|---|---|---|---|");
+      "| scene | mean cut box | mean cut sphere | plain algorithm: cut box / sphere | cuts ms box "
+      "| cuts ms sphere | box time / sphere time | thesis (box cut, sphere cut, box time / sphere "
+      "time) |");
+  ctx.Md("|---|---|---|---|---|---|---|---|");
   for (const std::string& s : present) {
     const BoundRun& sp = maze[s][0][0];
     const BoundRun& bx = maze[s][0][1];
     const std::string thesis = s == "maze" ? "25.4, 28.7, 1.33x" : "31.2, 29, 1.59x";
     ctx.Md("| " + s + " | " + Fixed(Mean(bx.cut), 1) + " | " + Fixed(Mean(sp.cut), 1) + " | " +
+           Fixed(Mean(bx.plainCut), 1) + " / " + Fixed(Mean(sp.plainCut), 1) + " | " +
            Fixed(Mean(bx.cpu), 2) + " | " + Fixed(Mean(sp.cpu), 2) + " | " +
            Ratio(Sum(bx.cpu), Sum(sp.cpu)) + " | " + thesis + " |");
   }
@@ -676,7 +693,10 @@ void RunBounds(Context& ctx) {
     ctx.Md("\nRotating the maze changes the box cuts by " +
            Fixed(100 * (Mean(b1.cut) / Mean(b0.cut) - 1), 1) +
            "% (thesis: +25%) and the sphere cuts by " +
-           Fixed(100 * (Mean(s1.cut) / Mean(s0.cut) - 1), 1) + "% (thesis: about 1%).");
+           Fixed(100 * (Mean(s1.cut) / Mean(s0.cut) - 1), 1) +
+           "% (thesis: about 1%); with the plain algorithm by " +
+           Percent(Mean(b1.plainCut), Mean(b0.plainCut)) + " and " +
+           Percent(Mean(s1.plainCut), Mean(s0.plainCut)) + ".");
   }
   ctx.Md("");
   std::vector<std::string> cutHeader{"frame"}, timeHeader{"frame"};
