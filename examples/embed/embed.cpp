@@ -201,9 +201,13 @@ int main(int argc, char** argv) {
     }
     std::printf("%zu points, %zu VPLs\n", pre.points.size(), pre.vpls.size());
 
-    // 2. The run-time stage and the point lookup (default options: Lightcuts, sphere bounds,
-    //    tau 0.02, Shepard interpolation).
-    lcgi::GiPipeline gi(tracer, pre, lcgi::GiOptions{});
+    // 2. The run-time stage and the point lookup (Lightcuts, sphere bounds, tau 0.02, Shepard
+    //    interpolation), with the clamp `lcgi` uses by default (--clamp auto): a VPL's M * G is
+    //    at most 1 / s^2, s the VPL spacing, against bright speckles along edges and corners.
+    lcgi::GiOptions giOptions;
+    const float spacing = pre.parameters.vplSpacing;
+    giOptions.cuts.clamp = spacing > 0 ? 1 / (spacing * spacing) : 0;
+    lcgi::GiPipeline gi(tracer, pre, giOptions);
     const lcgi::PointSet points(pre.points);
 
     Vec3 o, d;
