@@ -224,13 +224,15 @@ uint64_t Hash64(std::span<const uint8_t> bytes, uint64_t seed) {
   constexpr uint64_t P5 = 0x27D4EB2F165667C5ull;
   auto round = [](uint64_t acc, uint64_t input) { return Rotl(acc + input * P2, 31) * P1; };
   auto merge = [&](uint64_t acc, uint64_t v) { return (acc ^ round(0, v)) * P1 + P4; };
+  // `left` counts the bytes from p to the end: no pointer past the end is formed (p is null for
+  // an empty vector's span, and null + 8 is undefined; found by lcgi_fuzz_cache under UBSan).
   const uint8_t* p = bytes.data();
   const size_t len = bytes.size();
-  const uint8_t* end = p + len;
+  size_t left = len;
   uint64_t h;
   if (len >= 32) {
     uint64_t v1 = seed + P1 + P2, v2 = seed + P2, v3 = seed, v4 = seed - P1;
-    for (; p + 32 <= end; p += 32) {
+    for (; left >= 32; p += 32, left -= 32) {
       v1 = round(v1, Load<uint64_t>(p));
       v2 = round(v2, Load<uint64_t>(p + 8));
       v3 = round(v3, Load<uint64_t>(p + 16));
@@ -242,9 +244,9 @@ uint64_t Hash64(std::span<const uint8_t> bytes, uint64_t seed) {
     h = seed + P5;
   }
   h += len;
-  for (; p + 8 <= end; p += 8) h = Rotl(h ^ round(0, Load<uint64_t>(p)), 27) * P1 + P4;
-  if (p + 4 <= end) h = Rotl(h ^ (uint64_t{Load<uint32_t>(p)} * P1), 23) * P2 + P3, p += 4;
-  for (; p < end; ++p) h = Rotl(h ^ (*p * P5), 11) * P1;
+  for (; left >= 8; p += 8, left -= 8) h = Rotl(h ^ round(0, Load<uint64_t>(p)), 27) * P1 + P4;
+  if (left >= 4) h = Rotl(h ^ (uint64_t{Load<uint32_t>(p)} * P1), 23) * P2 + P3, p += 4, left -= 4;
+  for (; left > 0; ++p, --left) h = Rotl(h ^ (*p * P5), 11) * P1;
   h ^= h >> 33, h *= P2, h ^= h >> 29, h *= P3, h ^= h >> 32;
   return h;
 }

@@ -68,6 +68,8 @@ TEST(Cache, Hash64IsXxh64) {
     return Hash64({reinterpret_cast<const uint8_t*>(s.data()), s.size()}, seed);
   };
   EXPECT_EQ(h(""), 0xef46db3751d8e999ull);
+  // An empty vector's span has a null data() (the payload of a forged file): no arithmetic on it.
+  EXPECT_EQ(Hash64(std::vector<uint8_t>()), 0xef46db3751d8e999ull);
   EXPECT_EQ(h("a"), 0xd24ec4f1a98c6e5bull);
   EXPECT_EQ(h("abc"), 0x44bc2cf5ad770999ull);
   EXPECT_EQ(h(std::string(37, 'x')), 0x1e580c475bdc5381ull);
