@@ -13,9 +13,13 @@ option(LCGI_NATIVE "Compile for this machine's instruction set (-march=native)" 
 option(LCGI_WERROR "Treat warnings as errors" OFF)
 option(LCGI_BUILD_APP "Build the lcgi command" ON)
 option(LCGI_SANITIZE "Sanitizers to enable, e.g. address,undefined or thread" "")
+option(LCGI_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 
 include(cmake/Dependencies.cmake)
 add_subdirectory(src/lcgi)
+if(LCGI_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 if(LCGI_BUILD_APP)
   add_subdirectory(src/lcgi/app)
 endif()
