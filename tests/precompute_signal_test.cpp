@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <utility>
@@ -79,6 +80,26 @@ Fixture MakeFixture() {
   return f;
 }
 
+/// Waits (up to 60 s) until process pid catches SIGINT, i.e. `lcgi precompute` has installed
+/// its handler: /proc/<pid>/status, SigCgt (a hex mask, bit sig - 1). False if it never does.
+bool WaitForHandler(pid_t pid) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+    std::string line;
+    bool alive = false;
+    while (std::getline(status, line)) {
+      alive = true;
+      if (line.starts_with("SigCgt:") &&
+          (std::stoull(line.substr(7), nullptr, 16) >> (SIGINT - 1)) & 1)
+        return true;
+    }
+    if (!alive) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return false;
+}
+
 /// Moments to stop at, as fractions of the full run's time: start-up, the darts, the trees,
 /// the visibility, the save, and after the end.
 const double kFractions[] = {0.0, 0.05, 0.15, 0.3, 0.45, 0.6, 0.75, 0.85, 0.95, 1.0, 1.2};
@@ -89,9 +110,10 @@ struct Outcome {
   int untouched = 0;    ///< the old file is still there
 };
 
-/// Copies the old cache to "cache.lcgi", starts the new run on it, sends sig after `fraction`
-/// of the full run's time (fraction < 0: never, the run ends by itself), and checks the file,
-/// `lcgi inspect` and the exit.
+/// Copies the old cache to "cache.lcgi", starts the new run on it, sends sig `fraction` of the
+/// full run's time after the run has installed its signal handler (so the count of clean stops
+/// does not depend on how long start-up takes under load or a sanitizer; fraction < 0: never,
+/// the run ends by itself), and checks the file, `lcgi inspect` and the exit.
 Outcome StopAt(const Fixture& f, int sig, double fraction, Outcome o) {
   const fs::path cache = f.dir / "cache.lcgi";
   test::WriteBytes(cache, f.oldBytes);
@@ -100,6 +122,7 @@ Outcome StopAt(const Fixture& f, int sig, double fraction, Outcome o) {
                          " of " + std::to_string(f.seconds) + " s)";
   CliProcess p(f.dir, NewRun("cache.lcgi"), "stopped");
   if (fraction >= 0) {
+    (void)WaitForHandler(p.pid());  // false: it has already ended
     std::this_thread::sleep_for(std::chrono::duration<double>(fraction * f.seconds));
     p.Signal(sig);
   }
