@@ -36,8 +36,10 @@ class PointGrid {
   [[nodiscard]] bool empty() const { return position_.empty(); }
   /// Cell coordinates of p, clamped to the grid.
   void CellOf(Vec3 p, int c[3]) const {
-    for (int a = 0; a < 3; ++a)
-      c[a] = std::clamp(static_cast<int>(std::floor((p[a] - origin_[a]) * inv_)), 0, dims_[a] - 1);
+    for (int a = 0; a < 3; ++a) {  // clamped as a float: a far or NaN coordinate is no int
+      const float t = std::floor((p[a] - origin_[a]) * inv_);
+      c[a] = t > 0 ? static_cast<int>(std::min(t, static_cast<float>(dims_[a] - 1))) : 0;
+    }
   }
   [[nodiscard]] const int* dims() const { return dims_; }
   [[nodiscard]] size_t CellIndex(int x, int y, int z) const {
