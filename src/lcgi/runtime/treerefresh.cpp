@@ -32,7 +32,7 @@ void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
   if (topology)
     for (uint32_t k = 0; k < count; ++k) {
       const TreeNode& node = tree.nodes[k];
-      if (!node.IsLeaf() && (node.left != k + 1 || node.right >= count ||
+      if (!node.IsLeaf() && (node.left != k + 1 || node.left >= count || node.right >= count ||
                              node.right != k + 2 * tree.nodes[node.left].count))
         throw Error("RefreshTree: the tree is not in depth-first pre-order (node " +
                     std::to_string(k) + ")");
