@@ -104,6 +104,19 @@ void CheckFaceIndices(const aiScene& scene, const std::string& path) {
     const aiMesh* mesh = scene.mMeshes ? scene.mMeshes[m] : nullptr;
     if (!mesh || (mesh->mNumVertices && !mesh->mVertices) || (mesh->mNumFaces && !mesh->mFaces))
       throw Error(path + ": cannot read the mesh file: mesh " + std::to_string(m) + " is broken");
+    // assimp's triangulation aborts (ai_assert) on a mesh that claims polygons when none of its
+    // faces has more than 3 corners, as its PLY reader leaves one whose face it dropped.
+    bool polygon = false, notTriangle = false;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      polygon |= mesh->mFaces[f].mNumIndices > 3;
+      notTriangle |= mesh->mFaces[f].mNumIndices != 3;
+    }
+    const bool claimsPolygons = mesh->mPrimitiveTypes
+                                    ? (mesh->mPrimitiveTypes & aiPrimitiveType_POLYGON) != 0
+                                    : notTriangle;
+    if (claimsPolygons && !polygon)
+      throw Error(path + ": cannot read the mesh file: mesh " + std::to_string(m) +
+                  (mesh->mNumFaces ? " has broken faces" : " has no faces"));
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];
       if (face.mNumIndices && !face.mIndices)

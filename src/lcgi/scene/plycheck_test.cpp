@@ -9,6 +9,7 @@
 #include <initializer_list>
 #include <iterator>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "lcgi/scene/meshes.h"
@@ -155,6 +156,33 @@ TEST(PlyCheck, TheFileThatCrashedAssimpIsRefusedByTheMeshLoader) {
     }
   }
   std::filesystem::remove_all(path);
+}
+
+TEST(PlyCheck, TheFilesOfTheLongFuzzRunAreRefusedByTheMeshLoader) {
+  // Found by lcgi_fuzz_mesh in the long run (the fuzz seeds, first byte = the format):
+  // a binary PLY whose one face assimp's reader drops, leaving a mesh that claims polygons, on
+  // which assimp's triangulation aborted (ai_assert, SIGABRT); and a one-line OBJ (reported by
+  // ASan's strict string check inside assimp, suppressed in scripts/asan.supp), refused as well.
+  const std::filesystem::path seeds = LCGI_SOURCE_DIR "/tests/fuzz/seeds/mesh";
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("lcgi-plycheck-fuzz-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  for (const auto& [seed, name, why] :
+       {std::tuple{"ply_polygons_without_polygon", "m.ply", "mesh 0 has broken faces"},
+        std::tuple{"obj_one_line_no_nul", "m.obj", "OBJ: Invalid face index."}}) {
+    std::ifstream in(seeds / seed, std::ios::binary);
+    std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    ASSERT_FALSE(bytes.empty()) << seed;
+    const std::string file = (dir / name).string();
+    std::ofstream(file, std::ios::binary) << bytes.substr(1);
+    try {
+      (void)LoadMeshFile(file);
+      ADD_FAILURE() << "no Error for " << seed;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), file + ": cannot read the mesh file: " + why) << seed;
+    }
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
