@@ -230,9 +230,15 @@ int Run(const Args& args) {
   t = Clock::now();
   s.exact = thesis.Decode() == vis;
   s.decodeSeconds = Since(t);
+  // base_bytes: the bases as stored (run-boundary BC streams); raw_base_bytes: what they take
+  // raw, as in the thesis (bytes - base_bytes + raw_base_bytes is the thesis' layout's size,
+  // apart from the packed indices and 32-bit offsets).
   s.extra = {{"bases", thesis.baseCount()},
              {"h", thesis.maxDistance()},
-             {"block_bits", thesis.blockBits()}};
+             {"block_bits", thesis.blockBits()},
+             {"base_block_bits", thesis.baseBlockBits()},
+             {"base_bytes", thesis.BaseBytes()},
+             {"raw_base_bytes", uint64_t{thesis.baseCount()} * vis.stride() * 8}};
   schemes.push_back(s);
   std::vector<RoaringVisibility> roaring;
   for (const auto& [name, mode] : {std::pair{"roaring_rows", RoaringVisibility::Mode::kRows},

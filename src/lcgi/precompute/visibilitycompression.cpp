@@ -187,7 +187,231 @@ RowClustering ClusterRows(const BitMatrix& m, uint32_t maxDistance) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The thesis' scheme.
+// The thesis' scheme, with run-boundary coded bases.
+
+namespace {
+
+/// Geometry of the BC streams of one block size.
+struct BcShape {
+  uint32_t bits = 32, shift = 5, blocks = 0;
+  BcShape(uint32_t blockBits, uint32_t cols)
+      : bits(blockBits),
+        shift(static_cast<uint32_t>(std::countr_zero(blockBits))),
+        blocks((cols + blockBits - 1) >> shift) {}
+};
+
+/// Flags of blocks [k0, min(k0 + 64, blocks)) of a stream starting at o0.
+inline uint64_t Flags(const uint64_t* s, uint64_t o0, uint32_t k0, uint32_t blocks) {
+  const uint64_t f = Get64(s, o0 + k0);
+  return blocks - k0 < 64 ? f & ((uint64_t{1} << (blocks - k0)) - 1) : f;
+}
+
+/// Ones of a BC stream whose counts and positions take n bits: n / (1 + shift), by a constant
+/// divisor (a division by a variable costs tens of cycles, more than the rest of a query).
+inline uint64_t OnesOf(uint64_t n, uint32_t shift) {
+  switch (shift) {
+    case 3:
+      return n / 4;
+    case 4:
+      return n / 5;
+    case 5:
+      return n / 6;
+    default:
+      return n / 7;
+  }
+}
+
+/// Appends the BC stream of the vector words (stride words; nothing when it is zero).
+void PutBc(BitWriter& out, const uint64_t* v, uint32_t stride, const BcShape& shape) {
+  bool any = false;
+  for (uint32_t w = 0; w < stride && !any; ++w) any = v[w] != 0;
+  if (!any) return;
+  const uint32_t b = shape.bits, perWord = 64 / b;
+  const uint64_t mask = b == 64 ? ~uint64_t{0} : (uint64_t{1} << b) - 1;
+  auto block = [&](uint32_t k) { return (v[k / perWord] >> ((k % perWord) * b)) & mask; };
+  for (uint32_t k0 = 0; k0 < shape.blocks; k0 += 64) {
+    uint64_t flags = 0;
+    const uint32_t n = std::min(64u, shape.blocks - k0);
+    for (uint32_t k = 0; k < n; ++k) flags |= uint64_t{block(k0 + k) != 0} << k;
+    out.Put(flags, n);
+  }
+  for (uint32_t k = 0; k < shape.blocks; ++k)
+    if (const uint64_t x = block(k)) {
+      out.Ones(static_cast<uint32_t>(std::popcount(x)) - 1);
+      out.Put(0, 1);
+    }
+  for (uint32_t k = 0; k < shape.blocks; ++k)
+    for (uint64_t x = block(k); x; x &= x - 1)
+      out.Put(static_cast<uint64_t>(std::countr_zero(x)), shape.shift);
+}
+
+/// Bits of the BC stream of a vector with the given ones per block (PutBc without writing).
+uint64_t BcBits(const uint64_t* v, uint32_t stride, const BcShape& shape) {
+  uint64_t ones = 0;
+  for (uint32_t w = 0; w < stride; ++w) ones += static_cast<uint64_t>(std::popcount(v[w]));
+  return ones ? shape.blocks + ones * (1 + shape.shift) : 0;
+}
+
+/// Run boundaries of row x of cols columns: t[c] = x[c] xor x[c - 1] for c < cols, x[-1] = 0.
+void Boundaries(const uint64_t* x, uint32_t cols, uint64_t* t) {
+  const uint32_t stride = (cols + 63) / 64;
+  uint64_t carry = 0;
+  for (uint32_t w = 0; w < stride; ++w) {
+    t[w] = x[w] ^ ((x[w] << 1) | carry);
+    carry = x[w] >> 63;
+  }
+  if (cols & 63) t[stride - 1] &= (uint64_t{1} << (cols & 63)) - 1;
+}
+
+/// Prefix xor within a word: bit i of the result is the xor of bits 0..i of t.
+inline uint64_t PrefixXor(uint64_t t) {
+  t ^= t << 1;
+  t ^= t << 2;
+  t ^= t << 4;
+  t ^= t << 8;
+  t ^= t << 16;
+  t ^= t << 32;
+  return t;
+}
+
+/// Calls f(position) for each one of the BC stream [o0, o1), in increasing order.
+template <class F>
+void ForEachBcOne(const uint64_t* s, uint64_t o0, uint64_t o1, const BcShape& shape, F&& f) {
+  if (o0 == o1) return;
+  const uint64_t counts = o0 + shape.blocks;
+  const uint64_t positions = counts + OnesOf(o1 - counts, shape.shift);
+  uint64_t u = 0;
+  for (uint32_t k0 = 0; k0 < shape.blocks; k0 += 64)
+    for (uint64_t fl = Flags(s, o0, k0, shape.blocks); fl; fl &= fl - 1) {
+      const uint32_t k = k0 + static_cast<uint32_t>(std::countr_zero(fl));
+      const uint32_t count = static_cast<uint32_t>(std::countr_one(Get64(s, counts + u))) + 1;
+      uint64_t pos = positions + u * shape.shift;
+      u += count;
+      for (uint32_t j = 0; j < count; ++j, pos += shape.shift)
+        f((k << shape.shift) + static_cast<uint32_t>(Get(s, pos, shape.shift)));
+    }
+}
+
+/// Bit offset, from pos, just past the k-th zero (k counted from 0) of a bit string: the start
+/// of the (k + 1)-th unary count. The caller guarantees that many zeros exist.
+inline uint64_t SkipZeros(const uint64_t* s, uint64_t pos, uint32_t k) {
+  for (;; pos += 64) {
+    const uint64_t zeros = ~Get64(s, pos);
+    const auto z = static_cast<uint32_t>(std::popcount(zeros));
+    if (k < z) {
+#if defined(__BMI2__)
+      const uint64_t bit = _pdep_u64(uint64_t{1} << k, zeros);
+#else
+      uint64_t x = zeros;
+      for (uint32_t i = 0; i < k; ++i) x &= x - 1;
+      const uint64_t bit = x & (~x + 1);
+#endif
+      return pos + static_cast<uint64_t>(std::countr_zero(bit)) + 1;
+    }
+    k -= z;
+  }
+}
+
+/// Walks the ones of a BC stream from the start of block kb up to block ke: next is the next
+/// position (kNone past block ke), ones_before the number of ones before block kb (when asked).
+class BcCursor {
+ public:
+  [[gnu::always_inline]] BcCursor(const uint64_t* s, uint64_t o0, uint64_t o1, const BcShape& shape,
+                                  uint32_t kb, uint32_t ke, bool rank)
+      : s_(s), o0_(o0), shape_(shape), ke_(ke) {
+    if (o0 == o1) return;
+    // Any flagged block in [kb, ke]? If not, and no rank is asked, nothing to walk.
+    bool flagged = false;
+    for (uint32_t k = kb; k <= ke && !flagged; k += 64) {
+      const uint32_t n = std::min(64u, ke + 1 - k);
+      const uint64_t f = Get64(s, o0 + k);
+      flagged = (n == 64 ? f : f & ((uint64_t{1} << n) - 1)) != 0;
+    }
+    if (!flagged && !rank) return;
+    // The counts start after the flags, the positions after the counts (one count bit per one:
+    // ones = (length - blocks) / (1 + shift)). Skip the counts of the flagged blocks before kb.
+    counts_ = o0 + shape.blocks;
+    positions_ = counts_ + OnesOf(o1 - counts_, shape.shift);
+    uint32_t before = 0;
+    for (uint32_t k0 = 0; k0 < kb; k0 += 64) {
+      const uint32_t n = std::min(64u, kb - k0);
+      const uint64_t f = Get64(s, o0 + k0);
+      before += static_cast<uint32_t>(std::popcount(n == 64 ? f : f & ((uint64_t{1} << n) - 1)));
+    }
+    u_ = before ? SkipZeros(s, counts_, before - 1) - counts_ : 0;
+    onesBefore = u_;
+    if (!flagged) return;
+    k0_ = kb & ~63u;
+    f_ = Flags(s, o0, k0_, shape.blocks) & (~uint64_t{0} << (kb - k0_));
+    Advance();
+  }
+  [[gnu::always_inline]] void Advance() {
+    while (left_ == 0) {
+      while (f_ == 0) {
+        k0_ += 64;
+        if (k0_ > ke_ || k0_ >= shape_.blocks) return void(next = kNone);
+        f_ = Flags(s_, o0_, k0_, shape_.blocks);
+      }
+      block_ = k0_ + static_cast<uint32_t>(std::countr_zero(f_));
+      f_ &= f_ - 1;
+      if (block_ > ke_) return void(next = kNone);
+      left_ = static_cast<uint32_t>(std::countr_one(Get64(s_, counts_ + u_))) + 1;
+      pos_ = positions_ + u_ * shape_.shift;
+      u_ += left_;
+    }
+    next = (block_ << shape_.shift) + static_cast<uint32_t>(Get(s_, pos_, shape_.shift));
+    pos_ += shape_.shift;
+    --left_;
+  }
+
+  uint32_t next = kNone;
+  uint64_t onesBefore = 0;
+
+ private:
+  const uint64_t* s_;
+  uint64_t o0_;
+  BcShape shape_;
+  uint32_t ke_;
+  uint64_t counts_ = 0, positions_ = 0, u_ = 0, pos_ = 0, f_ = 0;
+  uint32_t k0_ = 0, block_ = 0, left_ = 0;
+};
+
+/// Throws Error(row + "...") unless [o0, o1) is a well-formed BC stream of cols columns.
+void ValidateBc(const uint64_t* s, uint64_t o0, uint64_t o1, const BcShape& shape, uint32_t cols,
+                const std::string& row) {
+  if (o0 == o1) return;
+  if (o1 - o0 < shape.blocks) throw Error(row + "stream shorter than its block flags");
+  if ((o1 - o0 - shape.blocks) % (1 + shape.shift) != 0)
+    throw Error(row + "stream length is not flags + (1 + log2 b) bits per one");
+  const uint64_t counts = o0 + shape.blocks, ones = (o1 - counts) / (1 + shape.shift);
+  const uint64_t positions = counts + ones;
+  uint64_t u = 0;
+  for (uint32_t k0 = 0; k0 < shape.blocks; k0 += 64)
+    for (uint64_t f = Flags(s, o0, k0, shape.blocks); f; f &= f - 1) {
+      const uint32_t k = k0 + static_cast<uint32_t>(std::countr_zero(f));
+      if (u >= ones) throw Error(row + "no count for block " + std::to_string(k));
+      const uint32_t count = static_cast<uint32_t>(std::countr_one(Get64(s, counts + u))) + 1;
+      if (count > shape.bits || ones - u < count)
+        throw Error(row + "block " + std::to_string(k) + " has a bad count");
+      uint64_t pos = positions + u * shape.shift;
+      u += count;
+      uint32_t previous = 0;
+      for (uint32_t j = 0; j < count; ++j, pos += shape.shift) {
+        const auto i = static_cast<uint32_t>(Get(s, pos, shape.shift));
+        const uint32_t c = (k << shape.shift) + i;
+        if ((j > 0 && i <= previous) || c >= cols)
+          throw Error(row + "block " + std::to_string(k) + " has a bad position");
+        previous = i;
+      }
+    }
+  if (u != ones) throw Error(row + "more counts than flagged blocks");
+}
+
+inline uint32_t IndexBits(uint32_t count) {
+  return count > 1 ? static_cast<uint32_t>(std::bit_width(count - 1)) : 0;
+}
+
+}  // namespace
 
 CompressedVisibility CompressedVisibility::Compress(const BitMatrix& m,
                                                     const CompressionOptions& options) {
@@ -200,8 +424,8 @@ CompressedVisibility CompressedVisibility::Compress(const BitMatrix& m,
   const uint32_t cols = std::max(1u, m.cols());
   std::vector<uint32_t> hs = {options.maxDistance};
   if (!options.maxDistance)
-    hs = {std::max(1u, cols / 128), std::max(1u, cols / 64), std::max(1u, cols / 32),
-          std::max(1u, cols / 16)};
+    hs = {std::max(1u, cols / 256), std::max(1u, cols / 128), std::max(1u, cols / 64),
+          std::max(1u, cols / 32), std::max(1u, cols / 16)};
   std::vector<uint32_t> bs = {b};
   if (!b) bs = {16, 32, 64};
   std::vector<CompressedVisibility> results(hs.size());
@@ -229,141 +453,107 @@ CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowC
   c.blockBits_ = blockBits;
   c.blockShift_ = static_cast<uint32_t>(std::countr_zero(blockBits));
   c.baseCount_ = static_cast<uint32_t>(clusters.baseRows.size());
-  c.bases_.resize(size_t{c.baseCount_} * c.stride_);
+  // Bases: the run boundaries, BC coded with the block size that gives the fewest bits.
+  std::vector<uint64_t> boundaries(size_t{c.baseCount_} * c.stride_);
   for (uint32_t b = 0; b < c.baseCount_; ++b)
-    std::copy_n(RowOf(m, clusters.baseRows[b]), c.stride_, c.bases_.data() + size_t{b} * c.stride_);
-  c.rowBase_ = clusters.rowBase;
-  c.rowOffset_.assign(size_t{c.rows_} + 1, 0);
-  BitWriter out(c.stream_);
-  const uint32_t blocks = (c.cols_ + blockBits - 1) >> c.blockShift_;
-  const uint64_t blockMask = blockBits == 64 ? ~uint64_t{0} : (uint64_t{1} << blockBits) - 1;
-  const uint32_t perWord = 64 / blockBits;
-  std::vector<uint64_t> delta(c.stride_);
-  for (uint32_t r = 0; r < c.rows_; ++r) {
-    c.rowOffset_[r] = out.bits();
-    const uint64_t* row = RowOf(m, r);
-    const uint64_t* base = c.bases_.data() + size_t{c.rowBase_[r]} * c.stride_;
-    bool any = false;
-    for (uint32_t w = 0; w < c.stride_; ++w) any |= (delta[w] = row[w] ^ base[w]) != 0;
-    if (!any) continue;
-    // Flags, then the flagged blocks' counts, then their positions.
-    auto block = [&](uint32_t k) {
-      return (delta[k / perWord] >> ((k % perWord) * blockBits)) & blockMask;
-    };
-    for (uint32_t k0 = 0; k0 < blocks; k0 += 64) {
-      uint64_t flags = 0;
-      const uint32_t n = std::min(64u, blocks - k0);
-      for (uint32_t k = 0; k < n; ++k) flags |= uint64_t{block(k0 + k) != 0} << k;
-      out.Put(flags, n);
-    }
-    for (uint32_t k = 0; k < blocks; ++k)
-      if (const uint64_t x = block(k)) {
-        out.Ones(static_cast<uint32_t>(std::popcount(x)) - 1);
-        out.Put(0, 1);
-      }
-    for (uint32_t k = 0; k < blocks; ++k)
-      for (uint64_t x = block(k); x; x &= x - 1)
-        out.Put(static_cast<uint64_t>(std::countr_zero(x)), c.blockShift_);
+    Boundaries(RowOf(m, clusters.baseRows[b]), c.cols_, boundaries.data() + size_t{b} * c.stride_);
+  uint64_t bestBits = ~uint64_t{0};
+  for (uint32_t bb : {8u, 16u, 32u, 64u}) {
+    const BcShape shape(bb, c.cols_);
+    uint64_t bits = 0;
+    for (uint32_t b = 0; b < c.baseCount_; ++b)
+      bits += BcBits(boundaries.data() + size_t{b} * c.stride_, c.stride_, shape);
+    if (bits < bestBits) bestBits = bits, c.baseBlockBits_ = bb;
   }
-  c.rowOffset_[c.rows_] = out.bits();
-  c.stream_.push_back(0);  // padding: Get64 may read one word past the last bit
+  c.baseBlockShift_ = static_cast<uint32_t>(std::countr_zero(c.baseBlockBits_));
+  {
+    const BcShape shape(c.baseBlockBits_, c.cols_);
+    c.baseOffset_.assign(size_t{c.baseCount_} + 1, 0);
+    BitWriter out(c.baseStream_);
+    for (uint32_t b = 0; b < c.baseCount_; ++b) {
+      c.baseOffset_[b] = out.bits();
+      PutBc(out, boundaries.data() + size_t{b} * c.stride_, c.stride_, shape);
+    }
+    c.baseOffset_[c.baseCount_] = out.bits();
+    c.baseStream_.push_back(0);  // padding: Get64 may read one word past the last bit
+  }
+  // Base indices, bit-packed.
+  c.baseIndexBits_ = IndexBits(c.baseCount_);
+  {
+    BitWriter out(c.rowBaseBits_);
+    for (uint32_t r = 0; r < c.rows_; ++r) out.Put(clusters.rowBase[r], c.baseIndexBits_);
+    c.rowBaseBits_.push_back(0);
+  }
+  // Delta streams.
+  const BcShape shape(blockBits, c.cols_);
+  std::vector<uint64_t> offsets(size_t{c.rows_} + 1, 0);
+  std::vector<uint64_t> delta(c.stride_), base(c.stride_);
+  {
+    BitWriter out(c.stream_);
+    for (uint32_t r = 0; r < c.rows_; ++r) {
+      offsets[r] = out.bits();
+      const uint64_t* row = RowOf(m, r);
+      const uint64_t* b = RowOf(m, clusters.baseRows[clusters.rowBase[r]]);
+      for (uint32_t w = 0; w < c.stride_; ++w) delta[w] = row[w] ^ b[w];
+      PutBc(out, delta.data(), c.stride_, shape);
+    }
+    offsets[c.rows_] = out.bits();
+    c.stream_.push_back(0);
+  }
+  // Offsets: a 64-bit anchor per group of 1 << g rows and 32 bits per row; the largest g <= 6
+  // whose groups all span fewer than 2^32 bits (g = 0 always fits: a row's relative offset is 0).
+  for (c.groupShift_ = 6;; --c.groupShift_) {
+    bool fits = true;
+    for (uint64_t r = 0; r <= c.rows_ && fits; r += uint64_t{1} << c.groupShift_) {
+      const uint64_t last = std::min<uint64_t>(c.rows_, r + (uint64_t{1} << c.groupShift_) - 1);
+      fits = offsets[last] - offsets[r] <= 0xffffffffu;
+    }
+    if (fits || c.groupShift_ == 0) break;
+  }
+  c.anchor_.resize((size_t{c.rows_} >> c.groupShift_) + 1);
+  c.rowRel_.resize(size_t{c.rows_} + 1);
+  for (uint32_t r = 0; r <= c.rows_; ++r) {
+    if ((r & ((1u << c.groupShift_) - 1)) == 0) c.anchor_[r >> c.groupShift_] = offsets[r];
+    c.rowRel_[r] = static_cast<uint32_t>(offsets[r] - c.anchor_[r >> c.groupShift_]);
+  }
   return c;
 }
 
 uint64_t CompressedVisibility::SizeInBytes() const {
-  return bases_.size() * 8 + rowBase_.size() * 4 + rowOffset_.size() * 8 +
-         (deltaBits() + 63) / 64 * 8;
+  return BaseBytes() + (rowBaseBits_.empty() ? 0 : (rowBaseBits_.size() - 1) * 8) +
+         anchor_.size() * 8 + rowRel_.size() * 4 + (deltaBits() + 63) / 64 * 8;
 }
 
-namespace {
-
-/// Bit offset, from pos, just past the k-th zero (k counted from 0) of a bit string: the start
-/// of the (k + 1)-th unary count. The caller guarantees that many zeros exist.
-inline uint64_t SkipZeros(const uint64_t* s, uint64_t pos, uint32_t k) {
-  for (;; pos += 64) {
-    const uint64_t zeros = ~Get64(s, pos);
-    const auto z = static_cast<uint32_t>(std::popcount(zeros));
-    if (k < z) {
-#if defined(__BMI2__)
-      const uint64_t bit = _pdep_u64(uint64_t{1} << k, zeros);
-#else
-      uint64_t x = zeros;
-      for (uint32_t i = 0; i < k; ++i) x &= x - 1;
-      const uint64_t bit = x & (~x + 1);
-#endif
-      return pos + static_cast<uint64_t>(std::countr_zero(bit)) + 1;
-    }
-    k -= z;
-  }
+uint32_t CompressedVisibility::RowBase(uint32_t r) const {
+  return static_cast<uint32_t>(
+      Get(rowBaseBits_.data(), uint64_t{r} * baseIndexBits_, baseIndexBits_));
 }
-
-}  // namespace
 
 bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) const {
   end = std::min(end, cols_);
   if (begin >= end) return false;
-  const uint64_t* base = bases_.data() + size_t{rowBase_[r]} * stride_;
-  const uint64_t o0 = rowOffset_[r], o1 = rowOffset_[r + 1];
-  if (o0 == o1) return BitRow(base, cols_).AnyInRange(begin, end);
-  const uint64_t* s = stream_.data();
-  const uint32_t shift = blockShift_;
-  const uint32_t kb = begin >> shift, ke = (end - 1) >> shift;
-  // Any flagged block overlapping the range? If not, the row equals its base there.
-  bool flagged = false;
-  for (uint32_t k = kb; k <= ke && !flagged; k += 64) {
-    const uint32_t n = std::min(64u, ke + 1 - k);
-    const uint64_t f = Get64(s, o0 + k);
-    flagged = (n == 64 ? f : f & ((uint64_t{1} << n) - 1)) != 0;
-  }
-  if (!flagged) return BitRow(base, cols_).AnyInRange(begin, end);
-  // The counts start after the flags, the positions after the counts (one count bit per one of
-  // the delta: ones = (length - blocks) / (1 + shift)). Skip the counts of the flagged blocks
-  // before the range (popcount of the flags, then the k-th zero of the counts); the positions
-  // of the first block in the range start after as many positions as count bits were skipped.
-  const uint32_t blocks = (cols_ + blockBits_ - 1) >> shift;
-  const uint64_t counts = o0 + blocks;
-  const uint64_t positions = counts + (o1 - counts) / (1 + shift);
-  uint32_t before = 0;
-  for (uint32_t k0 = 0; k0 < kb; k0 += 64) {
-    const uint32_t n = std::min(64u, kb - k0);
-    const uint64_t f = Get64(s, o0 + k0);
-    before += static_cast<uint32_t>(std::popcount(n == 64 ? f : f & ((uint64_t{1} << n) - 1)));
-  }
-  uint64_t u = before ? SkipZeros(s, counts, before - 1) - counts : 0;
-  // Walk the words of the range, XORing the delta's ones into the base's words as the flagged
-  // blocks come; stop at the first non-zero word.
-  uint32_t k0 = kb & ~63u;
-  uint64_t f = Get64(s, o0 + k0) & (~uint64_t{0} << (kb - k0));
-  if (blocks - k0 < 64) f &= (uint64_t{1} << (blocks - k0)) - 1;
-  uint32_t left = 0;  // positions left in the current block
-  uint32_t block = 0;
-  uint64_t pos = 0;
-  uint32_t next = 0xffffffffu;  // the next delta position, or none
-  auto advance = [&] {
-    while (left == 0) {
-      while (f == 0) {
-        k0 += 64;
-        if (k0 > ke) return void(next = 0xffffffffu);
-        f = Get64(s, o0 + k0);
-        if (blocks - k0 < 64) f &= (uint64_t{1} << (blocks - k0)) - 1;
-      }
-      block = k0 + static_cast<uint32_t>(std::countr_zero(f));
-      f &= f - 1;
-      if (block > ke) return void(next = 0xffffffffu);
-      left = static_cast<uint32_t>(std::countr_one(Get64(s, counts + u))) + 1;
-      pos = positions + u * shift;
-      u += left;
-    }
-    next = (block << shift) + static_cast<uint32_t>(Get(s, pos, shift));
-    pos += shift;
-    --left;
-  };
-  advance();
-  while (next < begin) advance();
+  const uint32_t b = RowBase(r);
+  const uint64_t b0 = baseOffset_[b], b1 = baseOffset_[b + 1];
+  const uint64_t o0 = RowOffset(r), o1 = RowOffset(r + 1);
+  if (b0 == b1 && o0 == o1) return false;  // a zero base and no delta
   const uint32_t w0 = begin >> 6, w1 = (end - 1) >> 6;
+  // The base's boundaries from the start of word w0 (a block start: b <= 64) to the end of word
+  // w1; the base's bits before w0's are the parity of the boundaries before it.
+  const BcShape baseShape(baseBlockBits_, cols_);
+  BcCursor bc(baseStream_.data(), b0, b1, baseShape, (w0 * 64) >> baseBlockShift_,
+              std::min(baseShape.blocks - 1, (w1 * 64 + 63) >> baseBlockShift_), true);
+  uint64_t carry = 0 - (bc.onesBefore & 1);
+  // The delta's ones in [begin, end).
+  const BcShape shape(blockBits_, cols_);
+  BcCursor dc(stream_.data(), o0, o1, shape, begin >> blockShift_, (end - 1) >> blockShift_, false);
+  while (dc.next < begin) dc.Advance();
   for (uint32_t w = w0; w <= w1; ++w) {
-    uint64_t word = base[w];
-    for (; next < (w + 1) * 64; advance()) word ^= uint64_t{1} << (next & 63);
+    const uint32_t limit = (w + 1) * 64;
+    uint64_t t = 0;
+    for (; bc.next < limit; bc.Advance()) t |= uint64_t{1} << (bc.next & 63);
+    uint64_t word = PrefixXor(t) ^ carry;
+    carry = 0 - (word >> 63);
+    for (; dc.next < limit; dc.Advance()) word ^= uint64_t{1} << (dc.next & 63);
     if (w == w0) word &= ~uint64_t{0} << (begin & 63);
     if (w == w1) word &= ~uint64_t{0} >> (63 - ((end - 1) & 63));
     if (word) return true;
@@ -371,31 +561,23 @@ bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) 
   return false;
 }
 
-void CompressedVisibility::DecodeRow(uint32_t r, uint64_t* words) const {
-  std::copy_n(bases_.data() + size_t{rowBase_[r]} * stride_, stride_, words);
-  const uint64_t o0 = rowOffset_[r], o1 = rowOffset_[r + 1];
-  if (o0 == o1) return;
-  const uint64_t* s = stream_.data();
-  const uint32_t shift = blockShift_;
-  const uint32_t blocks = (cols_ + blockBits_ - 1) >> shift;
-  const uint64_t counts = o0 + blocks;
-  const uint64_t positions = counts + (o1 - counts) / (1 + shift);
-  uint64_t u = 0;
-  for (uint32_t k0 = 0; k0 < blocks; k0 += 64) {
-    const uint32_t n = std::min(64u, blocks - k0);
-    uint64_t f = Get64(s, o0 + k0);
-    if (n < 64) f &= (uint64_t{1} << n) - 1;
-    for (; f; f &= f - 1) {
-      const uint32_t k = k0 + static_cast<uint32_t>(std::countr_zero(f));
-      const uint32_t count = static_cast<uint32_t>(std::countr_one(Get64(s, counts + u))) + 1;
-      uint64_t pos = positions + u * shift;
-      u += count;
-      for (uint32_t j = 0; j < count; ++j, pos += shift) {
-        const uint32_t c = (k << shift) + static_cast<uint32_t>(Get(s, pos, shift));
-        words[c >> 6] ^= uint64_t{1} << (c & 63);
-      }
-    }
+void CompressedVisibility::DecodeBase(uint32_t b, uint64_t* words) const {
+  std::fill_n(words, stride_, 0);
+  ForEachBcOne(baseStream_.data(), baseOffset_[b], baseOffset_[b + 1],
+               BcShape(baseBlockBits_, cols_),
+               [&](uint32_t c) { words[c >> 6] |= uint64_t{1} << (c & 63); });
+  uint64_t carry = 0;
+  for (uint32_t w = 0; w < stride_; ++w) {
+    words[w] = PrefixXor(words[w]) ^ carry;
+    carry = 0 - (words[w] >> 63);
   }
+  if (cols_ & 63) words[stride_ - 1] &= (uint64_t{1} << (cols_ & 63)) - 1;
+}
+
+void CompressedVisibility::DecodeRow(uint32_t r, uint64_t* words) const {
+  DecodeBase(RowBase(r), words);
+  ForEachBcOne(stream_.data(), RowOffset(r), RowOffset(r + 1), BcShape(blockBits_, cols_),
+               [&](uint32_t c) { words[c >> 6] ^= uint64_t{1} << (c & 63); });
 }
 
 BitMatrix CompressedVisibility::Decode() const {
@@ -407,12 +589,17 @@ BitMatrix CompressedVisibility::Decode() const {
 }
 
 void CompressedVisibility::Serialize(std::vector<uint8_t>& out) const {
-  const uint64_t streamWords = (deltaBits() + 63) / 64;
-  for (uint32_t v : {rows_, cols_, maxDistance_, blockBits_, baseCount_, 0u}) Append(out, v);
+  const uint64_t baseWords = (baseBits() + 63) / 64, streamWords = (deltaBits() + 63) / 64;
+  for (uint32_t v : {rows_, cols_, maxDistance_, blockBits_, baseBlockBits_, baseCount_,
+                     baseIndexBits_, groupShift_})
+    Append(out, v);
+  Append(out, baseWords);
   Append(out, streamWords);
-  Append(out, bases_.data(), bases_.size());
-  Append(out, rowBase_.data(), rowBase_.size());
-  Append(out, rowOffset_.data(), rowOffset_.size());
+  Append(out, baseOffset_.data(), baseOffset_.size());
+  Append(out, baseStream_.data(), baseWords);
+  Append(out, rowBaseBits_.data(), rowBaseBits_.size() - 1);
+  Append(out, anchor_.data(), anchor_.size());
+  Append(out, rowRel_.data(), rowRel_.size());
   Append(out, stream_.data(), streamWords);
 }
 
@@ -424,85 +611,86 @@ CompressedVisibility CompressedVisibility::Deserialize(std::span<const uint8_t> 
   c.cols_ = in.Read<uint32_t>();
   c.maxDistance_ = in.Read<uint32_t>();
   c.blockBits_ = in.Read<uint32_t>();
+  c.baseBlockBits_ = in.Read<uint32_t>();
   c.baseCount_ = in.Read<uint32_t>();
-  const auto reserved = in.Read<uint32_t>();
+  c.baseIndexBits_ = in.Read<uint32_t>();
+  c.groupShift_ = in.Read<uint32_t>();
+  const auto baseWords = in.Read<uint64_t>();
   const auto streamWords = in.Read<uint64_t>();
-  const uint32_t b = c.blockBits_;
-  if (b != 8 && b != 16 && b != 32 && b != 64)
-    throw Error(where + ": block size " + std::to_string(b) + " is not 8, 16, 32 or 64");
-  if (reserved != 0) throw Error(where + ": reserved field is not zero");
+  for (const auto& [b, what] : {std::pair{c.blockBits_, "delta"}, {c.baseBlockBits_, "base"}})
+    if (b != 8 && b != 16 && b != 32 && b != 64)
+      throw Error(where + ": " + what + " block size " + std::to_string(b) +
+                  " is not 8, 16, 32 or 64");
   if (c.cols_ > (1u << 30)) throw Error(where + ": " + std::to_string(c.cols_) + " columns");
   if (c.baseCount_ > c.rows_ || (c.rows_ > 0 && c.baseCount_ == 0))
     throw Error(where + ": " + std::to_string(c.baseCount_) + " base vectors for " +
                 std::to_string(c.rows_) + " rows");
-  c.blockShift_ = static_cast<uint32_t>(std::countr_zero(b));
+  if (c.baseIndexBits_ != IndexBits(c.baseCount_))
+    throw Error(where + ": " + std::to_string(c.baseIndexBits_) + "-bit base indices for " +
+                std::to_string(c.baseCount_) + " bases");
+  if (c.groupShift_ > 6)
+    throw Error(where + ": offset groups of 2^" + std::to_string(c.groupShift_) + " rows");
+  c.blockShift_ = static_cast<uint32_t>(std::countr_zero(c.blockBits_));
+  c.baseBlockShift_ = static_cast<uint32_t>(std::countr_zero(c.baseBlockBits_));
   c.stride_ = (c.cols_ + 63) / 64;
-  in.ReadArray(c.bases_, uint64_t{c.baseCount_} * c.stride_, "the base vectors");
-  in.ReadArray(c.rowBase_, c.rows_, "the row bases");
-  in.ReadArray(c.rowOffset_, uint64_t{c.rows_} + 1, "the row offsets");
+  in.ReadArray(c.baseOffset_, uint64_t{c.baseCount_} + 1, "the base offsets");
+  in.ReadArray(c.baseStream_, baseWords, "the base streams");
+  in.ReadArray(c.rowBaseBits_, (uint64_t{c.rows_} * c.baseIndexBits_ + 63) / 64, "the row bases");
+  in.ReadArray(c.anchor_, (uint64_t{c.rows_} >> c.groupShift_) + 1, "the offset anchors");
+  in.ReadArray(c.rowRel_, uint64_t{c.rows_} + 1, "the row offsets");
   in.ReadArray(c.stream_, streamWords, "the delta streams");
   if (in.remaining() != 0)
     throw Error(where + ": " + std::to_string(in.remaining()) + " bytes after the delta streams");
+  c.baseStream_.push_back(0);
+  c.rowBaseBits_.push_back(0);
   c.stream_.push_back(0);
   c.Validate(where);
   return c;
 }
 
 void CompressedVisibility::Validate(const std::string& where) const {
-  const uint32_t tail = cols_ & 63;
-  if (tail)
-    for (uint32_t b = 0; b < baseCount_; ++b)
-      if (bases_[size_t{b} * stride_ + stride_ - 1] >> tail)
-        throw Error(where + ": base vector " + std::to_string(b) +
-                    " has bits past the last column");
+  // Base streams.
+  const uint64_t baseTotal = (baseStream_.size() - 1) * 64;
+  if (baseOffset_[0] != 0) throw Error(where + ": the first base's stream does not start at 0");
+  if (baseOffset_[baseCount_] > baseTotal || baseTotal - baseOffset_[baseCount_] >= 64)
+    throw Error(where + ": the base streams' length does not match their offsets");
+  if ((baseBits() & 63) && baseStream_[baseBits() / 64] >> (baseBits() & 63))
+    throw Error(where + ": bits after the last base stream");
+  for (uint32_t b = 0; b < baseCount_; ++b)
+    if (baseOffset_[b + 1] < baseOffset_[b])
+      throw Error(where + ": base " + std::to_string(b) + ": stream offsets decrease");
+  const BcShape baseShape(baseBlockBits_, cols_);
+  for (uint32_t b = 0; b < baseCount_; ++b)
+    ValidateBc(baseStream_.data(), baseOffset_[b], baseOffset_[b + 1], baseShape, cols_,
+               where + ": base " + std::to_string(b) + ": ");
+  // Base indices; the bits past the last index are zero.
+  const uint64_t indexBits = uint64_t{rows_} * baseIndexBits_;
+  if ((indexBits & 63) && rowBaseBits_[indexBits / 64] >> (indexBits & 63))
+    throw Error(where + ": bits after the last base index");
   for (uint32_t r = 0; r < rows_; ++r)
-    if (rowBase_[r] >= baseCount_)
+    if (RowBase(r) >= baseCount_)
       throw Error(where + ": row " + std::to_string(r) + " refers to base " +
-                  std::to_string(rowBase_[r]) + " of " + std::to_string(baseCount_));
+                  std::to_string(RowBase(r)) + " of " + std::to_string(baseCount_));
+  // Offsets: each group starts at its anchor, offsets never decrease, the last is the end.
   const uint64_t totalBits = (stream_.size() - 1) * 64;
-  if (rowOffset_[0] != 0) throw Error(where + ": the first row's stream does not start at 0");
-  if (rowOffset_[rows_] > totalBits || totalBits - rowOffset_[rows_] >= 64)
+  for (const uint64_t a : anchor_)
+    if (a > totalBits) throw Error(where + ": an offset anchor is past the delta streams");
+  const uint32_t group = (1u << groupShift_) - 1;
+  for (uint32_t r = 0; r <= rows_; ++r)
+    if ((r & group) == 0 && rowRel_[r] != 0)
+      throw Error(where + ": row " + std::to_string(r) + " starts a group but has an offset");
+  if (RowOffset(0) != 0) throw Error(where + ": the first row's stream does not start at 0");
+  if (RowOffset(rows_) > totalBits || totalBits - RowOffset(rows_) >= 64)
     throw Error(where + ": the delta streams' length does not match their offsets");
+  if ((deltaBits() & 63) && stream_[deltaBits() / 64] >> (deltaBits() & 63))
+    throw Error(where + ": bits after the last delta stream");
   for (uint32_t r = 0; r < rows_; ++r)  // so every offset is within the streams
-    if (rowOffset_[r + 1] < rowOffset_[r])
+    if (RowOffset(r + 1) < RowOffset(r))
       throw Error(where + ": row " + std::to_string(r) + ": stream offsets decrease");
-  const uint64_t* s = stream_.data();
-  const uint32_t shift = blockShift_;
-  const uint32_t blocks = (cols_ + blockBits_ - 1) >> shift;
-  for (uint32_t r = 0; r < rows_; ++r) {
-    const uint64_t o0 = rowOffset_[r], o1 = rowOffset_[r + 1];
-    const std::string row = where + ": row " + std::to_string(r) + ": ";
-    if (o0 == o1) continue;
-    if (o1 - o0 < blocks) throw Error(row + "stream shorter than its block flags");
-    if ((o1 - o0 - blocks) % (1 + shift) != 0)
-      throw Error(row + "stream length is not flags + (1 + log2 b) bits per one");
-    const uint64_t counts = o0 + blocks, ones = (o1 - counts) / (1 + shift);
-    const uint64_t positions = counts + ones;
-    uint64_t u = 0;
-    for (uint32_t k0 = 0; k0 < blocks; k0 += 64) {
-      const uint32_t n = std::min(64u, blocks - k0);
-      uint64_t f = Get64(s, o0 + k0);
-      if (n < 64) f &= (uint64_t{1} << n) - 1;
-      for (; f; f &= f - 1) {
-        const uint32_t k = k0 + static_cast<uint32_t>(std::countr_zero(f));
-        if (u >= ones) throw Error(row + "no count for block " + std::to_string(k));
-        const uint32_t count = static_cast<uint32_t>(std::countr_one(Get64(s, counts + u))) + 1;
-        if (count > blockBits_ || ones - u < count)
-          throw Error(row + "block " + std::to_string(k) + " has a bad count");
-        uint64_t pos = positions + u * shift;
-        u += count;
-        uint32_t previous = 0;
-        for (uint32_t j = 0; j < count; ++j, pos += shift) {
-          const auto i = static_cast<uint32_t>(Get(s, pos, shift));
-          const uint32_t c = (k << shift) + i;
-          if ((j > 0 && i <= previous) || c >= cols_)
-            throw Error(row + "block " + std::to_string(k) + " has a bad position");
-          previous = i;
-        }
-      }
-    }
-    if (u != ones) throw Error(row + "more counts than flagged blocks");
-  }
+  const BcShape shape(blockBits_, cols_);
+  for (uint32_t r = 0; r < rows_; ++r)
+    ValidateBc(stream_.data(), RowOffset(r), RowOffset(r + 1), shape, cols_,
+               where + ": row " + std::to_string(r) + ": ");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -29,25 +29,33 @@ struct RowClustering {
 
 struct CompressionOptions {
   /// h: largest Hamming distance between a row and its base; 0 = automatic (the smallest result
-  /// of the candidates cols / 128, cols / 64, cols / 32 and cols / 16).
+  /// of the candidates cols / 256, cols / 128, cols / 64, cols / 32 and cols / 16).
   uint32_t maxDistance = 0;
-  /// b: bits per block of the bit-block compression: 8, 16, 32 or 64; 0 = automatic (the
-  /// smallest result of 16, 32 and 64).
+  /// b: bits per block of the bit-block compression of the deltas: 8, 16, 32 or 64; 0 =
+  /// automatic (the smallest result of 16, 32 and 64). The bases' block size is always the
+  /// smallest result of 8, 16, 32 and 64.
   uint32_t blockBits = 0;
 };
 
-/// The thesis' compressed visibility.
+/// The thesis' compressed visibility, with run-boundary coded base vectors.
 ///
-/// Delta stream of a row (bits, least significant first, 64-bit little-endian words): empty
-/// when the row equals its base; else the thesis' BC signature of the delta with its three
-/// parts gathered per row, so that a range query can skip to the blocks it needs:
-///   - K = ceil(cols / b) flag bits, bit k set when block k of the delta holds a one;
+/// Bit-block (BC) stream of a bit vector (bits, least significant first, 64-bit little-endian
+/// words): empty when the vector is zero; else the thesis' BC signature with its three parts
+/// gathered, so that a range query can skip to the blocks it needs:
+///   - K = ceil(cols / b) flag bits, bit k set when block k holds a one;
 ///   - for every flagged block in order, its count n of ones as n - 1 one bits and a zero;
 ///   - for every flagged block in order, the n positions in the block in increasing order,
 ///     log2(b) bits each.
 /// The size is exactly that of the thesis' interleaved layout. A query counts the flags before
 /// its range (popcount), skips as many counts (the k-th zero of the counts, PDEP), and the
 /// positions start after as many positions as count bits were skipped.
+///
+/// Each row is stored as its base's index plus the BC stream of the XOR delta (thesis §3.5).
+/// Variant on top of the thesis (which keeps the bases raw): each base vector x is stored as the
+/// BC stream, with its own block size, of its run boundaries t (t[c] = x[c] xor x[c - 1],
+/// x[-1] = 0); x is the prefix xor of t, so a query rebuilds the base's words of its range from
+/// the boundaries in the range and the parity of the boundaries before it. Base indices are
+/// bit-packed; stream offsets are 64-bit per group of rows plus 32 bits per row.
 class CompressedVisibility {
  public:
   CompressedVisibility() = default;
@@ -69,11 +77,19 @@ class CompressedVisibility {
   [[nodiscard]] uint32_t stride() const { return stride_; }
   [[nodiscard]] uint32_t baseCount() const { return baseCount_; }
   [[nodiscard]] uint32_t maxDistance() const { return maxDistance_; }
+  /// b of the delta streams.
   [[nodiscard]] uint32_t blockBits() const { return blockBits_; }
+  /// b of the base vectors' run-boundary streams.
+  [[nodiscard]] uint32_t baseBlockBits() const { return baseBlockBits_; }
   /// Bits of all delta streams.
-  [[nodiscard]] uint64_t deltaBits() const { return rowOffset_.empty() ? 0 : rowOffset_.back(); }
-  /// Bytes of the compressed form: bases, per-row base index (4 bytes) and stream offset
-  /// (8 bytes), delta streams.
+  [[nodiscard]] uint64_t deltaBits() const { return RowOffset(rows_); }
+  /// Bits of all base streams.
+  [[nodiscard]] uint64_t baseBits() const { return baseOffset_.empty() ? 0 : baseOffset_.back(); }
+  /// Bytes of the base vectors: offsets and run-boundary streams.
+  [[nodiscard]] uint64_t BaseBytes() const {
+    return baseOffset_.size() * 8 + (baseBits() + 63) / 64 * 8;
+  }
+  /// Bytes of the compressed form: bases, packed base indices, stream offsets, delta streams.
   [[nodiscard]] uint64_t SizeInBytes() const;
   /// Bytes of the uncompressed matrix (rows x stride words).
   [[nodiscard]] uint64_t RawBytes() const { return uint64_t{rows_} * stride_ * 8; }
@@ -88,19 +104,30 @@ class CompressedVisibility {
   bool operator==(const CompressedVisibility&) const = default;
 
  private:
-  /// The encoding of m for a clustering made with h, with b-bit blocks.
+  /// The encoding of m for a clustering made with h, with b-bit delta blocks.
   [[nodiscard]] static CompressedVisibility Encode(const BitMatrix& m, const RowClustering& c,
                                                    uint32_t h, uint32_t blockBits);
-  /// Throws Error("<where>: ...") unless every row's stream is well formed.
+  /// Throws Error("<where>: ...") unless every field and stream is well formed.
   void Validate(const std::string& where) const;
+  [[nodiscard]] uint64_t RowOffset(uint32_t r) const {
+    return anchor_.empty() ? 0 : anchor_[r >> groupShift_] + rowRel_[r];
+  }
+  [[nodiscard]] uint32_t RowBase(uint32_t r) const;
+  /// Writes base b's words into words (stride() words).
+  void DecodeBase(uint32_t b, uint64_t* words) const;
 
   uint32_t rows_ = 0, cols_ = 0, stride_ = 0;
   uint32_t maxDistance_ = 0, blockBits_ = 32, blockShift_ = 5;
+  uint32_t baseBlockBits_ = 32, baseBlockShift_ = 5;
   uint32_t baseCount_ = 0;
-  std::vector<uint64_t> bases_;      ///< baseCount x stride words
-  std::vector<uint32_t> rowBase_;    ///< base of each row
-  std::vector<uint64_t> rowOffset_;  ///< rows + 1 bit offsets into stream_
-  std::vector<uint64_t> stream_;     ///< delta streams, plus one zero word of padding
+  uint32_t baseIndexBits_ = 0;         ///< bits per packed base index
+  uint32_t groupShift_ = 6;            ///< rows per offset anchor: 1 << groupShift_
+  std::vector<uint64_t> baseOffset_;   ///< baseCount + 1 bit offsets into baseStream_
+  std::vector<uint64_t> baseStream_;   ///< run-boundary streams, plus one zero word of padding
+  std::vector<uint64_t> rowBaseBits_;  ///< packed base indices, plus one zero word of padding
+  std::vector<uint64_t> anchor_;       ///< (rows >> groupShift) + 1 bit offsets into stream_
+  std::vector<uint32_t> rowRel_;       ///< rows + 1 offsets relative to their group's anchor
+  std::vector<uint64_t> stream_;       ///< delta streams, plus one zero word of padding
 };
 
 /// The same matrix with CRoaring bitmaps.

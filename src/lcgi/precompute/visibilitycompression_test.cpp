@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cstring>
 #include <functional>
 
 #include "lcgi/precompute/dartthrower.h"
@@ -30,6 +32,21 @@ BitMatrix Clustered(uint32_t rows, uint32_t cols, uint64_t seed) {
     const uint32_t p = rng.NextBelow(8);
     for (uint32_t c = 0; c < cols; ++c)
       m.Set(r, c, prototypes.Test(p, c) != (rng.NextFloat() < 0.01f));
+  }
+  return m;
+}
+
+/// Rows of a few long runs of ones (run boundaries at the first and the last column too), with a
+/// shifted boundary now and then: what the base vectors' run-boundary streams see.
+BitMatrix Runs(uint32_t rows, uint32_t cols, uint64_t seed) {
+  Rng rng(seed);
+  BitMatrix m(rows, cols);
+  for (uint32_t r = 0; r < rows; ++r) {
+    bool on = rng.NextBelow(2) == 0;
+    for (uint32_t c = 0; c < cols; ++c) {
+      if (rng.NextBelow(r % 3 == 0 ? 300 : 40) == 0) on = !on;
+      m.Set(r, c, on || c == cols - 1);
+    }
   }
   return m;
 }
@@ -78,6 +95,16 @@ std::vector<Case> Cases() {
   cases.push_back({"no rows", BitMatrix(0, 64)});
   cases.push_back({"no columns", BitMatrix(10, 0)});
   cases.push_back({"real", Real()});
+  cases.push_back({"one column", Random(50, 1, 0.5f, 13)});
+  BitMatrix ones(40, 129), ones128(30, 128);
+  for (uint32_t r = 0; r < 40; ++r)
+    for (uint32_t c = 0; c < 129; ++c) ones.Set(r, c, true);
+  for (uint32_t r = 0; r < 30; ++r)
+    for (uint32_t c = 0; c < 128; ++c) ones128.Set(r, c, true);
+  cases.push_back({"all ones", std::move(ones)});
+  cases.push_back({"all ones, 128 columns", std::move(ones128)});
+  cases.push_back({"runs", Runs(200, 1000, 14)});
+  cases.push_back({"runs, 4096 columns", Runs(100, 4096, 15)});
   return cases;
 }
 
@@ -117,33 +144,51 @@ TEST(VisibilityCompression, RoaringRoundTripsBitExact) {
   }
 }
 
+/// Bits of the thesis' BC signature (Figure 3.6) of a vector: per block one flag bit, and for a
+/// block with n > 0 ones n - 1 ones and a zero plus n indices of log2(b) bits; nothing for a
+/// zero vector.
+uint64_t ThesisBcBits(const std::vector<bool>& v, uint32_t b) {
+  const uint32_t logB = static_cast<uint32_t>(std::countr_zero(b));
+  uint64_t bits = 0;
+  bool any = false;
+  for (size_t k = 0; k * b < v.size(); ++k) {
+    uint32_t n = 0;
+    for (size_t i = k * b; i < std::min(v.size(), (k + 1) * b); ++i) n += v[i];
+    bits += 1 + (n ? n + n * logB : 0);
+    any |= n > 0;
+  }
+  return any ? bits : 0;
+}
+
 TEST(VisibilityCompression, SizeIsTheThesisBitBlockSize) {
   const BitMatrix m = Clustered(2000, 2048, 7);
   const CompressedVisibility v = CompressedVisibility::Compress(m);
-  // The size from the thesis' description (Figure 3.6): per delta block one flag bit, and for a
-  // block with n > 0 ones n - 1 ones and a zero plus n indices of log2(b) bits; per row a base
-  // index (4 bytes) and a stream offset (8 bytes); rows equal to their base cost no stream.
+  // Rows: per row the BC signature of its XOR delta (empty when the row equals its base), a
+  // packed base index of ceil(log2 B) bits and a 32-bit stream offset, a 64-bit anchor per 64
+  // rows. Bases: the BC signature of the base's run boundaries (bit c set where bit c differs
+  // from bit c - 1, bit -1 being 0) and a 64-bit offset each.
   const RowClustering c = ClusterRows(m, v.maxDistance());
-  const uint32_t b = v.blockBits(), logB = static_cast<uint32_t>(std::countr_zero(b));
-  uint64_t bits = 0;
+  uint64_t bits = 0, baseBits = 0;
   for (uint32_t r = 0; r < m.rows(); ++r) {
-    const uint64_t* row = m.RowWords(r);
-    const uint64_t* base = m.RowWords(c.baseRows[c.rowBase[r]]);
-    uint64_t rowBits = 0;
-    bool any = false;
-    for (uint32_t k = 0; k * b < m.cols(); ++k) {
-      uint32_t n = 0;
-      for (uint32_t i = k * b; i < std::min(m.cols(), (k + 1) * b); ++i)
-        n += ((row[i / 64] ^ base[i / 64]) >> (i % 64)) & 1;
-      rowBits += 1 + (n ? n + n * logB : 0);
-      any |= n > 0;
-    }
-    bits += any ? rowBits : 0;
+    std::vector<bool> delta(m.cols());
+    for (uint32_t i = 0; i < m.cols(); ++i)
+      delta[i] = m.Test(r, i) != m.Test(c.baseRows[c.rowBase[r]], i);
+    bits += ThesisBcBits(delta, v.blockBits());
   }
+  for (uint32_t b = 0; b < c.baseRows.size(); ++b) {
+    std::vector<bool> runs(m.cols());
+    for (uint32_t i = 0; i < m.cols(); ++i)
+      runs[i] = m.Test(c.baseRows[b], i) != (i > 0 && m.Test(c.baseRows[b], i - 1));
+    baseBits += ThesisBcBits(runs, v.baseBlockBits());
+  }
+  const uint64_t indexBits =
+      m.rows() * static_cast<uint64_t>(std::bit_width(c.baseRows.size() - 1));
   EXPECT_EQ(v.baseCount(), c.baseRows.size());
   EXPECT_EQ(v.deltaBits(), bits);
-  EXPECT_EQ(v.SizeInBytes(),
-            c.baseRows.size() * m.stride() * 8 + m.rows() * 12 + 8 + (bits + 63) / 64 * 8);
+  EXPECT_EQ(v.baseBits(), baseBits);
+  EXPECT_EQ(v.BaseBytes(), (c.baseRows.size() + 1) * 8 + (baseBits + 63) / 64 * 8);
+  EXPECT_EQ(v.SizeInBytes(), v.BaseBytes() + (indexBits + 63) / 64 * 8 + (m.rows() + 1) * 4 +
+                                 (m.rows() / 64 + 1) * 8 + (bits + 63) / 64 * 8);
   // 8 prototypes with 1% noise: about 40 differing bits between two rows of one prototype,
   // 344 of 2048 bits with 32-bit blocks; the bases are few.
   EXPECT_GT(static_cast<double>(v.RawBytes()) / static_cast<double>(v.SizeInBytes()), 4.0);
@@ -215,6 +260,47 @@ TEST(VisibilityCompression, BadBytesAreRefusedNeverCrash) {
     }
   }
   EXPECT_GT(refused, 0);
+}
+
+TEST(VisibilityCompression, BadHeaderFieldsAndBaseStreamsAreRefused) {
+  const CompressedVisibility v = CompressedVisibility::Compress(Runs(100, 300, 16));
+  std::vector<uint8_t> bytes;
+  v.Serialize(bytes);
+  auto refused = [&](size_t offset, uint32_t value, const char* what) {
+    std::vector<uint8_t> bad = bytes;
+    std::memcpy(bad.data() + offset, &value, 4);
+    try {
+      (void)CompressedVisibility::Deserialize(bad, "test");
+      ADD_FAILURE() << what << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  refused(12, 7, "delta block size 7");
+  refused(16, 128, "base block size 128");
+  refused(24, v.baseCount() > 1 ? 31 : 1, "-bit base indices");
+  refused(28, 7, "offset groups");
+  // Flipped bits in the base streams (after the 48-byte header and the base offsets) are
+  // refused or give a matrix that decodes and answers queries in bounds.
+  const size_t first = 48 + (size_t{v.baseCount()} + 1) * 8, words = (v.baseBits() + 63) / 64;
+  ASSERT_GT(words, 0u);
+  Rng rng(18);
+  int refusedFlips = 0;
+  for (int i = 0; i < 300; ++i) {
+    std::vector<uint8_t> bad = bytes;
+    bad[first + rng.NextBelow(static_cast<uint32_t>(words * 8))] ^=
+        static_cast<uint8_t>(1u << rng.NextBelow(8));
+    try {
+      const CompressedVisibility w = CompressedVisibility::Deserialize(bad, "test");
+      const BitMatrix m = w.Decode();
+      for (uint32_t r = 0; r < w.rows(); ++r) (void)w.AnyInRange(r, 0, w.cols());
+      EXPECT_FALSE(m == v.Decode());  // a changed stream that loads is another matrix
+    } catch (const Error& e) {
+      ++refusedFlips;
+      EXPECT_EQ(std::string(e.what()).rfind("test: ", 0), 0u) << e.what();
+    }
+  }
+  EXPECT_GT(refusedFlips, 0);
 }
 
 }  // namespace
