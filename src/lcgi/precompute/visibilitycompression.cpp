@@ -119,7 +119,11 @@ class ByteReader {
   }
   template <class T>
   void ReadArray(std::vector<T>& out, uint64_t count, const char* what) {
-    if (count > (bytes_.size() - pos_) / sizeof(T)) Need(count * sizeof(T), what);
+    // count * sizeof(T) may overflow: compare in elements.
+    if (count > (bytes_.size() - pos_) / sizeof(T))
+      throw Error(where_ + ": " + what + " needs " + std::to_string(count) + " x " +
+                  std::to_string(sizeof(T)) + " bytes, only " +
+                  std::to_string(bytes_.size() - pos_) + " left");
     out.resize(count);
     if (count) std::memcpy(out.data(), bytes_.data() + pos_, count * sizeof(T));
     pos_ += count * sizeof(T);

@@ -280,6 +280,13 @@ TEST(VisibilityCompression, BadHeaderFieldsAndBaseStreamsAreRefused) {
   refused(16, 128, "base block size 128");
   refused(24, v.baseCount() > 1 ? 31 : 1, "-bit base indices");
   refused(28, 7, "offset groups");
+  // Stream lengths whose byte counts overflow 64 bits (found by the cache fuzz target).
+  for (size_t offset : {size_t{32}, size_t{40}}) {
+    std::vector<uint8_t> bad = bytes;
+    const uint64_t words = (uint64_t{1} << 61) + 1;  // x 8 bytes wraps to 8
+    std::memcpy(bad.data() + offset, &words, 8);
+    EXPECT_THROW((void)CompressedVisibility::Deserialize(bad, "test"), Error);
+  }
   // Flipped bits in the base streams (after the 48-byte header and the base offsets) are
   // refused or give a matrix that decodes and answers queries in bounds.
   const size_t first = 48 + (size_t{v.baseCount()} + 1) * 8, words = (v.baseBits() + 63) / 64;
