@@ -51,32 +51,24 @@ StageTime Elapsed(const Stopwatch& w) {
 
 TimedPipeline::TimedPipeline(const RayTracer& tracer, const Precomputed& pre,
                              const GiOptions& options)
-    : tracer_(tracer), pre_(pre), options_(options) {
+    : tracer_(tracer),
+      pre_(pre),
+      options_(options),
+      brute_(options.method == GiMethod::kBruteForce),
+      in_(pre, brute_, options.cuts.bound) {
   if (options.method == GiMethod::kAuto)
     throw Error("experiments: TimedPipeline needs an explicit method");
-  brute_ = options.method == GiMethod::kBruteForce;
-  // The same views as GiPipeline's constructor.
-  if (!brute_ && options_.cuts.bound == Bound::kBox) {
-    box_ = MakeBoxView(pre);
-    vpls_ = &box_.vpls;
-    visibility_ = &box_.visibility;
-    tree_ = &pre.boxTree;
-  } else {
-    vpls_ = &pre.vpls;
-    visibility_ = &pre.visibility;
-    tree_ = &pre.sphereTree;
-  }
   irradiance_.assign(pre.points.size(), Rgb{});
 }
 
 FrameTimes TimedPipeline::Update(std::span<const Light> lights) {
   FrameTimes t;
   Stopwatch w;
-  power_ = ComputeVplPower(tracer_, *vpls_, lights, options_.energy);
-  intensity_ = VplIntensities(*vpls_, power_);
+  power_ = ComputeVplPower(tracer_, *in_.vpls, lights, options_.energy);
+  intensity_ = VplIntensities(*in_.vpls, power_);
   t.vpl = Elapsed(w);
   w.Restart();
-  if (!brute_) RefreshTree(*tree_, *vpls_, intensity_, lighting_);
+  if (!brute_) RefreshTree(*in_.tree, *in_.vpls, intensity_, lighting_);
   t.tree = Elapsed(w);
   t.cuts = RerunCuts(1);
   t.meanCut = meanCut_;
@@ -88,11 +80,11 @@ StageTime TimedPipeline::RerunCuts(int repeat) {
   for (int r = 0; r < std::max(1, repeat); ++r) {
     Stopwatch w;
     if (brute_) {
-      BruteForceIrradiance(*vpls_, intensity_, pre_.points, *visibility_, irradiance_);
+      BruteForceIrradiance(*in_.vpls, intensity_, pre_.points, *in_.visibility, irradiance_);
     } else {
       CutStats stats;
-      ComputeIrradiance(*tree_, lighting_, pre_.points, *visibility_, options_.cuts, irradiance_,
-                        &stats);
+      ComputeIrradiance(*in_.tree, lighting_, pre_.points, *in_.visibility, in_.groups,
+                        options_.cuts, irradiance_, &stats);
       meanCut_ = stats.MeanCutSize();
     }
     const StageTime t = Elapsed(w);

@@ -76,7 +76,7 @@ class TimedPipeline {
   [[nodiscard]] const std::vector<Rgb>& irradiance() const { return irradiance_; }
   [[nodiscard]] double meanCut() const { return meanCut_; }
   /// The VPLs in the leaf order of the tree in use, and their last intensities (W/sr, RGB).
-  [[nodiscard]] std::span<const Vpl> vpls() const { return *vpls_; }
+  [[nodiscard]] std::span<const Vpl> vpls() const { return *in_.vpls; }
   [[nodiscard]] std::span<const Rgb> intensity() const { return intensity_; }
   [[nodiscard]] bool bruteForce() const { return brute_; }
 
@@ -85,10 +85,7 @@ class TimedPipeline {
   const Precomputed& pre_;
   GiOptions options_;
   bool brute_ = false;
-  BoxView box_;
-  const std::vector<Vpl>* vpls_ = nullptr;
-  const BitMatrix* visibility_ = nullptr;
-  const LightTree* tree_ = nullptr;
+  GiInputs in_;  // what GiPipeline reads, chosen the same way
   TreeLighting lighting_;
   std::vector<Rgb> power_, intensity_, irradiance_;
   double meanCut_ = 0;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "lcgi/runtime/vplsoa.h"
 #include "lcgi/util/error.h"
 
 #if defined(__AVX512F__) || defined(__AVX2__)
@@ -18,26 +19,6 @@ namespace lcgi {
 namespace {
 
 constexpr uint32_t kReceiversPerPass = 4;
-
-// VPLs as structure of arrays, padded to a multiple of the lane width with black lights.
-struct SoaVpls {
-  uint32_t count = 0, padded = 0;
-  std::vector<float> x, y, z, nx, ny, nz, r, g, b;
-};
-
-SoaVpls ToSoa(std::span<const Vpl> vpls, std::span<const Rgb> intensity, uint32_t width) {
-  SoaVpls s;
-  s.count = static_cast<uint32_t>(vpls.size());
-  s.padded = (s.count + width - 1) / width * width;
-  for (auto* v : {&s.x, &s.y, &s.z, &s.nx, &s.ny, &s.nz, &s.r, &s.g, &s.b}) v->assign(s.padded, 0);
-  for (uint32_t i = s.count; i < s.padded; ++i) s.x[i] = 1e30f;  // far away, black
-  for (uint32_t i = 0; i < s.count; ++i) {
-    s.x[i] = vpls[i].position.x, s.y[i] = vpls[i].position.y, s.z[i] = vpls[i].position.z;
-    s.nx[i] = vpls[i].normal.x, s.ny[i] = vpls[i].normal.y, s.nz[i] = vpls[i].normal.z;
-    s.r[i] = intensity[i].r, s.g[i] = intensity[i].g, s.b[i] = intensity[i].b;
-  }
-  return s;
-}
 
 // The thesis' baseline: every receiver, every VPL, one bit test each.
 void ScalarRange(std::span<const Vpl> vpls, std::span<const Rgb> intensity,
@@ -63,38 +44,17 @@ void ScalarRange(std::span<const Vpl> vpls, std::span<const Rgb> intensity,
 }
 
 #if defined(__AVX512F__)
-constexpr uint32_t kWidth = 16;
-
-// (GCC 12's _mm512_reduce_add_ps trips -Wmaybe-uninitialized.)
-inline float Sum16(__m512 v) {
-  alignas(64) float t[16];
-  _mm512_store_ps(t, v);
-  float s = 0;
-  for (float x : t) s += x;
-  return s;
-}
-
 // Four receivers against 16 VPLs per step; the 16 visibility bits of each receiver are its mask.
-void SimdPass(const SoaVpls& s, std::span<const SurfacePoint> receivers, const BitMatrix& vis,
+void SimdPass(const SoaLights& s, std::span<const SurfacePoint> receivers, const BitMatrix& vis,
               std::span<Rgb> out, uint32_t j0, uint32_t nr, float clamp) {
-  __m512 px[kReceiversPerPass], py[kReceiversPerPass], pz[kReceiversPerPass];
-  __m512 qx[kReceiversPerPass], qy[kReceiversPerPass], qz[kReceiversPerPass];
-  __m512 ar[kReceiversPerPass], ag[kReceiversPerPass], ab[kReceiversPerPass];
+  FourReceivers q;
   const uint64_t* rows[kReceiversPerPass];
   for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
     const uint32_t j = j0 + std::min(k, nr - 1);
-    px[k] = _mm512_set1_ps(receivers[j].position.x);
-    py[k] = _mm512_set1_ps(receivers[j].position.y);
-    pz[k] = _mm512_set1_ps(receivers[j].position.z);
-    qx[k] = _mm512_set1_ps(receivers[j].normal.x);
-    qy[k] = _mm512_set1_ps(receivers[j].normal.y);
-    qz[k] = _mm512_set1_ps(receivers[j].normal.z);
-    ar[k] = ag[k] = ab[k] = _mm512_setzero_ps();
+    q.Set(k, receivers[j].position, receivers[j].normal);
     rows[k] = vis.RowWords(j);
   }
-  const __m512 zero = _mm512_setzero_ps();
-  const __m512 negClamp = _mm512_set1_ps(-clamp);
-  for (uint32_t i = 0; i < s.padded; i += kWidth) {
+  for (uint32_t i = 0; i < s.padded; i += SoaLights::kWidth) {
     const uint32_t word = i >> 6, shift = i & 63;
     __mmask16 m[kReceiversPerPass];
     uint32_t any = 0;
@@ -103,32 +63,12 @@ void SimdPass(const SoaVpls& s, std::span<const SurfacePoint> receivers, const B
       any |= m[k];
     }
     if (any == 0) continue;  // no receiver of the pass sees these 16 VPLs
-    const __m512 vx = _mm512_loadu_ps(&s.x[i]), vy = _mm512_loadu_ps(&s.y[i]),
-                 vz = _mm512_loadu_ps(&s.z[i]);
-    const __m512 mx = _mm512_loadu_ps(&s.nx[i]), my = _mm512_loadu_ps(&s.ny[i]),
-                 mz = _mm512_loadu_ps(&s.nz[i]);
-    const __m512 ir = _mm512_loadu_ps(&s.r[i]), ig = _mm512_loadu_ps(&s.g[i]),
-                 ib = _mm512_loadu_ps(&s.b[i]);
-    for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
-      const __m512 dx = _mm512_sub_ps(vx, px[k]), dy = _mm512_sub_ps(vy, py[k]),
-                   dz = _mm512_sub_ps(vz, pz[k]);
-      const __m512 d2 = _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
-      __m512 ct = _mm512_fmadd_ps(qz[k], dz, _mm512_fmadd_ps(qy[k], dy, _mm512_mul_ps(qx[k], dx)));
-      __m512 cp = _mm512_fmadd_ps(mz, dz, _mm512_fmadd_ps(my, dy, _mm512_mul_ps(mx, dx)));
-      ct = _mm512_maskz_max_ps(0xffff, ct, zero);
-      cp = _mm512_maskz_min_ps(0xffff, cp, zero);  // -cos(phi) |d|, clamped at 0
-      __m512 w = _mm512_mul_ps(_mm512_mul_ps(ct, cp),
-                               _mm512_maskz_rcp14_ps(0xffff, _mm512_mul_ps(d2, d2)));  // negated
-      if (clamp > 0) w = _mm512_maskz_max_ps(0xffff, w, negClamp);
-      ar[k] = _mm512_mask3_fnmadd_ps(w, ir, ar[k], m[k]);
-      ag[k] = _mm512_mask3_fnmadd_ps(w, ig, ag[k], m[k]);
-      ab[k] = _mm512_mask3_fnmadd_ps(w, ib, ab[k], m[k]);
-    }
+    AccumulateLights16(s, i, m, q, clamp);
   }
-  for (uint32_t k = 0; k < nr; ++k) out[j0 + k] = Rgb(Sum16(ar[k]), Sum16(ag[k]), Sum16(ab[k]));
+  for (uint32_t k = 0; k < nr; ++k) out[j0 + k] = Rgb(Sum16(q.r[k]), Sum16(q.g[k]), Sum16(q.b[k]));
 }
 #elif defined(__AVX2__)
-constexpr uint32_t kWidth = 8;
+constexpr uint32_t kWidth = 8;  // SoaLights pads to 16, a multiple
 
 inline float Sum8(__m256 v) {
   const __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
@@ -136,7 +76,7 @@ inline float Sum8(__m256 v) {
   return _mm_cvtss_f32(_mm_add_ss(t, _mm_shuffle_ps(t, t, 1)));
 }
 
-void SimdPass(const SoaVpls& s, std::span<const SurfacePoint> receivers, const BitMatrix& vis,
+void SimdPass(const SoaLights& s, std::span<const SurfacePoint> receivers, const BitMatrix& vis,
               std::span<Rgb> out, uint32_t j0, uint32_t nr, float clamp) {
   __m256 px[kReceiversPerPass], py[kReceiversPerPass], pz[kReceiversPerPass];
   __m256 qx[kReceiversPerPass], qy[kReceiversPerPass], qz[kReceiversPerPass];
@@ -211,7 +151,8 @@ void BruteForceIrradiance(std::span<const Vpl> vpls, std::span<const Rgb> intens
   if (m == 0) return;
 #if defined(__AVX512F__) || defined(__AVX2__)
   if (options.vectorised && !vpls.empty()) {
-    const SoaVpls soa = ToSoa(vpls, intensity, kWidth);
+    SoaLights soa;
+    soa.Assign(vpls, intensity);
     const uint32_t passes = (m + kReceiversPerPass - 1) / kReceiversPerPass;
     auto run = [&](uint32_t p0, uint32_t p1) {
       for (uint32_t p = p0; p < p1; ++p) {

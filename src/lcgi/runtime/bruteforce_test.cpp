@@ -80,6 +80,30 @@ TEST(BruteForce, ClampLimitsEachLight) {
   }
 }
 
+// A VPL exactly at a receiver (distance 0) adds nothing, and never a NaN.
+TEST(BruteForce, LightAtTheReceiverAddsNothing) {
+  auto room = synthetic::MakeBoxRoom(40, 20, 5);
+  BitMatrix vis = synthetic::FacingVisibility(room.receivers, room.vpls);
+  std::vector<Rgb> before(20), after(20);
+  BruteForceIrradiance(room.vpls, room.intensity, room.receivers, vis, before);
+  room.vpls[3].position = room.receivers[7].position;
+  vis.Set(7, 3);
+  for (uint32_t j = 0; j < 20; ++j)
+    if (j != 7) vis.Set(j, 3, false);
+  BruteForceIrradiance(room.vpls, room.intensity, room.receivers, vis, after);
+  const Vec3 d = room.vpls[3].position - room.receivers[7].position;
+  ASSERT_EQ(Dot(d, d), 0.0f);
+  // Receiver 7 lost what VPL 3 gave it from its old place: compare with the sum without it.
+  BitMatrix without = vis;
+  without.Set(7, 3, false);
+  std::vector<Rgb> reference(20);
+  BruteForceIrradiance(room.vpls, room.intensity, room.receivers, without, reference);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_TRUE(std::isfinite(after[7][c]));
+    EXPECT_NEAR(after[7][c], reference[7][c], 1e-6f * reference[7][c] + 1e-12f);
+  }
+}
+
 TEST(BruteForce, MismatchedSizesThrow) {
   auto room = synthetic::MakeBoxRoom(10, 5, 6);
   BitMatrix vis(5, 9);

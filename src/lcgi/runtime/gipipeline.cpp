@@ -32,21 +32,40 @@ class StageTimer {
 
 }  // namespace
 
-GiPipeline::GiPipeline(const RayTracer& tracer, const Precomputed& pre, const GiOptions& options)
-    : tracer_(tracer), pre_(pre), options_(options) {
-  brute_ = options.method == GiMethod::kBruteForce ||
-           (options.method == GiMethod::kAuto && pre.vpls.size() < options.autoThreshold);
-  if (options.method == GiMethod::kAuto) options_.cuts.bound = Bound::kSphere;
-  if (!brute_ && options_.cuts.bound == Bound::kBox) {
-    box_ = MakeBoxView(pre);
-    vpls_ = &box_.vpls;
-    visibility_ = &box_.visibility;
-    tree_ = &pre.boxTree;
+GiInputs::GiInputs(const Precomputed& pre, bool bruteForce, Bound bound) {
+  if (!bruteForce && bound == Bound::kBox) {
+    box = MakeBoxView(pre);
+    vpls = &box.vpls;
+    visibility = &box.visibility;
+    tree = &pre.boxTree;
   } else {
-    vpls_ = &pre.vpls;
-    visibility_ = &pre.visibility;
-    tree_ = &pre.sphereTree;
+    vpls = &pre.vpls;
+    visibility = &pre.visibility;
+    tree = &pre.sphereTree;
   }
+  if (!bruteForce) groups = ReceiverGroups(pre.points, *visibility);
+}
+
+namespace {
+
+bool UsesBruteForce(const Precomputed& pre, const GiOptions& options) {
+  return options.method == GiMethod::kBruteForce ||
+         (options.method == GiMethod::kAuto && pre.vpls.size() < options.autoThreshold);
+}
+
+Bound BoundOf(const GiOptions& options) {
+  return options.method == GiMethod::kAuto ? Bound::kSphere : options.cuts.bound;
+}
+
+}  // namespace
+
+GiPipeline::GiPipeline(const RayTracer& tracer, const Precomputed& pre, const GiOptions& options)
+    : tracer_(tracer),
+      pre_(pre),
+      options_(options),
+      brute_(UsesBruteForce(pre, options)),
+      in_(pre, brute_, BoundOf(options)) {
+  options_.cuts.bound = BoundOf(options);
   irradiance_.assign(pre.points.size(), Rgb{});
 }
 
@@ -54,22 +73,22 @@ const std::vector<Rgb>& GiPipeline::Update(std::span<const Light> lights, GiFram
   GiFrameStats s;
   s.bruteForce = brute_;
   const StageTimer vpl;
-  power_ = ComputeVplPower(tracer_, *vpls_, lights, options_.energy);
-  intensity_ = VplIntensities(*vpls_, power_);
+  power_ = ComputeVplPower(tracer_, *in_.vpls, lights, options_.energy);
+  intensity_ = VplIntensities(*in_.vpls, power_);
   vpl.Stop(s.vplMs, s.vplCpuMs);
 
   const StageTimer tree;
-  if (!brute_) RefreshTree(*tree_, *vpls_, intensity_, lighting_);
+  if (!brute_) RefreshTree(*in_.tree, *in_.vpls, intensity_, lighting_);
   tree.Stop(s.treeMs, s.treeCpuMs);
 
   const StageTimer cuts;
   if (brute_) {
     BruteForceOptions brute;
     brute.clamp = options_.cuts.clamp;
-    BruteForceIrradiance(*vpls_, intensity_, pre_.points, *visibility_, irradiance_, brute);
+    BruteForceIrradiance(*in_.vpls, intensity_, pre_.points, *in_.visibility, irradiance_, brute);
   } else {
-    ComputeIrradiance(*tree_, lighting_, pre_.points, *visibility_, options_.cuts, irradiance_,
-                      &s.cuts);
+    ComputeIrradiance(*in_.tree, lighting_, pre_.points, *in_.visibility, in_.groups, options_.cuts,
+                      irradiance_, &s.cuts);
     s.meanCut = s.cuts.MeanCutSize();
   }
   cuts.Stop(s.cutsMs, s.cutsCpuMs);

@@ -9,6 +9,7 @@
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/runtime/bounds.h"
 #include "lcgi/runtime/lightcuts.h"
+#include "lcgi/runtime/receivergroups.h"
 #include "lcgi/runtime/treerefresh.h"
 #include "lcgi/runtime/vplenergy.h"
 #include "lcgi/scene/scene.h"
@@ -47,8 +48,23 @@ struct GiFrameStats {
   CutStats cuts;
 };
 
-/// The run-time stage over one pre-process. Holds the view of the VPLs and visibility that the
-/// chosen method reads (the box tree's leaf order for box bounds).
+/// What the run-time stage reads of a pre-process for one method and bound: the VPLs, their
+/// visibility and the light tree (in the box tree's leaf order for box bounds), and for
+/// Lightcuts the receivers' groups (ReceiverGroups, made once: about the visibility's size again).
+struct GiInputs {
+  /// pre must outlive the inputs.
+  GiInputs(const Precomputed& pre, bool bruteForce, Bound bound);
+  GiInputs(const GiInputs&) = delete;  // the pointers may point into box
+  GiInputs& operator=(const GiInputs&) = delete;
+
+  BoxView box;  ///< filled for box bounds only
+  const std::vector<Vpl>* vpls = nullptr;
+  const BitMatrix* visibility = nullptr;
+  const LightTree* tree = nullptr;
+  ReceiverGroups groups;  ///< empty for the brute force
+};
+
+/// The run-time stage over one pre-process.
 class GiPipeline {
  public:
   /// The tracer and pre must outlive the pipeline.
@@ -63,7 +79,7 @@ class GiPipeline {
   /// The last Update's VPL power, W, RGB, in the order of vpls().
   [[nodiscard]] const std::vector<Rgb>& vplPower() const { return power_; }
   /// The VPLs in the leaf order of the tree in use.
-  [[nodiscard]] std::span<const Vpl> vpls() const { return *vpls_; }
+  [[nodiscard]] std::span<const Vpl> vpls() const { return *in_.vpls; }
   [[nodiscard]] const Precomputed& precomputed() const { return pre_; }
   [[nodiscard]] bool usesBruteForce() const { return brute_; }
   [[nodiscard]] const GiOptions& options() const { return options_; }
@@ -73,10 +89,7 @@ class GiPipeline {
   const Precomputed& pre_;
   GiOptions options_;
   bool brute_ = false;
-  BoxView box_;  ///< filled for box bounds only
-  const std::vector<Vpl>* vpls_ = nullptr;
-  const BitMatrix* visibility_ = nullptr;
-  const LightTree* tree_ = nullptr;
+  GiInputs in_;
   TreeLighting lighting_;
   std::vector<Rgb> power_, intensity_, irradiance_;
 };

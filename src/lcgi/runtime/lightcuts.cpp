@@ -10,9 +10,11 @@
 #include <atomic>
 #include <bit>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "lcgi/runtime/vplsoa.h"
 #include "lcgi/util/error.h"
 
 namespace lcgi {
@@ -186,7 +188,7 @@ class CutBuilder {
 // CutOptions::exactLeaves, with 0 resolved for a tree of this many leaves.
 uint32_t ExactLeaves(const CutOptions& o, uint32_t leaves) {
   if (o.exactLeaves) return o.exactLeaves;
-  return std::clamp((1u << 20) / std::max(1u, leaves), 32u, 256u);
+  return std::clamp((1u << 21) / std::max(1u, leaves), 64u, 512u);
 }
 
 using lanes::F16;
@@ -228,27 +230,38 @@ class GroupCutter {
  public:
   GroupCutter(const TreeLighting& lighting, const CutOptions& options)
       : nodes_(lighting.nodes),
-        leaves_(lighting.leaves),
-        exactLeaves_(ExactLeaves(options, static_cast<uint32_t>(lighting.leaves.size()))),
+        lights_(lighting.lights),
+        exactLeaves_(ExactLeaves(options, lighting.lights.count)),
         o_(options),
         scalar_(lighting, options),
         heap_(options.maxCut + 2) {}
 
   uint64_t evaluated = 0, cutNodes = 0, groupEvaluations = 0, refined = 0;
 
-  void Run(std::span<const uint32_t> js, std::span<const SurfacePoint> receivers,
+  void Run(const ReceiverGroups& groups, uint32_t g, std::span<const SurfacePoint> receivers,
            const BitMatrix& visibility, std::span<Rgb> out) {
+    const std::span<const uint32_t> js = groups.Members(g);
     const auto count = static_cast<uint32_t>(js.size());
     alignas(64) float px[16], py[16], pz[16], nx[16], ny[16], nz[16];
-    alignas(64) int64_t addr[16];
     for (uint32_t k = 0; k < 16; ++k) {
       const uint32_t j = js[std::min(k, count - 1)];  // a partial group repeats its last lane
       px[k] = receivers[j].position.x, py[k] = receivers[j].position.y;
       pz[k] = receivers[j].position.z;
       nx[k] = receivers[j].normal.x, ny[k] = receivers[j].normal.y, nz[k] = receivers[j].normal.z;
-      addr[k] = reinterpret_cast<int64_t>(visibility.RowWords(j));
+      points_[k] = &receivers[j];
     }
-    Transpose(addr, visibility.stride());
+    lines_ = groups.Lines(g);
+    nonZero_ = groups.NonZero(g);
+    // The next group's rows stream into L2 while this group's cut runs (the cut reads its words
+    // in no predictable order: without this, every first touch waits for memory).
+    if (g + 1 < groups.groups()) {
+      const char* next = reinterpret_cast<const char*>(groups.Lines(g + 1));
+      for (size_t b = 0; b < size_t{groups.stride()} * sizeof(ReceiverGroups::WordLine); b += 64)
+        _mm_prefetch(next + b, _MM_HINT_T1);
+      const char* any = reinterpret_cast<const char*>(groups.NonZero(g + 1));
+      for (size_t b = 0; b < size_t{groups.stride()} * 2; b += 64)
+        _mm_prefetch(any + b, _MM_HINT_T1);
+    }
     X = F16::Load(px), Y = F16::Load(py), Z = F16::Load(pz);
     NX = F16::Load(nx), NY = F16::Load(ny), NZ = F16::Load(nz);
     active_ = (1u << count) - 1;
@@ -256,6 +269,7 @@ class GroupCutter {
     // 1. The shared cut.
     heap_.Clear();
     slots_ = 0;
+    exact_.clear();
     tr_ = tg_ = tb_ = F16(0.0f);
     fr_ = fg_ = fb_ = F16(0.0f);
     uint32_t start = 0, vis = active_;
@@ -272,21 +286,22 @@ class GroupCutter {
       if (heap_.TopKey() <= o_.tau) break;
       const uint32_t slot = heap_.TopNode();
       heap_.Pop();
-      const float* d = SlotData(slot);
-      tr_ = tr_ - F16::Load(d + 16), tg_ = tg_ - F16::Load(d + 32), tb_ = tb_ - F16::Load(d + 48);
-      --cutSize;
       const Slot& sl = slotInfo_[slot];
       const CutNode& node = nodes_[sl.node];
       if (node.count <= exactLeaves_) {  // a small cluster: its exact sum beats refining it
-        AddLeaves(node, cutSize);
+        AddExact(node);
         continue;
       }
+      const float* d = SlotData(slot);
+      tr_ = tr_ - F16::Load(d + 16), tg_ = tg_ - F16::Load(d + 32), tb_ = tb_ - F16::Load(d + 48);
+      --cutSize;
       const uint32_t l = node.left, r = node.right, lv = sl.leftVis, rv = sl.rightVis;
       if (lv) Descend(l, lv, cutSize);
       if (rv) Descend(r, rv, cutSize);
     }
     // 2. Exact totals over the final shared cut (no cancellation from the refinement).
     F16 sr = fr_, sg = fg_, sb = fb_;
+    SumExact(sr, sg, sb);
     for (uint32_t i = 0; i < heap_.size(); ++i) {
       const float* d = SlotData(heap_.NodeAt(i));
       sr = sr + F16::Load(d + 16), sg = sg + F16::Load(d + 32), sb = sb + F16::Load(d + 48);
@@ -315,40 +330,15 @@ class GroupCutter {
     uint16_t leftVis, rightVis;  // lanes that see a light of the left / right child
   };
   static constexpr uint32_t kSlotFloats = 64;  // bound, estimate r, g, b: 16 lanes each
-  struct alignas(64) WordLine {
-    int64_t lo[8], hi[8];  // word w of the rows of lanes 0-7 and 8-15
-  };
 
   float* SlotData(uint32_t slot) { return &slotData_[size_t{slot} * kSlotFloats]; }
 
-  // The group's 16 visibility rows transposed, word by word (the cut visits the same words again
-  // and again: a node, its children, their representatives), and for every word the lanes whose
-  // word is not zero. Gathers of consecutive words are independent: this streams.
-  void Transpose(const int64_t* addr, uint32_t stride) {
-    if (words_.size() < stride) {
-      words_.resize(stride);
-      any_.resize(stride);
-    }
-    __m512i lo = _mm512_load_si512(addr), hi = _mm512_load_si512(addr + 8);
-    const __m512i step = _mm512_set1_epi64(8);
-    for (uint32_t w = 0; w < stride; ++w) {
-      const __m512i a = _mm512_mask_i64gather_epi64(_mm512_setzero_si512(), 0xff, lo,
-                                                    static_cast<const void*>(nullptr), 1);
-      const __m512i b = _mm512_mask_i64gather_epi64(_mm512_setzero_si512(), 0xff, hi,
-                                                    static_cast<const void*>(nullptr), 1);
-      _mm512_store_si512(words_[w].lo, a);
-      _mm512_store_si512(words_[w].hi, b);
-      any_[w] = static_cast<uint16_t>(_mm512_test_epi64_mask(a, a) |
-                                      uint32_t{_mm512_test_epi64_mask(b, b)} << 8);
-      lo = _mm512_add_epi64(lo, step), hi = _mm512_add_epi64(hi, step);
-    }
-  }
   // The lanes with a bit of mask set in word w.
   [[nodiscard]] uint32_t TestWords(uint32_t w, uint64_t mask) const {
-    const WordLine& line = words_[w];
+    const ReceiverGroups::WordLine& line = lines_[w];
     const __m512i m = _mm512_set1_epi64(static_cast<int64_t>(mask));
-    return _mm512_test_epi64_mask(_mm512_load_si512(line.lo), m) |
-           uint32_t{_mm512_test_epi64_mask(_mm512_load_si512(line.hi), m)} << 8;
+    return _mm512_test_epi64_mask(_mm512_load_si512(line.lane), m) |
+           uint32_t{_mm512_test_epi64_mask(_mm512_load_si512(line.lane + 8), m)} << 8;
   }
   // Bit k: receiver k sees a light of node `node` (eq. 4.11 as word masks).
   [[nodiscard]] uint32_t VisibleLanes(uint32_t begin, uint32_t end) const {
@@ -357,7 +347,7 @@ class GroupCutter {
     const uint64_t m1 = ~uint64_t{0} >> (63 - ((end - 1) & 63));
     if (w0 == w1) return TestWords(w0, m0 & m1) & active_;
     uint32_t found = TestWords(w0, m0) | TestWords(w1, m1);
-    for (uint32_t w = w0 + 1; w < w1 && (found & active_) != active_; ++w) found |= any_[w];
+    for (uint32_t w = w0 + 1; w < w1 && (found & active_) != active_; ++w) found |= nonZero_[w];
     return found & active_;
   }
   [[nodiscard]] uint32_t RepLanes(uint32_t node) {
@@ -424,26 +414,64 @@ class GroupCutter {
     float* d = SlotData(slot);
     bound.Store(d), er.Store(d + 16), eg.Store(d + 32), eb.Store(d + 48);
     heap_.Push(key, slot);
+    // The children are read when the node is refined: fetch them now (the tree outgrows L2).
+    for (const uint32_t c : {n.left, n.right}) {
+      const char* line = reinterpret_cast<const char*>(&nodes_[c]);
+      _mm_prefetch(line, _MM_HINT_T0);
+      _mm_prefetch(line + 64, _MM_HINT_T0);
+    }
   }
 
-  // The exact sum over the leaves of a cluster, for the 16 receivers (thesis Algorithm 1 would
-  // refine it down to its leaves: about 2 count evaluations instead of count light terms).
-  void AddLeaves(const CutNode& n, uint32_t& cutSize) {
-    F16 er(0.0f), eg(0.0f), eb(0.0f);
-    for (uint32_t i = n.first; i < n.first + n.count; ++i) {
-      const uint32_t lanes = TestWords(i >> 6, uint64_t{1} << (i & 63)) & active_;
-      const LeafLight& leaf = leaves_[i];
-      F16 mg = bounds::LightMG<F16>(leaf.position, leaf.normal, X, Y, Z, NX, NY, NZ);
-      if (o_.clamp > 0) mg = lanes::Min(mg, F16(o_.clamp));
-      mg = lanes::Select(M16{static_cast<__mmask16>(lanes)}, mg, F16(0.0f));
-      er = er + mg * leaf.intensity.r, eg = eg + mg * leaf.intensity.g;
-      eb = eb + mg * leaf.intensity.b;
-    }
-    tr_ = tr_ + er, tg_ = tg_ + eg, tb_ = tb_ + eb;
-    fr_ = fr_ + er, fg_ = fg_ + eg, fb_ = fb_ + eb;
-    ++cutSize;  // one cluster of the cut, with no error
+  // A small cluster of the shared cut summed exactly over its lights (thesis Algorithm 1 would
+  // refine it down to its leaves: about 2 count evaluations instead of count light terms). The
+  // sums wait for SumExact; until then the cluster's estimate stands in for them in the running
+  // total that orders the refinement.
+  void AddExact(const CutNode& n) {
+    const uint32_t begin = n.first, end = n.first + n.count;
+    exact_.push_back({begin, end});
     evaluated += uint64_t{n.count} * std::popcount(active_);
     groupEvaluations += n.count;
+  }
+
+  // Adds the exact sums of the lights of the exact clusters (ranges merged in leaf order) to the
+  // 16 receivers' totals: the brute-force kernel, four receivers by sixteen lights per step.
+  void SumExact(F16& sr, F16& sg, F16& sb) {
+    if (exact_.empty()) return;
+    std::sort(exact_.begin(), exact_.end());
+    uint32_t merged = 0;
+    for (size_t i = 1; i < exact_.size(); ++i) {
+      if (exact_[i].first == exact_[merged].second) {
+        exact_[merged].second = exact_[i].second;
+      } else {
+        exact_[++merged] = exact_[i];
+      }
+    }
+    exact_.resize(merged + 1);
+    alignas(64) float er[16] = {}, eg[16] = {}, eb[16] = {};
+    for (uint32_t p = 0; p < 16; p += 4) {
+      const uint32_t lanes = active_ >> p & 0xfu;
+      if (!lanes) continue;
+      FourReceivers q;
+      for (uint32_t k = 0; k < 4; ++k) q.Set(k, points_[p + k]->position, points_[p + k]->normal);
+      for (const auto& [begin, end] : exact_) {
+        for (uint32_t i = begin & ~15u; i < end; i += 16) {
+          // The lights of the chunk inside [begin, end).
+          const uint32_t lo = i < begin ? begin - i : 0, hi = std::min(16u, end - i);
+          const uint32_t range = ((1u << hi) - 1) & ~((1u << lo) - 1);
+          __mmask16 m[4];
+          uint32_t any = 0;
+          for (uint32_t k = 0; k < 4; ++k) {
+            const uint32_t bits = static_cast<uint32_t>(lines_[i >> 6].lane[p + k] >> (i & 63));
+            m[k] = static_cast<__mmask16>(bits & range & (0u - (lanes >> k & 1u)));
+            any |= m[k];
+          }
+          if (any) AccumulateLights16(lights_, i, m, q, o_.clamp);
+        }
+      }
+      for (uint32_t k = 0; k < 4; ++k)
+        er[p + k] = Sum16(q.r[k]), eg[p + k] = Sum16(q.g[k]), eb[p + k] = Sum16(q.b[k]);
+    }
+    sr = sr + F16::Load(er), sg = sg + F16::Load(eg), sb = sb + F16::Load(eb);
   }
 
   Rgb RefineLane(uint32_t k, uint32_t j, std::span<const SurfacePoint> receivers,
@@ -480,7 +508,7 @@ class GroupCutter {
   }
 
   const std::vector<CutNode>& nodes_;
-  const std::vector<LeafLight>& leaves_;
+  const SoaLights& lights_;
   uint32_t exactLeaves_;
   const CutOptions& o_;
   CutBuilder scalar_;
@@ -488,48 +516,22 @@ class GroupCutter {
   std::vector<Slot> slotInfo_;   // slot -> node and its children's visible lanes
   std::vector<float> slotData_;  // slot -> its 16 lanes' bound and estimate
   std::vector<uint8_t> inserted_;
+  std::vector<std::pair<uint32_t, uint32_t>> exact_;  // light ranges of the exact clusters
+  const SurfacePoint* points_[16] = {};               // the group's receivers
   uint32_t slots_ = 0;
   uint32_t active_ = 0;
-  std::vector<WordLine> words_;  // the group's rows, transposed
-  std::vector<uint16_t> any_;    // per word, the lanes whose word is not zero
-  F16 X, Y, Z, NX, NY, NZ;       // the 16 receivers
-  F16 tr_, tg_, tb_;             // running estimate (refinement keys)
-  F16 fr_, fg_, fb_;             // sum of the exact nodes of the cut (leaves, zero bounds)
+  const ReceiverGroups::WordLine* lines_ = nullptr;  // the group's rows, interleaved
+  const uint16_t* nonZero_ = nullptr;                // per word, the lanes whose word is not 0
+  F16 X, Y, Z, NX, NY, NZ;                           // the 16 receivers
+  F16 tr_, tg_, tb_;                                 // running estimate (refinement keys)
+  F16 fr_, fg_, fb_;  // sum of the exact nodes of the cut (leaves, zero bounds)
 };
 #endif
 
-uint32_t Spread10(uint32_t v) {
-  v &= 0x3ff;
-  v = (v | (v << 16)) & 0x030000ff;
-  v = (v | (v << 8)) & 0x0300f00f;
-  v = (v | (v << 4)) & 0x030c30c3;
-  v = (v | (v << 2)) & 0x09249249;
-  return v;
-}
-
-}  // namespace
-
-std::vector<uint32_t> MortonOrder(std::span<const SurfacePoint> receivers) {
-  Bounds3 box;
-  for (const SurfacePoint& p : receivers) box.Extend(p.position);
-  const Vec3 ext = Max(box.Extent(), Vec3{1e-20f});
-  std::vector<uint64_t> keys(receivers.size());
-  for (size_t j = 0; j < receivers.size(); ++j) {
-    const Vec3 u = (receivers[j].position - box.lower) *
-                   Vec3{1023.0f / ext.x, 1023.0f / ext.y, 1023.0f / ext.z};
-    const auto q = [](float f) { return static_cast<uint32_t>(std::clamp(f, 0.0f, 1023.0f)); };
-    const uint32_t code = Spread10(q(u.x)) | (Spread10(q(u.y)) << 1) | (Spread10(q(u.z)) << 2);
-    keys[j] = (uint64_t{code} << 32) | j;
-  }
-  std::sort(keys.begin(), keys.end());
-  std::vector<uint32_t> order(receivers.size());
-  for (size_t j = 0; j < order.size(); ++j) order[j] = static_cast<uint32_t>(keys[j]);
-  return order;
-}
-
-void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
-                       std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
-                       const CutOptions& options, std::span<Rgb> out, CutStats* stats) {
+void Compute(const LightTree& tree, const TreeLighting& lighting,
+             std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
+             const ReceiverGroups* groups, const CutOptions& options, std::span<Rgb> out,
+             CutStats* stats) {
   if (lighting.nodes.size() != tree.nodes.size())
     throw Error("ComputeIrradiance: the lighting has " + std::to_string(lighting.nodes.size()) +
                 " nodes, the tree " + std::to_string(tree.nodes.size()) + " (RefreshTree first)");
@@ -543,6 +545,11 @@ void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
                 std::to_string(receivers.size()) + " receivers");
   if (!(options.tau >= 0) || options.maxCut == 0)
     throw Error("ComputeIrradiance: tau must be >= 0 and maxCut > 0");
+  if (groups && (groups->receivers() != receivers.size() ||
+                 groups->stride() != visibility.stride() || groups->cols() != visibility.cols()))
+    throw Error("ComputeIrradiance: the receiver groups were made for " +
+                std::to_string(groups->receivers()) + " receivers x " +
+                std::to_string(groups->cols()) + " VPLs, not for this visibility");
   const auto m = static_cast<uint32_t>(receivers.size());
   if (stats) *stats = CutStats{};
   if (m == 0) return;
@@ -550,26 +557,23 @@ void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
     std::fill(out.begin(), out.end(), Rgb());
     return;
   }
-  const std::vector<uint32_t> order = MortonOrder(receivers);
 #if defined(__AVX512F__)
   if (options.reuseCuts) {
+    std::optional<ReceiverGroups> made;
+    if (!groups) groups = &made.emplace(receivers, visibility);
     // Held by pointer: the cutter's 64-byte-aligned lanes need an aligned allocation.
     tbb::enumerable_thread_specific<std::unique_ptr<GroupCutter>> cutters(
         [&] { return std::make_unique<GroupCutter>(lighting, options); });
-    const uint32_t groups = (m + 15) / 16;
     auto runGroups = [&](uint32_t g0, uint32_t g1) {
       GroupCutter& c = *cutters.local();
-      for (uint32_t g = g0; g < g1; ++g) {
-        const uint32_t begin = g * 16, end = std::min(m, begin + 16);
-        c.Run(std::span(order).subspan(begin, end - begin), receivers, visibility, out);
-      }
+      for (uint32_t g = g0; g < g1; ++g) c.Run(*groups, g, receivers, visibility, out);
     };
     if (options.parallel) {
       tbb::parallel_for(
-          tbb::blocked_range<uint32_t>(0, groups, 4),
+          tbb::blocked_range<uint32_t>(0, groups->groups(), 4),
           [&](const tbb::blocked_range<uint32_t>& r) { runGroups(r.begin(), r.end()); });
     } else {
-      runGroups(0, groups);
+      runGroups(0, groups->groups());
     }
     if (stats) {
       stats->receivers = m;
@@ -583,6 +587,9 @@ void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
     return;
   }
 #endif
+  std::vector<uint32_t> made;
+  const std::span<const uint32_t> order =
+      groups ? groups->order() : std::span<const uint32_t>(made = MortonOrder(receivers));
   tbb::enumerable_thread_specific<CutBuilder> builders(
       [&] { return CutBuilder(lighting, options); });
   auto run = [&](uint32_t begin, uint32_t end) {
@@ -606,6 +613,21 @@ void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
       stats->nodesEvaluated += b.evaluated;
     }
   }
+}
+
+}  // namespace
+
+void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
+                       std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
+                       const CutOptions& options, std::span<Rgb> out, CutStats* stats) {
+  Compute(tree, lighting, receivers, visibility, nullptr, options, out, stats);
+}
+
+void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
+                       std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
+                       const ReceiverGroups& groups, const CutOptions& options, std::span<Rgb> out,
+                       CutStats* stats) {
+  Compute(tree, lighting, receivers, visibility, &groups, options, out, stats);
 }
 
 }  // namespace lcgi

@@ -10,6 +10,7 @@
 #include "lcgi/precompute/lighttree.h"
 #include "lcgi/precompute/surfacepoint.h"
 #include "lcgi/runtime/bounds.h"
+#include "lcgi/runtime/receivergroups.h"
 #include "lcgi/runtime/treerefresh.h"
 #include "lcgi/util/bits.h"
 #include "lcgi/util/math.h"
@@ -32,10 +33,11 @@ struct CutOptions {
   /// receiver builds its cut from the root. The result obeys the same error criterion either way.
   bool reuseCuts = true;
   /// Cut reuse: a cluster of at most this many lights that the shared cut would refine is
-  /// summed exactly over its lights for the 16 receivers instead (its error is then 0; refining
-  /// it would take up to 2 count - 1 node evaluations, each dearer than a light term). 1 = the
-  /// plain algorithm; 0 = automatic: 2^20 / VPLs, clamped to [32, 256] (measured best near
-  /// 256 at 6.5k VPLs and near 32-64 at 65k on colourful).
+  /// summed exactly over its lights for the 16 receivers instead, with the brute force's kernel
+  /// (its error is then 0; refining it would take up to 2 count - 1 node evaluations, each
+  /// dearer than a light term). 1 = the plain algorithm; 0 = automatic: 2^21 / VPLs, clamped to
+  /// [64, 512] (colourful, CPU time: at 6.5k VPLs 256 -> 512 -> 1024 gave 0.87x / 0.94x / 0.92x
+  /// the brute force's speed, 96 0.71x; at 65k VPLs 32 to 256 were alike within the noise).
   uint32_t exactLeaves = 0;
   bool parallel = true;  ///< run receiver groups in parallel (oneTBB)
 };
@@ -55,14 +57,18 @@ struct CutStats {
 /// out[j] = the Lightcuts estimate of the indirect irradiance at receivers[j], W/m^2, RGB
 /// (E = sum over the cut of I_C M G V of the cluster's representative; DESIGN.md "Radiometry").
 /// lighting: this frame's RefreshTree of tree; visibility: rows = receivers, columns = VPLs in
-/// leaf order, a set bit = visible and facing. Receivers are processed in Morton order.
+/// leaf order, a set bit = visible and facing. Receivers are processed in Morton order, in
+/// groups of 16 (ReceiverGroups, made here for each call).
 /// Throws lcgi::Error on mismatched sizes.
 void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
                        std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
                        const CutOptions& options, std::span<Rgb> out, CutStats* stats = nullptr);
 
-/// The receivers' indices sorted by the Morton code of their positions (30 bits over the
-/// receivers' bounding box): the order ComputeIrradiance processes them in.
-[[nodiscard]] std::vector<uint32_t> MortonOrder(std::span<const SurfacePoint> receivers);
+/// The same with the receivers' groups made beforehand (ReceiverGroups(receivers, visibility)
+/// of these receivers and this visibility: it does not change from frame to frame).
+void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
+                       std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
+                       const ReceiverGroups& groups, const CutOptions& options, std::span<Rgb> out,
+                       CutStats* stats = nullptr);
 
 }  // namespace lcgi

@@ -165,11 +165,22 @@ TEST(Lightcuts, MismatchedSizesThrow) {
   EXPECT_THROW(ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, {}, out), Error);
 }
 
-TEST(Lightcuts, MortonOrderIsAPermutation) {
+// Receiver groups made beforehand give the same bits as the ones ComputeIrradiance makes; groups
+// of another visibility are refused.
+TEST(Lightcuts, PrebuiltReceiverGroupsGiveTheSameResult) {
   const Fixture& f = Room(TreeMetric::kSphere);
-  std::vector<uint32_t> order = MortonOrder(f.room.receivers);
-  std::sort(order.begin(), order.end());
-  for (uint32_t j = 0; j < order.size(); ++j) ASSERT_EQ(order[j], j);
+  const ReceiverGroups groups(f.room.receivers, f.vis);
+  std::vector<Rgb> a(f.room.receivers.size()), b(a.size());
+  ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, {.tau = 0.02f}, a);
+  ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, groups, {.tau = 0.02f}, b);
+  for (size_t j = 0; j < a.size(); ++j) {
+    ASSERT_EQ(a[j].r, b[j].r) << j;
+    ASSERT_EQ(a[j].g, b[j].g) << j;
+    ASSERT_EQ(a[j].b, b[j].b) << j;
+  }
+  const std::vector<SurfacePoint> fewer(f.room.receivers.begin(), f.room.receivers.end() - 1);
+  const ReceiverGroups other(fewer, BitMatrix(static_cast<uint32_t>(fewer.size()), f.vis.cols()));
+  EXPECT_THROW(ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, other, {}, b), Error);
 }
 
 }  // namespace

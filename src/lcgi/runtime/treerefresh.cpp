@@ -37,9 +37,7 @@ void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
         throw Error("RefreshTree: the tree is not in depth-first pre-order (node " +
                     std::to_string(k) + ")");
     }
-  out.leaves.resize(n);
-  for (uint32_t i = 0; i < n; ++i)
-    out.leaves[i] = {vplsInLeafOrder[i].position, vplsInLeafOrder[i].normal, leafIntensity[i]};
+  out.lights.Assign(vplsInLeafOrder, leafIntensity);
   out.intensity.resize(count);
   out.representative.resize(count);
   out.nodes.resize(count);

@@ -10,6 +10,7 @@
 #include "lcgi/precompute/lighttree.h"
 #include "lcgi/precompute/surfacepoint.h"
 #include "lcgi/runtime/bounds.h"
+#include "lcgi/runtime/vplsoa.h"
 #include "lcgi/util/math.h"
 
 namespace lcgi {
@@ -31,13 +32,6 @@ struct alignas(64) CutNode {
 };
 static_assert(sizeof(CutNode) == 128);
 
-/// One VPL as an exact sum over a small cluster reads it (leaf order).
-struct LeafLight {
-  Vec3 position;  ///< m
-  Vec3 normal;    ///< unit
-  Rgb intensity;  ///< W/sr along the normal, RGB
-};
-
 /// The per-frame state of the tree.
 struct TreeLighting {
   /// intensity[k]: the sum of the intensities of node k's leaves, W/sr, RGB.
@@ -46,8 +40,8 @@ struct TreeLighting {
   std::vector<uint32_t> representative;
   /// The hot node array of the cut loop (same indices as LightTree::nodes).
   std::vector<CutNode> nodes;
-  /// The VPLs in leaf order with this frame's intensities.
-  std::vector<LeafLight> leaves;
+  /// The VPLs in leaf order with this frame's intensities (what exact sums over clusters read).
+  SoaLights lights;
   /// The tree whose bounds, ranges and links `nodes` hold: RefreshTree copies them when it is
   /// called with another tree (or one of another size), else only updates the lighting. A tree
   /// edited in place needs a fresh TreeLighting.
