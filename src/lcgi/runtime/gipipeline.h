@@ -28,11 +28,12 @@ struct GiOptions {
   GiMethod method = GiMethod::kLightcuts;
   CutOptions cuts;  ///< tau, maximum cut, bound variant, visibility bound, clamp (both methods)
   VplEnergyOptions energy;  ///< the VPL intensity updater
-  /// kAuto: below this many VPLs the vectorised brute force is faster. Measured on colourful,
-  /// 20594 points, tau 0.02, sphere bounds, CPU time of single-threaded BruteForceIrradiance /
-  /// ComputeIrradiance: 6513 VPLs 20 / 28 ms, 30625 VPLs 84 / 82 ms, 65611 VPLs 197 / 110 ms
-  /// (`lcgi bench gi colourful --vpls ...` prints the same as brute_cpu_ms / cuts_cpu_ms).
-  uint32_t autoThreshold = 30000;
+  /// kAuto: below this many VPLs the vectorised brute force is as fast or faster. Measured on
+  /// colourful, 20594 points, tau 0.02, sphere bounds, process CPU ms of brute force / Lightcuts
+  /// (`lcgi bench gi colourful --vpls ...`, brute_cpu_ms / cuts_cpu_ms, commit da071e3):
+  /// 6513 VPLs 22.2 / 27.1, 15610 VPLs 46.2 / 47.7, 30625 VPLs 118.9 / 91.5, 65611 VPLs
+  /// 229.1 / 108.7.
+  uint32_t autoThreshold = 20000;
 };
 
 /// Where one frame's time went, ms, and what the cuts did.
