@@ -414,12 +414,6 @@ class GroupCutter {
     float* d = SlotData(slot);
     bound.Store(d), er.Store(d + 16), eg.Store(d + 32), eb.Store(d + 48);
     heap_.Push(key, slot);
-    // The children are read when the node is refined: fetch them now (the tree outgrows L2).
-    for (const uint32_t c : {n.left, n.right}) {
-      const char* line = reinterpret_cast<const char*>(&nodes_[c]);
-      _mm_prefetch(line, _MM_HINT_T0);
-      _mm_prefetch(line + 64, _MM_HINT_T0);
-    }
   }
 
   // A small cluster of the shared cut summed exactly over its lights (thesis Algorithm 1 would
