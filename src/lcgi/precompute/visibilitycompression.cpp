@@ -63,6 +63,18 @@ inline uint64_t Get64(const uint64_t* words, uint64_t pos) {
   const uint32_t s = static_cast<uint32_t>(pos & 63);
   return s ? (words[w] >> s) | (words[w + 1] << (64 - s)) : words[w];
 }
+/// The low n bits set, 1 <= n <= 64.
+inline uint64_t LowBits(uint32_t n) {
+  return ~uint64_t{0} >> (64 - n);
+}
+/// The low n bits set, 0 <= n <= 64.
+inline uint64_t LowBits0(uint32_t n) {
+#if defined(__BMI2__)
+  return _bzhi_u64(~uint64_t{0}, n);
+#else
+  return n ? LowBits(n) : 0;
+#endif
+}
 /// n bits (n < 64) at pos.
 inline uint64_t Get(const uint64_t* words, uint64_t pos, uint32_t n) {
   return Get64(words, pos) & ((uint64_t{1} << n) - 1);
@@ -195,13 +207,19 @@ RowClustering ClusterRows(const BitMatrix& m, uint32_t maxDistance) {
 
 namespace {
 
-/// Geometry of the BC streams of one block size.
+/// Geometry of the BC streams of one block size. With carries (the base streams), K carry bits
+/// follow the K flags: carry bit k is the parity of the stream's ones before block k (for a run-
+/// boundary stream: the base vector's bit just before block k).
 struct BcShape {
   uint32_t bits = 32, shift = 5, blocks = 0;
-  BcShape(uint32_t blockBits, uint32_t cols)
+  bool carries = false;
+  uint64_t header = 0;  ///< bits before the counts: K flags (and K carries)
+  BcShape(uint32_t blockBits, uint32_t cols, bool withCarries = false)
       : bits(blockBits),
         shift(static_cast<uint32_t>(std::countr_zero(blockBits))),
-        blocks((cols + blockBits - 1) >> shift) {}
+        blocks((cols + blockBits - 1) >> shift),
+        carries(withCarries),
+        header(uint64_t{blocks} << (withCarries ? 1 : 0)) {}
 };
 
 /// Flags of blocks [k0, min(k0 + 64, blocks)) of a stream starting at o0.
@@ -239,6 +257,18 @@ void PutBc(BitWriter& out, const uint64_t* v, uint32_t stride, const BcShape& sh
     for (uint32_t k = 0; k < n; ++k) flags |= uint64_t{block(k0 + k) != 0} << k;
     out.Put(flags, n);
   }
+  if (shape.carries) {
+    uint64_t parity = 0;
+    for (uint32_t k0 = 0; k0 < shape.blocks; k0 += 64) {
+      uint64_t carries = 0;
+      const uint32_t n = std::min(64u, shape.blocks - k0);
+      for (uint32_t k = 0; k < n; ++k) {
+        carries |= parity << k;
+        parity ^= static_cast<uint64_t>(std::popcount(block(k0 + k)) & 1);
+      }
+      out.Put(carries, n);
+    }
+  }
   for (uint32_t k = 0; k < shape.blocks; ++k)
     if (const uint64_t x = block(k)) {
       out.Ones(static_cast<uint32_t>(std::popcount(x)) - 1);
@@ -253,7 +283,7 @@ void PutBc(BitWriter& out, const uint64_t* v, uint32_t stride, const BcShape& sh
 uint64_t BcBits(const uint64_t* v, uint32_t stride, const BcShape& shape) {
   uint64_t ones = 0;
   for (uint32_t w = 0; w < stride; ++w) ones += static_cast<uint64_t>(std::popcount(v[w]));
-  return ones ? shape.blocks + ones * (1 + shape.shift) : 0;
+  return ones ? shape.header + ones * (1 + shape.shift) : 0;
 }
 
 /// Run boundaries of row x of cols columns: t[c] = x[c] xor x[c - 1] for c < cols, x[-1] = 0.
@@ -282,7 +312,7 @@ inline uint64_t PrefixXor(uint64_t t) {
 template <class F>
 void ForEachBcOne(const uint64_t* s, uint64_t o0, uint64_t o1, const BcShape& shape, F&& f) {
   if (o0 == o1) return;
-  const uint64_t counts = o0 + shape.blocks;
+  const uint64_t counts = o0 + shape.header;
   const uint64_t positions = counts + OnesOf(o1 - counts, shape.shift);
   uint64_t u = 0;
   for (uint32_t k0 = 0; k0 < shape.blocks; k0 += 64)
@@ -316,6 +346,84 @@ inline uint64_t SkipZeros(const uint64_t* s, uint64_t pos, uint32_t k) {
   }
 }
 
+/// The number of flagged blocks before block kb of the BC stream at o0: a popcount of the flags,
+/// the first two words without a loop (the usual case: up to 128 blocks).
+[[gnu::always_inline]] inline uint32_t FlaggedBefore(const uint64_t* s, uint64_t o0, uint32_t kb) {
+  uint32_t before =
+      static_cast<uint32_t>(std::popcount(Get64(s, o0) & LowBits0(std::min(64u, kb)))) +
+      static_cast<uint32_t>(std::popcount(Get64(s, kb > 64 ? o0 + 64 : o0) &
+                                          LowBits0(kb > 64 ? std::min(64u, kb - 64) : 0)));
+  for (uint32_t k0 = 128; k0 < kb; k0 += 64)
+    before +=
+        static_cast<uint32_t>(std::popcount(Get64(s, o0 + k0) & LowBits(std::min(64u, kb - k0))));
+  return before;
+}
+
+/// Bit offset, from pos, just past the k-th zero (k counted from 1) of a bit string; pos when k
+/// is 0. Without a branch when the k zeros are within 64 bits.
+[[gnu::always_inline]] inline uint64_t PastZeros(const uint64_t* s, uint64_t pos, uint32_t k) {
+  uint64_t zeros = ~Get64(s, pos);
+  for (auto z = static_cast<uint32_t>(std::popcount(zeros)); k > z;
+       z = static_cast<uint32_t>(std::popcount(zeros))) {
+    k -= z, pos += 64;
+    zeros = ~Get64(s, pos);
+  }
+#if defined(__BMI2__)
+  const uint64_t bits = _pdep_u64(LowBits0(k), zeros);
+#else
+  uint64_t bits = 0, x = zeros;
+  for (uint32_t i = 0; i < k; ++i) bits |= x & (~x + 1), x &= x - 1;
+#endif
+  return pos + 64 - static_cast<uint64_t>(std::countl_zero(bits));
+}
+
+/// The ones of block k of the non-empty BC stream [o0, o1), as bits of the 64-bit word of
+/// columns that holds the block (0 when the block is not flagged). Without a branch apart from
+/// the skips over long flags and counts and blocks with more than 8 ones.
+[[gnu::always_inline]] inline uint64_t BlockOnes(const uint64_t* s, uint64_t o0, uint64_t o1,
+                                                 const BcShape shape, uint32_t k) {
+  const uint64_t counts = o0 + shape.header;
+  const uint64_t positions = counts + OnesOf(o1 - counts, shape.shift);
+  const uint64_t u = PastZeros(s, counts, FlaggedBefore(s, o0, k)) - counts;
+  const uint32_t flagged = static_cast<uint32_t>(Get64(s, o0 + k) & 1);
+  const uint32_t n =
+      (static_cast<uint32_t>(std::countr_one(Get64(s, counts + u))) + 1) & (0u - flagged);
+  uint64_t pos = positions + u * shape.shift;
+  const uint64_t p = Get64(s, pos);
+  const uint64_t field = shape.bits - 1;
+  const uint32_t base = (k << shape.shift) & 63;
+  uint64_t t = 0;
+  for (uint32_t j = 0; j < 8; ++j)
+    t |= (uint64_t{j < n} << base) << ((p >> (j * shape.shift)) & field);
+  if (n > 8) [[unlikely]]
+    for (uint32_t j = 8; j < n; ++j)
+      t |= uint64_t{1} << ((base + Get(s, pos + j * shape.shift, shape.shift)) & 63);
+  return t;
+}
+
+/// The ones of the BC stream [o0, o1) in its flagged blocks among [kb, kb + 64 / b): flags holds
+/// their flag bits (bit i for block kb + i, at least one set). Returns them as bits of the
+/// 64-bit word of columns that holds block kb.
+[[gnu::always_inline]] inline uint64_t OnesInWord(const uint64_t* s, uint64_t o0, uint64_t o1,
+                                                  const BcShape shape, uint32_t kb,
+                                                  uint64_t flags) {
+  // The counts of the flagged blocks before kb, skipped: u = the ones before block kb.
+  const uint64_t counts = o0 + shape.header;
+  const uint64_t positions = counts + OnesOf(o1 - counts, shape.shift);
+  uint64_t u = PastZeros(s, counts, FlaggedBefore(s, o0, kb)) - counts;
+  uint64_t t = 0;
+  const uint32_t mask = 63;
+  for (; flags; flags &= flags - 1) {
+    const uint32_t k = kb + static_cast<uint32_t>(std::countr_zero(flags));
+    const uint32_t n = static_cast<uint32_t>(std::countr_one(Get64(s, counts + u))) + 1;
+    uint64_t pos = positions + u * shape.shift;
+    u += n;
+    for (uint32_t j = 0; j < n; ++j, pos += shape.shift)
+      t |= uint64_t{1} << (((k << shape.shift) + Get(s, pos, shape.shift)) & mask);
+  }
+  return t;
+}
+
 /// Walks the ones of a BC stream from the start of block kb up to block ke: next is the next
 /// position (kNone past block ke), ones_before the number of ones before block kb (when asked).
 class BcCursor {
@@ -334,7 +442,7 @@ class BcCursor {
     if (!flagged && !rank) return;
     // The counts start after the flags, the positions after the counts (one count bit per one:
     // ones = (length - blocks) / (1 + shift)). Skip the counts of the flagged blocks before kb.
-    counts_ = o0 + shape.blocks;
+    counts_ = o0 + shape.header;
     positions_ = counts_ + OnesOf(o1 - counts_, shape.shift);
     uint32_t before = 0;
     for (uint32_t k0 = 0; k0 < kb; k0 += 64) {
@@ -384,10 +492,14 @@ class BcCursor {
 void ValidateBc(const uint64_t* s, uint64_t o0, uint64_t o1, const BcShape& shape, uint32_t cols,
                 const std::string& row) {
   if (o0 == o1) return;
-  if (o1 - o0 < shape.blocks) throw Error(row + "stream shorter than its block flags");
-  if ((o1 - o0 - shape.blocks) % (1 + shape.shift) != 0)
-    throw Error(row + "stream length is not flags + (1 + log2 b) bits per one");
-  const uint64_t counts = o0 + shape.blocks, ones = (o1 - counts) / (1 + shape.shift);
+  if (o1 - o0 < shape.header)
+    throw Error(row + (shape.carries ? "stream shorter than its block flags and carries"
+                                     : "stream shorter than its block flags"));
+  if ((o1 - o0 - shape.header) % (1 + shape.shift) != 0)
+    throw Error(row + (shape.carries
+                           ? "stream length is not flags + carries + (1 + log2 b) bits per one"
+                           : "stream length is not flags + (1 + log2 b) bits per one"));
+  const uint64_t counts = o0 + shape.header, ones = (o1 - counts) / (1 + shape.shift);
   const uint64_t positions = counts + ones;
   uint64_t u = 0;
   for (uint32_t k0 = 0; k0 < shape.blocks; k0 += 64)
@@ -399,6 +511,7 @@ void ValidateBc(const uint64_t* s, uint64_t o0, uint64_t o1, const BcShape& shap
         throw Error(row + "block " + std::to_string(k) + " has a bad count");
       uint64_t pos = positions + u * shape.shift;
       u += count;
+      // A block's count sets the parity of the next block's carry; checked below.
       uint32_t previous = 0;
       for (uint32_t j = 0; j < count; ++j, pos += shape.shift) {
         const auto i = static_cast<uint32_t>(Get(s, pos, shape.shift));
@@ -409,6 +522,18 @@ void ValidateBc(const uint64_t* s, uint64_t o0, uint64_t o1, const BcShape& shap
       }
     }
   if (u != ones) throw Error(row + "more counts than flagged blocks");
+  if (!shape.carries) return;
+  // Carry bit k: the parity of the ones before block k (the counts of the flagged blocks).
+  uint64_t parity = 0, v = 0;
+  for (uint32_t k = 0; k < shape.blocks; ++k) {
+    if ((Get64(s, o0 + shape.blocks + k) & 1) != parity)
+      throw Error(row + "block " + std::to_string(k) + " has a wrong carry");
+    if (Get64(s, o0 + k) & 1) {
+      const uint32_t count = static_cast<uint32_t>(std::countr_one(Get64(s, counts + v))) + 1;
+      v += count;
+      parity ^= count & 1;
+    }
+  }
 }
 
 inline uint32_t IndexBits(uint32_t count) {
@@ -432,23 +557,32 @@ CompressedVisibility CompressedVisibility::Compress(const BitMatrix& m,
           std::max(1u, cols / 32), std::max(1u, cols / 16)};
   std::vector<uint32_t> bs = {b};
   if (!b) bs = {16, 32, 64};
-  std::vector<CompressedVisibility> results(hs.size());
+  std::vector<bool> carries = {options.carries == CarryBits::kOn};
+  if (options.carries == CarryBits::kAuto) carries = {false, true};
+  // results[i][c]: the smallest encoding of candidate h i without (c = 0) and with carries.
+  std::vector<std::array<CompressedVisibility, 2>> results(hs.size());
   tbb::parallel_for(size_t{0}, hs.size(), [&](size_t i) {
     const RowClustering clusters = ClusterRows(m, hs[i]);
-    for (uint32_t block : bs) {
-      CompressedVisibility v = Encode(m, clusters, hs[i], block);
-      if (block == bs.front() || v.SizeInBytes() < results[i].SizeInBytes())
-        results[i] = std::move(v);
-    }
+    for (const bool c : carries)
+      for (uint32_t block : bs) {
+        CompressedVisibility v = Encode(m, clusters, hs[i], block, c);
+        if (block == bs.front() || v.SizeInBytes() < results[i][c].SizeInBytes())
+          results[i][c] = std::move(v);
+      }
   });
-  size_t best = 0;
-  for (size_t i = 1; i < results.size(); ++i)
-    if (results[i].SizeInBytes() < results[best].SizeInBytes()) best = i;
-  return std::move(results[best]);
+  std::array<size_t, 2> best = {0, 0};
+  for (const bool c : carries)
+    for (size_t i = 1; i < results.size(); ++i)
+      if (results[i][c].SizeInBytes() < results[best[c]][c].SizeInBytes()) best[c] = i;
+  if (carries.size() == 1) return std::move(results[best[carries[0]]][carries[0]]);
+  // Automatic: carries when they add at most 1/16 to the size.
+  const uint64_t without = results[best[0]][0].SizeInBytes();
+  const bool c = results[best[1]][1].SizeInBytes() <= without + without / 16;
+  return std::move(results[best[c]][c]);
 }
 
 CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowClustering& clusters,
-                                                  uint32_t h, uint32_t blockBits) {
+                                                  uint32_t h, uint32_t blockBits, bool carries) {
   CompressedVisibility c;
   c.rows_ = m.rows();
   c.cols_ = m.cols();
@@ -457,13 +591,14 @@ CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowC
   c.blockBits_ = blockBits;
   c.blockShift_ = static_cast<uint32_t>(std::countr_zero(blockBits));
   c.baseCount_ = static_cast<uint32_t>(clusters.baseRows.size());
+  c.baseCarries_ = carries;
   // Bases: the run boundaries, BC coded with the block size that gives the fewest bits.
   std::vector<uint64_t> boundaries(size_t{c.baseCount_} * c.stride_);
   for (uint32_t b = 0; b < c.baseCount_; ++b)
     Boundaries(RowOf(m, clusters.baseRows[b]), c.cols_, boundaries.data() + size_t{b} * c.stride_);
   uint64_t bestBits = ~uint64_t{0};
   for (uint32_t bb : {8u, 16u, 32u, 64u}) {
-    const BcShape shape(bb, c.cols_);
+    const BcShape shape(bb, c.cols_, carries);
     uint64_t bits = 0;
     for (uint32_t b = 0; b < c.baseCount_; ++b)
       bits += BcBits(boundaries.data() + size_t{b} * c.stride_, c.stride_, shape);
@@ -471,7 +606,7 @@ CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowC
   }
   c.baseBlockShift_ = static_cast<uint32_t>(std::countr_zero(c.baseBlockBits_));
   {
-    const BcShape shape(c.baseBlockBits_, c.cols_);
+    const BcShape shape(c.baseBlockBits_, c.cols_, carries);
     c.baseOffset_.assign(size_t{c.baseCount_} + 1, 0);
     BitWriter out(c.baseStream_);
     for (uint32_t b = 0; b < c.baseCount_; ++b) {
@@ -540,15 +675,68 @@ bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) 
   const uint64_t b0 = baseOffset_[b], b1 = baseOffset_[b + 1];
   const uint64_t o0 = RowOffset(r), o1 = RowOffset(r + 1);
   if (b0 == b1 && o0 == o1) return false;  // a zero base and no delta
+  const BcShape baseShape(baseBlockBits_, cols_, baseCarries_);
+  const BcShape shape(blockBits_, cols_);
+  const uint64_t* bs = baseStream_.data();
+  const uint64_t* ds = stream_.data();
+  // The row's bits in [lo, hi), within one word of columns: the base's bits from the carry of
+  // the first block and the boundaries in the blocks of [lo, hi) (a block without boundaries is
+  // constant, its carry), xor the delta's ones in its blocks of [lo, hi).
+  auto bitsIn = [&](uint32_t lo, uint32_t hi) {
+    uint64_t word = 0;
+    if (b0 != b1) {
+      const uint32_t k0 = lo >> baseBlockShift_, k1 = (hi - 1) >> baseBlockShift_;
+      const uint64_t flags = Get64(bs, b0 + k0) & LowBits(k1 - k0 + 1);
+      uint64_t carry;
+      if (baseCarries_) {
+        carry = Get64(bs, b0 + baseShape.blocks + k0) & 1;
+      } else {  // the parity of the boundaries before block k0
+        const uint64_t counts = b0 + baseShape.header;
+        carry = (PastZeros(bs, counts, FlaggedBefore(bs, b0, k0)) - counts) & 1;
+      }
+      if (flags)
+        word = k0 == k1 ? BlockOnes(bs, b0, b1, baseShape, k0)
+                        : OnesInWord(bs, b0, b1, baseShape, k0, flags);
+      word = PrefixXor(word) ^ (0 - carry);
+    }
+    if (o0 != o1) {
+      const uint32_t k0 = lo >> blockShift_, k1 = (hi - 1) >> blockShift_;
+      const uint64_t flags = Get64(ds, o0 + k0) & LowBits(k1 - k0 + 1);
+      if (flags)
+        word ^=
+            k0 == k1 ? BlockOnes(ds, o0, o1, shape, k0) : OnesInWord(ds, o0, o1, shape, k0, flags);
+    }
+    return word & (~uint64_t{0} << (lo & 63)) & (~uint64_t{0} >> (63 - ((hi - 1) & 63)));
+  };
   const uint32_t w0 = begin >> 6, w1 = (end - 1) >> 6;
+  if (w0 == w1) return bitsIn(begin, end) != 0;
+  if (baseCarries_) {
+    // From the flags and carries alone when the delta has no flagged block in the range: an
+    // all-ones base block in it answers true, no boundary in it and zero carries false.
+    const uint32_t dkb = begin >> blockShift_, dke = (end - 1) >> blockShift_;
+    const uint32_t bkb = begin >> baseBlockShift_, bke = (end - 1) >> baseBlockShift_;
+    if (dke - dkb < 64 && bke - bkb < 64 &&
+        (o0 == o1 || (Get64(ds, o0 + dkb) & LowBits(dke - dkb + 1)) == 0)) {
+      if (b0 == b1) return false;
+      const uint64_t mask = LowBits(bke - bkb + 1);
+      const uint64_t flags = Get64(bs, b0 + bkb) & mask;
+      const uint64_t carries = Get64(bs, b0 + baseShape.blocks + bkb) & mask;
+      if ((carries & ~flags) != 0) return true;
+      if (flags == 0) return false;
+    }
+    // A few words: word by word, each from its own carry.
+    if (w1 - w0 < 4) {
+      for (uint32_t w = w0; w <= w1; ++w)
+        if (bitsIn(std::max(begin, w * 64), std::min(end, w * 64 + 64))) return true;
+      return false;
+    }
+  }
   // The base's boundaries from the start of word w0 (a block start: b <= 64) to the end of word
   // w1; the base's bits before w0's are the parity of the boundaries before it.
-  const BcShape baseShape(baseBlockBits_, cols_);
   BcCursor bc(baseStream_.data(), b0, b1, baseShape, (w0 * 64) >> baseBlockShift_,
               std::min(baseShape.blocks - 1, (w1 * 64 + 63) >> baseBlockShift_), true);
   uint64_t carry = 0 - (bc.onesBefore & 1);
   // The delta's ones in [begin, end).
-  const BcShape shape(blockBits_, cols_);
   BcCursor dc(stream_.data(), o0, o1, shape, begin >> blockShift_, (end - 1) >> blockShift_, false);
   while (dc.next < begin) dc.Advance();
   for (uint32_t w = w0; w <= w1; ++w) {
@@ -568,7 +756,7 @@ bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) 
 void CompressedVisibility::DecodeBase(uint32_t b, uint64_t* words) const {
   std::fill_n(words, stride_, 0);
   ForEachBcOne(baseStream_.data(), baseOffset_[b], baseOffset_[b + 1],
-               BcShape(baseBlockBits_, cols_),
+               BcShape(baseBlockBits_, cols_, baseCarries_),
                [&](uint32_t c) { words[c >> 6] |= uint64_t{1} << (c & 63); });
   uint64_t carry = 0;
   for (uint32_t w = 0; w < stride_; ++w) {
@@ -595,7 +783,7 @@ BitMatrix CompressedVisibility::Decode() const {
 void CompressedVisibility::Serialize(std::vector<uint8_t>& out) const {
   const uint64_t baseWords = (baseBits() + 63) / 64, streamWords = (deltaBits() + 63) / 64;
   for (uint32_t v : {rows_, cols_, maxDistance_, blockBits_, baseBlockBits_, baseCount_,
-                     baseIndexBits_, groupShift_})
+                     baseIndexBits_, groupShift_, uint32_t{baseCarries_}})
     Append(out, v);
   Append(out, baseWords);
   Append(out, streamWords);
@@ -619,6 +807,7 @@ CompressedVisibility CompressedVisibility::Deserialize(std::span<const uint8_t> 
   c.baseCount_ = in.Read<uint32_t>();
   c.baseIndexBits_ = in.Read<uint32_t>();
   c.groupShift_ = in.Read<uint32_t>();
+  const auto carries = in.Read<uint32_t>();
   const auto baseWords = in.Read<uint64_t>();
   const auto streamWords = in.Read<uint64_t>();
   for (const auto& [b, what] : {std::pair{c.blockBits_, "delta"}, {c.baseBlockBits_, "base"}})
@@ -632,6 +821,9 @@ CompressedVisibility CompressedVisibility::Deserialize(std::span<const uint8_t> 
   if (c.baseIndexBits_ != IndexBits(c.baseCount_))
     throw Error(where + ": " + std::to_string(c.baseIndexBits_) + "-bit base indices for " +
                 std::to_string(c.baseCount_) + " bases");
+  if (carries > 1)
+    throw Error(where + ": base carries field " + std::to_string(carries) + " is not 0 or 1");
+  c.baseCarries_ = carries == 1;
   if (c.groupShift_ > 6)
     throw Error(where + ": offset groups of 2^" + std::to_string(c.groupShift_) + " rows");
   c.blockShift_ = static_cast<uint32_t>(std::countr_zero(c.blockBits_));
@@ -663,7 +855,7 @@ void CompressedVisibility::Validate(const std::string& where) const {
   for (uint32_t b = 0; b < baseCount_; ++b)
     if (baseOffset_[b + 1] < baseOffset_[b])
       throw Error(where + ": base " + std::to_string(b) + ": stream offsets decrease");
-  const BcShape baseShape(baseBlockBits_, cols_);
+  const BcShape baseShape(baseBlockBits_, cols_, baseCarries_);
   for (uint32_t b = 0; b < baseCount_; ++b)
     ValidateBc(baseStream_.data(), baseOffset_[b], baseOffset_[b + 1], baseShape, cols_,
                where + ": base " + std::to_string(b) + ": ");

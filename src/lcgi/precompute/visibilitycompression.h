@@ -27,6 +27,13 @@ struct RowClustering {
 };
 [[nodiscard]] RowClustering ClusterRows(const BitMatrix& m, uint32_t maxDistance);
 
+/// Whether the base vectors' streams carry, per block, the base's bit before the block.
+enum class CarryBits : uint8_t {
+  kAuto,  ///< when they add at most 1/16 to the compressed size
+  kOff,
+  kOn,
+};
+
 struct CompressionOptions {
   /// h: largest Hamming distance between a row and its base; 0 = automatic (the smallest result
   /// of the candidates cols / 256, cols / 128, cols / 64, cols / 32 and cols / 16).
@@ -35,6 +42,9 @@ struct CompressionOptions {
   /// automatic (the smallest result of 16, 32 and 64). The bases' block size is always the
   /// smallest result of 8, 16, 32 and 64.
   uint32_t blockBits = 0;
+  /// Carry bits in the base streams: they let most range queries answer from the flags and
+  /// carries of the range's blocks, without skipping to the base's positions.
+  CarryBits carries = CarryBits::kAuto;
 };
 
 /// The thesis' compressed visibility, with run-boundary coded base vectors.
@@ -54,8 +64,11 @@ struct CompressionOptions {
 /// Variant on top of the thesis (which keeps the bases raw): each base vector x is stored as the
 /// BC stream, with its own block size, of its run boundaries t (t[c] = x[c] xor x[c - 1],
 /// x[-1] = 0); x is the prefix xor of t, so a query rebuilds the base's words of its range from
-/// the boundaries in the range and the parity of the boundaries before it. Base indices are
-/// bit-packed; stream offsets are 64-bit per group of rows plus 32 bits per row.
+/// the boundaries in the range and the parity of the boundaries before it. With carries
+/// (CompressionOptions::carries), K more bits follow a base stream's flags: carry bit k is the
+/// base's bit before block k, so a query reads the base's bit before its range directly, and a
+/// range whose blocks hold no boundary and no delta one is answered from flags and carries alone.
+/// Base indices are bit-packed; stream offsets are 64-bit per group of rows plus 32 bits per row.
 class CompressedVisibility {
  public:
   CompressedVisibility() = default;
@@ -81,6 +94,8 @@ class CompressedVisibility {
   [[nodiscard]] uint32_t blockBits() const { return blockBits_; }
   /// b of the base vectors' run-boundary streams.
   [[nodiscard]] uint32_t baseBlockBits() const { return baseBlockBits_; }
+  /// Whether the base streams hold carry bits.
+  [[nodiscard]] bool baseCarries() const { return baseCarries_; }
   /// Bits of all delta streams.
   [[nodiscard]] uint64_t deltaBits() const { return RowOffset(rows_); }
   /// Bits of all base streams.
@@ -106,7 +121,7 @@ class CompressedVisibility {
  private:
   /// The encoding of m for a clustering made with h, with b-bit delta blocks.
   [[nodiscard]] static CompressedVisibility Encode(const BitMatrix& m, const RowClustering& c,
-                                                   uint32_t h, uint32_t blockBits);
+                                                   uint32_t h, uint32_t blockBits, bool carries);
   /// Throws Error("<where>: ...") unless every field and stream is well formed.
   void Validate(const std::string& where) const;
   [[nodiscard]] uint64_t RowOffset(uint32_t r) const {
@@ -122,6 +137,7 @@ class CompressedVisibility {
   uint32_t baseCount_ = 0;
   uint32_t baseIndexBits_ = 0;         ///< bits per packed base index
   uint32_t groupShift_ = 6;            ///< rows per offset anchor: 1 << groupShift_
+  bool baseCarries_ = false;           ///< base streams with carry bits
   std::vector<uint64_t> baseOffset_;   ///< baseCount + 1 bit offsets into baseStream_
   std::vector<uint64_t> baseStream_;   ///< run-boundary streams, plus one zero word of padding
   std::vector<uint64_t> rowBaseBits_;  ///< packed base indices, plus one zero word of padding

@@ -111,22 +111,28 @@ std::vector<Case> Cases() {
 TEST(VisibilityCompression, ThesisSchemeRoundTripsBitExact) {
   for (const Case& c : Cases()) {
     SCOPED_TRACE(c.name);
-    for (uint32_t block : {0u, 8u, 32u, 64u})
-      for (uint32_t h : {0u, 3u, 64u}) {
-        CompressionOptions o;
-        o.blockBits = block;
-        o.maxDistance = h;
-        const CompressedVisibility v = CompressedVisibility::Compress(c.m, o);
-        ASSERT_EQ(v.rows(), c.m.rows());
-        ASSERT_EQ(v.cols(), c.m.cols());
-        ASSERT_TRUE(v.Decode() == c.m) << "block " << block << ", h " << h;
-        ExpectSameQueries(
-            c.m, [&](uint32_t r, uint32_t b, uint32_t e) { return v.AnyInRange(r, b, e); },
-            block * 100 + h);
-        for (uint32_t r = 0; r < c.m.rows(); r += 7)
-          for (uint32_t col = 0; col < c.m.cols(); col += 3)
-            ASSERT_EQ(v.Test(r, col), c.m.Test(r, col));
-      }
+    for (CarryBits carries : {CarryBits::kAuto, CarryBits::kOff, CarryBits::kOn})
+      for (uint32_t block : {0u, 8u, 32u, 64u})
+        for (uint32_t h : {0u, 3u, 64u}) {
+          CompressionOptions o;
+          o.blockBits = block;
+          o.maxDistance = h;
+          o.carries = carries;
+          const CompressedVisibility v = CompressedVisibility::Compress(c.m, o);
+          ASSERT_EQ(v.rows(), c.m.rows());
+          ASSERT_EQ(v.cols(), c.m.cols());
+          if (carries != CarryBits::kAuto) {
+            ASSERT_EQ(v.baseCarries(), carries == CarryBits::kOn);
+          }
+          ASSERT_TRUE(v.Decode() == c.m)
+              << "block " << block << ", h " << h << ", carries " << v.baseCarries();
+          ExpectSameQueries(
+              c.m, [&](uint32_t r, uint32_t b, uint32_t e) { return v.AnyInRange(r, b, e); },
+              block * 100 + h + static_cast<uint32_t>(carries) * 10000);
+          for (uint32_t r = 0; r < c.m.rows(); r += 7)
+            for (uint32_t col = 0; col < c.m.cols(); col += 3)
+              ASSERT_EQ(v.Test(r, col), c.m.Test(r, col));
+        }
   }
 }
 
@@ -162,37 +168,45 @@ uint64_t ThesisBcBits(const std::vector<bool>& v, uint32_t b) {
 
 TEST(VisibilityCompression, SizeIsTheThesisBitBlockSize) {
   const BitMatrix m = Clustered(2000, 2048, 7);
-  const CompressedVisibility v = CompressedVisibility::Compress(m);
-  // Rows: per row the BC signature of its XOR delta (empty when the row equals its base), a
-  // packed base index of ceil(log2 B) bits and a 32-bit stream offset, a 64-bit anchor per 64
-  // rows. Bases: the BC signature of the base's run boundaries (bit c set where bit c differs
-  // from bit c - 1, bit -1 being 0) and a 64-bit offset each.
-  const RowClustering c = ClusterRows(m, v.maxDistance());
-  uint64_t bits = 0, baseBits = 0;
-  for (uint32_t r = 0; r < m.rows(); ++r) {
-    std::vector<bool> delta(m.cols());
-    for (uint32_t i = 0; i < m.cols(); ++i)
-      delta[i] = m.Test(r, i) != m.Test(c.baseRows[c.rowBase[r]], i);
-    bits += ThesisBcBits(delta, v.blockBits());
+  for (CarryBits carries : {CarryBits::kOff, CarryBits::kOn}) {
+    CompressionOptions o;
+    o.carries = carries;
+    const CompressedVisibility v = CompressedVisibility::Compress(m, o);
+    ASSERT_EQ(v.baseCarries(), carries == CarryBits::kOn);
+    // Rows: per row the BC signature of its XOR delta (empty when the row equals its base), a
+    // packed base index of ceil(log2 B) bits and a 32-bit stream offset, a 64-bit anchor per 64
+    // rows. Bases: the BC signature of the base's run boundaries (bit c set where bit c differs
+    // from bit c - 1, bit -1 being 0), with carries one more bit per block (the base's bit
+    // before the block), and a 64-bit offset each.
+    const RowClustering c = ClusterRows(m, v.maxDistance());
+    uint64_t bits = 0, baseBits = 0;
+    for (uint32_t r = 0; r < m.rows(); ++r) {
+      std::vector<bool> delta(m.cols());
+      for (uint32_t i = 0; i < m.cols(); ++i)
+        delta[i] = m.Test(r, i) != m.Test(c.baseRows[c.rowBase[r]], i);
+      bits += ThesisBcBits(delta, v.blockBits());
+    }
+    for (uint32_t b = 0; b < c.baseRows.size(); ++b) {
+      std::vector<bool> runs(m.cols());
+      for (uint32_t i = 0; i < m.cols(); ++i)
+        runs[i] = m.Test(c.baseRows[b], i) != (i > 0 && m.Test(c.baseRows[b], i - 1));
+      const uint64_t bc = ThesisBcBits(runs, v.baseBlockBits());
+      baseBits +=
+          bc + (bc && v.baseCarries() ? (m.cols() + v.baseBlockBits() - 1) / v.baseBlockBits() : 0);
+    }
+    const uint64_t indexBits =
+        m.rows() * static_cast<uint64_t>(std::bit_width(c.baseRows.size() - 1));
+    EXPECT_EQ(v.baseCount(), c.baseRows.size());
+    EXPECT_EQ(v.deltaBits(), bits);
+    EXPECT_EQ(v.baseBits(), baseBits);
+    EXPECT_EQ(v.BaseBytes(), (c.baseRows.size() + 1) * 8 + (baseBits + 63) / 64 * 8);
+    EXPECT_EQ(v.SizeInBytes(), v.BaseBytes() + (indexBits + 63) / 64 * 8 + (m.rows() + 1) * 4 +
+                                   (m.rows() / 64 + 1) * 8 + (bits + 63) / 64 * 8);
+    // 8 prototypes with 1% noise: about 40 differing bits between two rows of one prototype,
+    // 344 of 2048 bits with 32-bit blocks; the bases are few.
+    EXPECT_GT(static_cast<double>(v.RawBytes()) / static_cast<double>(v.SizeInBytes()), 4.0);
+    EXPECT_LT(v.baseCount(), 100u);
   }
-  for (uint32_t b = 0; b < c.baseRows.size(); ++b) {
-    std::vector<bool> runs(m.cols());
-    for (uint32_t i = 0; i < m.cols(); ++i)
-      runs[i] = m.Test(c.baseRows[b], i) != (i > 0 && m.Test(c.baseRows[b], i - 1));
-    baseBits += ThesisBcBits(runs, v.baseBlockBits());
-  }
-  const uint64_t indexBits =
-      m.rows() * static_cast<uint64_t>(std::bit_width(c.baseRows.size() - 1));
-  EXPECT_EQ(v.baseCount(), c.baseRows.size());
-  EXPECT_EQ(v.deltaBits(), bits);
-  EXPECT_EQ(v.baseBits(), baseBits);
-  EXPECT_EQ(v.BaseBytes(), (c.baseRows.size() + 1) * 8 + (baseBits + 63) / 64 * 8);
-  EXPECT_EQ(v.SizeInBytes(), v.BaseBytes() + (indexBits + 63) / 64 * 8 + (m.rows() + 1) * 4 +
-                                 (m.rows() / 64 + 1) * 8 + (bits + 63) / 64 * 8);
-  // 8 prototypes with 1% noise: about 40 differing bits between two rows of one prototype,
-  // 344 of 2048 bits with 32-bit blocks; the bases are few.
-  EXPECT_GT(static_cast<double>(v.RawBytes()) / static_cast<double>(v.SizeInBytes()), 4.0);
-  EXPECT_LT(v.baseCount(), 100u);
   // Random rows cannot be clustered: every row becomes a base.
   const CompressedVisibility rv = CompressedVisibility::Compress(Random(200, 2048, 0.5f, 8));
   EXPECT_EQ(rv.baseCount(), 200u);
@@ -280,16 +294,17 @@ TEST(VisibilityCompression, BadHeaderFieldsAndBaseStreamsAreRefused) {
   refused(16, 128, "base block size 128");
   refused(24, v.baseCount() > 1 ? 31 : 1, "-bit base indices");
   refused(28, 7, "offset groups");
+  refused(32, 2, "base carries field 2");
   // Stream lengths whose byte counts overflow 64 bits (found by the cache fuzz target).
-  for (size_t offset : {size_t{32}, size_t{40}}) {
+  for (size_t offset : {size_t{36}, size_t{44}}) {
     std::vector<uint8_t> bad = bytes;
     const uint64_t words = (uint64_t{1} << 61) + 1;  // x 8 bytes wraps to 8
     std::memcpy(bad.data() + offset, &words, 8);
     EXPECT_THROW((void)CompressedVisibility::Deserialize(bad, "test"), Error);
   }
-  // Flipped bits in the base streams (after the 48-byte header and the base offsets) are
+  // Flipped bits in the base streams (after the 52-byte header and the base offsets) are
   // refused or give a matrix that decodes and answers queries in bounds.
-  const size_t first = 48 + (size_t{v.baseCount()} + 1) * 8, words = (v.baseBits() + 63) / 64;
+  const size_t first = 52 + (size_t{v.baseCount()} + 1) * 8, words = (v.baseBits() + 63) / 64;
   ASSERT_GT(words, 0u);
   Rng rng(18);
   int refusedFlips = 0;
@@ -308,6 +323,62 @@ TEST(VisibilityCompression, BadHeaderFieldsAndBaseStreamsAreRefused) {
     }
   }
   EXPECT_GT(refusedFlips, 0);
+}
+
+TEST(VisibilityCompression, WrongCarryBitsAreRefused) {
+  // Every carry bit of every base stream flipped in turn: each is refused by name.
+  CompressionOptions o;
+  o.carries = CarryBits::kOn;
+  o.blockBits = 32;
+  const CompressedVisibility v = CompressedVisibility::Compress(Runs(20, 300, 17), o);
+  ASSERT_TRUE(v.baseCarries());
+  std::vector<uint8_t> bytes;
+  v.Serialize(bytes);
+  const size_t first = 52 + (size_t{v.baseCount()} + 1) * 8;
+  std::vector<uint64_t> offsets(v.baseCount() + 1);
+  std::memcpy(offsets.data(), bytes.data() + 52, offsets.size() * 8);
+  const uint32_t blocks = (v.cols() + v.baseBlockBits() - 1) / v.baseBlockBits();
+  int flipped = 0;
+  for (uint32_t b = 0; b < v.baseCount(); ++b) {
+    if (offsets[b] == offsets[b + 1]) continue;
+    for (uint32_t k = 0; k < blocks; ++k) {
+      const uint64_t bit = offsets[b] + blocks + k;
+      std::vector<uint8_t> bad = bytes;
+      bad[first + bit / 8] ^= static_cast<uint8_t>(1u << (bit % 8));
+      try {
+        (void)CompressedVisibility::Deserialize(bad, "test");
+        ADD_FAILURE() << "base " << b << " block " << k << ": a wrong carry was accepted";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("wrong carry"), std::string::npos) << e.what();
+      }
+      ++flipped;
+    }
+  }
+  EXPECT_GT(flipped, 0);
+  // The same matrix without carries is smaller and decodes to the same bits.
+  const CompressedVisibility off = [&] {
+    CompressionOptions p = o;
+    p.carries = CarryBits::kOff;
+    return CompressedVisibility::Compress(Runs(20, 300, 17), p);
+  }();
+  EXPECT_FALSE(off.baseCarries());
+  EXPECT_LT(off.SizeInBytes(), v.SizeInBytes());
+  EXPECT_TRUE(off.Decode() == v.Decode());
+}
+
+/// Carries chosen automatically only when they add at most 1/16 to the size.
+TEST(VisibilityCompression, AutomaticCarriesCostAtMostASixteenth) {
+  for (const Case& c : Cases()) {
+    SCOPED_TRACE(c.name);
+    CompressionOptions off, on;
+    off.carries = CarryBits::kOff;
+    on.carries = CarryBits::kOn;
+    const uint64_t without = CompressedVisibility::Compress(c.m, off).SizeInBytes();
+    const uint64_t with = CompressedVisibility::Compress(c.m, on).SizeInBytes();
+    const CompressedVisibility a = CompressedVisibility::Compress(c.m);
+    EXPECT_EQ(a.baseCarries(), with <= without + without / 16);
+    EXPECT_EQ(a.SizeInBytes(), a.baseCarries() ? with : without);
+  }
 }
 
 }  // namespace
