@@ -5,7 +5,10 @@
 // For each bound and tau, the frame is updated `--frames` times at poses along the scene's light
 // animation; the reported times are medians over the frames. The brute force (vectorised, and
 // once the scalar loop, the thesis' baseline) runs on the same points and VPL intensities, and the
-// cut result's error is measured against it per point on luminance.
+// cut result's error is measured against it per point on luminance. Where the cut time goes:
+// group_nodes is the mean number of 16-wide node evaluations per group of 16 receivers (bound
+// and estimate), group_exact_lights the mean number of lights per group summed exactly (the
+// small clusters of CutOptions::exactLeaves, each light for the group's 16 receivers).
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
@@ -146,7 +149,7 @@ int Run(const BenchGiArgs& args) {
         o.cuts.bound = b == "box" ? Bound::kBox : Bound::kSphere;
         GiPipeline cuts(tracer, pre, o);
         std::vector<double> vplMs, treeMs, cutMs, cutCpu, frameCpu, meanCut, errMean, errP99;
-        double nodes = 0;
+        double nodes = 0, exactLights = 0, groupNodes = 0;
         for (size_t f = 0; f < poses.size(); ++f) {
           GiFrameStats s;
           const std::vector<Rgb>& e = cuts.Update(poses[f], &s);
@@ -157,6 +160,12 @@ int Run(const BenchGiArgs& args) {
           frameCpu.push_back(s.vplCpuMs + s.treeCpuMs + s.cutsCpuMs);
           meanCut.push_back(s.meanCut);
           nodes += s.meanCut * pre.points.size();
+          const double groups = std::ceil(static_cast<double>(s.cuts.receivers) / 16);
+          if (groups > 0) {
+            exactLights += static_cast<double>(s.cuts.exactLights) / groups / poses.size();
+            groupNodes += static_cast<double>(s.cuts.groupEvaluations - s.cuts.exactLights) /
+                          groups / poses.size();
+          }
           const auto [mean, p99] = RelativeError(e, reference[f]);
           errMean.push_back(mean);
           errP99.push_back(p99);
@@ -182,6 +191,8 @@ int Run(const BenchGiArgs& args) {
             {"brute_ns_per_pair", bruteMedian * 1e6 * threads / pairs},
             {"mean_cut", meanCutAll},
             {"ns_per_cut_node", nodes > 0 ? cutMedian * 1e6 * threads / (nodes / poses.size()) : 0},
+            {"group_nodes", groupNodes},
+            {"group_exact_lights", exactLights},
             {"cuts_cpu_ms", cutCpuMedian},
             {"brute_cpu_ms", bruteCpuMedian},
             {"speedup_cpu", cutCpuMedian > 0 ? bruteCpuMedian / cutCpuMedian : 0},

@@ -236,7 +236,7 @@ class GroupCutter {
         scalar_(lighting, options),
         heap_(options.maxCut + 2) {}
 
-  uint64_t evaluated = 0, cutNodes = 0, groupEvaluations = 0, refined = 0;
+  uint64_t evaluated = 0, cutNodes = 0, groupEvaluations = 0, refined = 0, exactLights = 0;
 
   void Run(const ReceiverGroups& groups, uint32_t g, std::span<const SurfacePoint> receivers,
            const BitMatrix& visibility, std::span<Rgb> out) {
@@ -253,14 +253,16 @@ class GroupCutter {
     lines_ = groups.Lines(g);
     nonZero_ = groups.NonZero(g);
     // The next group's rows stream into L2 while this group's cut runs (the cut reads its words
-    // in no predictable order: without this, every first touch waits for memory).
+    // in no predictable order: without this, every first touch waits for memory). The
+    // prefetches of the rows are spread over the refinement steps (issued back to back, each
+    // waits for a free fill buffer) and the rest is issued when the next group starts.
+    FinishPrefetch();
     if (g + 1 < groups.groups()) {
-      const char* next = reinterpret_cast<const char*>(groups.Lines(g + 1));
-      for (size_t b = 0; b < size_t{groups.stride()} * sizeof(ReceiverGroups::WordLine); b += 64)
-        _mm_prefetch(next + b, _MM_HINT_T1);
       const char* any = reinterpret_cast<const char*>(groups.NonZero(g + 1));
       for (size_t b = 0; b < size_t{groups.stride()} * 2; b += 64)
         _mm_prefetch(any + b, _MM_HINT_T1);
+      prefetch_ = reinterpret_cast<const char*>(groups.Lines(g + 1));
+      prefetchEnd_ = prefetch_ + size_t{groups.stride()} * sizeof(ReceiverGroups::WordLine);
     }
     X = F16::Load(px), Y = F16::Load(py), Z = F16::Load(pz);
     NX = F16::Load(nx), NY = F16::Load(ny), NZ = F16::Load(nz);
@@ -286,6 +288,7 @@ class GroupCutter {
       if (heap_.TopKey() <= o_.tau) break;
       const uint32_t slot = heap_.TopNode();
       heap_.Pop();
+      Prefetch();
       const Slot& sl = slotInfo_[slot];
       const CutNode& node = nodes_[sl.node];
       if (node.count <= exactLeaves_) {  // a small cluster: its exact sum beats refining it
@@ -332,6 +335,17 @@ class GroupCutter {
   static constexpr uint32_t kSlotFloats = 64;  // bound, estimate r, g, b: 16 lanes each
 
   float* SlotData(uint32_t slot) { return &slotData_[size_t{slot} * kSlotFloats]; }
+
+  // Cache lines of the next group's rows prefetched per refinement step (colourful, 16 receivers
+  // per group: 8 lines = 1/4 of the rows' 2 lines per word after 1026 / 4 steps at 65k VPLs).
+  static constexpr uint32_t kPrefetchLines = 8;
+  void Prefetch() {
+    for (uint32_t i = 0; i < kPrefetchLines && prefetch_ < prefetchEnd_; ++i, prefetch_ += 64)
+      _mm_prefetch(prefetch_, _MM_HINT_T1);
+  }
+  void FinishPrefetch() {
+    for (; prefetch_ < prefetchEnd_; prefetch_ += 64) _mm_prefetch(prefetch_, _MM_HINT_T1);
+  }
 
   // The lanes with a bit of mask set in word w.
   [[nodiscard]] uint32_t TestWords(uint32_t w, uint64_t mask) const {
@@ -425,6 +439,7 @@ class GroupCutter {
     exact_.push_back({begin, end});
     evaluated += uint64_t{n.count} * std::popcount(active_);
     groupEvaluations += n.count;
+    exactLights += n.count;
   }
 
   // Adds the exact sums of the lights of the exact clusters (ranges merged in leaf order) to the
@@ -516,9 +531,11 @@ class GroupCutter {
   uint32_t active_ = 0;
   const ReceiverGroups::WordLine* lines_ = nullptr;  // the group's rows, interleaved
   const uint16_t* nonZero_ = nullptr;                // per word, the lanes whose word is not 0
-  F16 X, Y, Z, NX, NY, NZ;                           // the 16 receivers
-  F16 tr_, tg_, tb_;                                 // running estimate (refinement keys)
-  F16 fr_, fg_, fb_;  // sum of the exact nodes of the cut (leaves, zero bounds)
+  const char* prefetch_ = nullptr;                   // the next group's lines not prefetched yet
+  const char* prefetchEnd_ = nullptr;
+  F16 X, Y, Z, NX, NY, NZ;  // the 16 receivers
+  F16 tr_, tg_, tb_;        // running estimate (refinement keys)
+  F16 fr_, fg_, fb_;        // sum of the exact nodes of the cut (leaves, zero bounds)
 };
 #endif
 
@@ -576,6 +593,7 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
         stats->nodesEvaluated += c->evaluated;
         stats->groupEvaluations += c->groupEvaluations;
         stats->receiversRefined += c->refined;
+        stats->exactLights += c->exactLights;
       }
     }
     return;

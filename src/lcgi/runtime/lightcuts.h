@@ -49,6 +49,7 @@ struct CutStats {
   uint64_t nodesEvaluated = 0;    ///< cluster estimate + bound evaluations (per receiver)
   uint64_t groupEvaluations = 0;  ///< cut reuse: 16-wide node evaluations of shared cuts
   uint64_t receiversRefined = 0;  ///< cut reuse: receivers that refined the shared cut alone
+  uint64_t exactLights = 0;       ///< cut reuse: lights of the exactly summed clusters, per group
   [[nodiscard]] double MeanCutSize() const {
     return receivers ? static_cast<double>(cutNodes) / static_cast<double>(receivers) : 0.0;
   }
