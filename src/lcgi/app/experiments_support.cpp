@@ -55,7 +55,7 @@ TimedPipeline::TimedPipeline(const RayTracer& tracer, const Precomputed& pre,
       pre_(pre),
       options_(options),
       brute_(options.method == GiMethod::kBruteForce),
-      in_(pre, brute_, options.cuts.bound) {
+      in_(pre, brute_, options.cuts) {
   if (options.method == GiMethod::kAuto)
     throw Error("experiments: TimedPipeline needs an explicit method");
   irradiance_.assign(pre.points.size(), Rgb{});

@@ -32,8 +32,8 @@ class StageTimer {
 
 }  // namespace
 
-GiInputs::GiInputs(const Precomputed& pre, bool bruteForce, Bound bound) {
-  if (!bruteForce && bound == Bound::kBox) {
+GiInputs::GiInputs(const Precomputed& pre, bool bruteForce, const CutOptions& cuts) {
+  if (!bruteForce && cuts.bound == Bound::kBox) {
     box = MakeBoxView(pre);
     vpls = &box.vpls;
     visibility = &box.visibility;
@@ -43,7 +43,7 @@ GiInputs::GiInputs(const Precomputed& pre, bool bruteForce, Bound bound) {
     visibility = &pre.visibility;
     tree = &pre.sphereTree;
   }
-  if (!bruteForce) groups = ReceiverGroups(pre.points, *visibility);
+  if (!bruteForce) groups = ReceiverGroups(pre.points, *visibility, ReadsInterleavedRows(cuts));
 }
 
 namespace {
@@ -53,8 +53,11 @@ bool UsesBruteForce(const Precomputed& pre, const GiOptions& options) {
          (options.method == GiMethod::kAuto && pre.vpls.size() < options.autoThreshold);
 }
 
-Bound BoundOf(const GiOptions& options) {
-  return options.method == GiMethod::kAuto ? Bound::kSphere : options.cuts.bound;
+// The cut options in use: --bound auto uses sphere bounds for Lightcuts.
+CutOptions CutsOf(const GiOptions& options) {
+  CutOptions cuts = options.cuts;
+  if (options.method == GiMethod::kAuto) cuts.bound = Bound::kSphere;
+  return cuts;
 }
 
 }  // namespace
@@ -64,8 +67,8 @@ GiPipeline::GiPipeline(const RayTracer& tracer, const Precomputed& pre, const Gi
       pre_(pre),
       options_(options),
       brute_(UsesBruteForce(pre, options)),
-      in_(pre, brute_, BoundOf(options)) {
-  options_.cuts.bound = BoundOf(options);
+      in_(pre, brute_, CutsOf(options)) {
+  options_.cuts = CutsOf(options);
   irradiance_.assign(pre.points.size(), Rgb{});
 }
 

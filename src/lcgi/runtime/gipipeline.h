@@ -49,12 +49,13 @@ struct GiFrameStats {
   CutStats cuts;
 };
 
-/// What the run-time stage reads of a pre-process for one method and bound: the VPLs, their
-/// visibility and the light tree (in the box tree's leaf order for box bounds), and for
-/// Lightcuts the receivers' groups (ReceiverGroups, made once: about the visibility's size again).
+/// What the run-time stage reads of a pre-process for one method and cut options: the VPLs,
+/// their visibility and the light tree (in the box tree's leaf order for box bounds), and for
+/// Lightcuts the receivers' groups (ReceiverGroups, made once; with cut reuse they hold the
+/// visibility's rows interleaved: about the visibility's size again).
 struct GiInputs {
   /// pre must outlive the inputs.
-  GiInputs(const Precomputed& pre, bool bruteForce, Bound bound);
+  GiInputs(const Precomputed& pre, bool bruteForce, const CutOptions& cuts);
   GiInputs(const GiInputs&) = delete;  // the pointers may point into box
   GiInputs& operator=(const GiInputs&) = delete;
 
@@ -62,7 +63,7 @@ struct GiInputs {
   const std::vector<Vpl>* vpls = nullptr;
   const BitMatrix* visibility = nullptr;
   const LightTree* tree = nullptr;
-  ReceiverGroups groups;  ///< empty for the brute force
+  ReceiverGroups groups;  ///< empty for the brute force; the order alone without cut reuse
 };
 
 /// The run-time stage over one pre-process.

@@ -556,6 +556,11 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
                 std::to_string(receivers.size()) + " receivers");
   if (!(options.tau >= 0) || options.maxCut == 0)
     throw Error("ComputeIrradiance: tau must be >= 0 and maxCut > 0");
+  if (groups && ReadsInterleavedRows(options) && !groups->interleaved() &&
+      groups->receivers() > 0 && visibility.stride() > 0)
+    throw Error(
+        "ComputeIrradiance: the receiver groups were made without their rows (cut reuse "
+        "reads them)");
   if (groups && (groups->receivers() != receivers.size() ||
                  groups->stride() != visibility.stride() || groups->cols() != visibility.cols()))
     throw Error("ComputeIrradiance: the receiver groups were made for " +
@@ -628,6 +633,15 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
 }
 
 }  // namespace
+
+bool ReadsInterleavedRows(const CutOptions& options) {
+#if defined(__AVX512F__)
+  return options.reuseCuts;
+#else
+  (void)options;
+  return false;
+#endif
+}
 
 void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
                        std::span<const SurfacePoint> receivers, const BitMatrix& visibility,

@@ -55,6 +55,10 @@ struct CutStats {
   }
 };
 
+/// Whether ComputeIrradiance reads the receiver groups' interleaved rows (ReceiverGroups::Lines):
+/// with cut reuse in a build with AVX-512. Otherwise it reads only their order.
+[[nodiscard]] bool ReadsInterleavedRows(const CutOptions& options);
+
 /// out[j] = the Lightcuts estimate of the indirect irradiance at receivers[j], W/m^2, RGB
 /// (E = sum over the cut of I_C M G V of the cluster's representative; DESIGN.md "Radiometry").
 /// lighting: this frame's RefreshTree of tree; visibility: rows = receivers, columns = VPLs in
@@ -66,7 +70,8 @@ void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
                        const CutOptions& options, std::span<Rgb> out, CutStats* stats = nullptr);
 
 /// The same with the receivers' groups made beforehand (ReceiverGroups(receivers, visibility)
-/// of these receivers and this visibility: it does not change from frame to frame).
+/// of these receivers and this visibility: it does not change from frame to frame; made with
+/// interleave = ReadsInterleavedRows(options) or true).
 void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
                        std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
                        const ReceiverGroups& groups, const CutOptions& options, std::span<Rgb> out,

@@ -183,5 +183,28 @@ TEST(Lightcuts, PrebuiltReceiverGroupsGiveTheSameResult) {
   EXPECT_THROW(ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, other, {}, b), Error);
 }
 
+// Without cut reuse the groups need only their order: groups made without rows give the result
+// of the plain call; with cut reuse (AVX-512 builds) such groups are refused.
+TEST(Lightcuts, OrderOnlyGroupsServeTheLoopWithoutCutReuse) {
+  const Fixture& f = Room(TreeMetric::kSphere);
+  const CutOptions plain{.tau = 0.02f, .reuseCuts = false};
+  const ReceiverGroups order(f.room.receivers, f.vis, ReadsInterleavedRows(plain));
+  EXPECT_FALSE(order.interleaved());
+  EXPECT_LT(order.SizeInBytes(), uint64_t{f.vis.rows()} * f.vis.stride() * 8);
+  std::vector<Rgb> a(f.room.receivers.size()), b(a.size());
+  ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, plain, a);
+  ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, order, plain, b);
+  for (size_t j = 0; j < a.size(); ++j) {
+    ASSERT_EQ(a[j].r, b[j].r) << j;
+    ASSERT_EQ(a[j].g, b[j].g) << j;
+    ASSERT_EQ(a[j].b, b[j].b) << j;
+  }
+  const CutOptions reuse{.tau = 0.02f};
+  if (ReadsInterleavedRows(reuse)) {
+    EXPECT_THROW(ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, order, reuse, b),
+                 Error);
+  }
+}
+
 }  // namespace
 }  // namespace lcgi

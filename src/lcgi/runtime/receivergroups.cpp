@@ -41,12 +41,14 @@ std::vector<uint32_t> MortonOrder(std::span<const SurfacePoint> receivers) {
   return order;
 }
 
-ReceiverGroups::ReceiverGroups(std::span<const SurfacePoint> receivers, const BitMatrix& visibility)
+ReceiverGroups::ReceiverGroups(std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
+                               bool interleave)
     : order_(MortonOrder(receivers)), stride_(visibility.stride()), cols_(visibility.cols()) {
   if (visibility.rows() != receivers.size())
     throw Error("ReceiverGroups: visibility has " + std::to_string(visibility.rows()) +
                 " rows for " + std::to_string(receivers.size()) + " receivers");
   const uint32_t count = groups();
+  if (!interleave || count == 0 || stride_ == 0) return;
   lines_.resize(size_t{count} * stride_);
   nonZero_.resize(size_t{count} * stride_);
   tbb::parallel_for(uint32_t{0}, count, [&](uint32_t g) {

@@ -27,9 +27,12 @@ class ReceiverGroups {
   };
 
   ReceiverGroups() = default;
-  /// visibility: rows = receivers. Builds in parallel (oneTBB). Throws lcgi::Error when the
-  /// visibility has another number of rows.
-  ReceiverGroups(std::span<const SurfacePoint> receivers, const BitMatrix& visibility);
+  /// visibility: rows = receivers. Builds in parallel (oneTBB). interleave = false makes the
+  /// order alone (no Lines or NonZero: for a cut loop that reads the rows themselves, see
+  /// ReadsInterleavedRows in lightcuts.h). Throws lcgi::Error when the visibility has another
+  /// number of rows.
+  ReceiverGroups(std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
+                 bool interleave = true);
 
   /// Receiver indices in processing order: group g is order()[16 g, min(16 g + 16, size)).
   [[nodiscard]] std::span<const uint32_t> order() const { return order_; }
@@ -43,6 +46,8 @@ class ReceiverGroups {
   /// Words per visibility row, and the visibility's columns.
   [[nodiscard]] uint32_t stride() const { return stride_; }
   [[nodiscard]] uint32_t cols() const { return cols_; }
+  /// Whether Lines and NonZero were made.
+  [[nodiscard]] bool interleaved() const { return !lines_.empty(); }
   /// Group g's rows interleaved: stride() lines.
   [[nodiscard]] const WordLine* Lines(uint32_t g) const { return &lines_[size_t{g} * stride_]; }
   /// For each word of group g, bit k set when lane k's word is not zero: stride() entries.

@@ -62,6 +62,19 @@ TEST(ReceiverGroups, LinesAreTheRowsInterleaved) {
   }
 }
 
+// interleave = false: the same order and groups, no rows.
+TEST(ReceiverGroups, OrderOnlyHasTheOrderAndNoRows) {
+  const std::vector<SurfacePoint> points = RandomPoints(37, 5);
+  const BitMatrix vis = RandomBits(37, 70, 9);
+  const ReceiverGroups full(points, vis), order(points, vis, false);
+  EXPECT_TRUE(full.interleaved());
+  EXPECT_FALSE(order.interleaved());
+  ASSERT_EQ(order.groups(), full.groups());
+  EXPECT_TRUE(std::equal(order.order().begin(), order.order().end(), full.order().begin(),
+                         full.order().end()));
+  EXPECT_EQ(order.SizeInBytes(), 37u * 4);
+}
+
 TEST(ReceiverGroups, MismatchedRowsThrow) {
   EXPECT_THROW(ReceiverGroups(RandomPoints(10, 1), BitMatrix(9, 5)), Error);
 }
