@@ -18,6 +18,13 @@ if(LCGI_NATIVE)
 endif()
 # Nothing reads errno after a maths call; without this GCC cannot vectorise loops with sqrt.
 list(APPEND LCGI_ARCH_FLAGS -fno-math-errno)
+# Clang contracts a * b + c into FMAs in scalar code (on: within one expression; fast: also
+# after inlining), and then the scalar bounds differ from the 16-lane ones, whose FMAs are
+# explicit intrinsics, by 0.5% in a cancelling case (Bounds.SixteenLanesMatchScalar,
+# docs/testing.md). GCC builds pass as they are (its default, fast) and stay so.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  list(APPEND LCGI_ARCH_FLAGS -ffp-contract=off)
+endif()
 if(LCGI_SANITIZE)
   add_compile_options(-fsanitize=${LCGI_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${LCGI_SANITIZE})
