@@ -164,5 +164,17 @@ TEST(RenderImage, CorruptFileIsAnError) {
   }
 }
 
+// sum |a - b| / sum |b| by hand for two 2x1 images; black references.
+TEST(RenderImage, RelativeL1) {
+  Image a(2, 1), b(2, 1);
+  b.pixels[0] = Rgb(1, 2, 3), b.pixels[1] = Rgb(0, 0, 4);
+  a.pixels[0] = Rgb(1, 1, 3), a.pixels[1] = Rgb(0, 1, 2);
+  EXPECT_DOUBLE_EQ(RelativeL1(a, b), (1.0 + 1.0 + 2.0) / 10.0);
+  EXPECT_EQ(RelativeL1(b, b), 0.0);
+  const Image black(2, 1);
+  EXPECT_EQ(RelativeL1(black, black), 0.0);
+  EXPECT_TRUE(std::isinf(RelativeL1(a, black)));
+}
+
 }  // namespace
 }  // namespace lcgi

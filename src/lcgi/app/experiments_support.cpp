@@ -427,16 +427,6 @@ double MeanDisplayDifference(const Image& a, const Image& b, float scale) {
   return a.pixels.empty() ? 0 : sum / (3.0 * static_cast<double>(a.pixels.size()));
 }
 
-double RelativeL1(const Image& a, const Image& b) {
-  double diff = 0, ref = 0;
-  for (size_t i = 0; i < a.pixels.size(); ++i)
-    for (int c = 0; c < 3; ++c) {
-      diff += std::abs(static_cast<double>(a.pixels[i][c]) - b.pixels[i][c]);
-      ref += std::abs(static_cast<double>(b.pixels[i][c]));
-    }
-  return ref > 0 ? diff / ref : 0.0;
-}
-
 Image Scaled(const Image& image, float scale) {
   Image s = image;
   for (Rgb& p : s.pixels) p *= scale;

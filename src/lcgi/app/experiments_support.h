@@ -229,8 +229,6 @@ void Log(const char* format, ...) __attribute__((format(printf, 1, 2)));
 [[nodiscard]] float MaxDisplayDifference(const Image& a, const Image& b, float scale);
 /// The mean display difference (0..1) over pixels and channels.
 [[nodiscard]] double MeanDisplayDifference(const Image& a, const Image& b, float scale);
-/// sum |a - b| / sum |b| over pixels and channels (linear values).
-[[nodiscard]] double RelativeL1(const Image& a, const Image& b);
 
 /// The image scaled by `scale` (linear), for writing renders with a common exposure.
 [[nodiscard]] Image Scaled(const Image& image, float scale);

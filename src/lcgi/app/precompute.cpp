@@ -12,6 +12,7 @@
 #include <string>
 
 #include "lcgi/app/command.h"
+#include "lcgi/app/gioptions.h"
 #include "lcgi/app/sceneargs.h"
 #include "lcgi/precompute/cache.h"
 #include "lcgi/precompute/precompute.h"
@@ -162,21 +163,8 @@ const Registrar kRegistrar{
      [](CLI::App& app) -> std::function<int()> {
        auto args = std::make_shared<Args>();
        AddSceneOptions(app, args->scene);
-       PrecomputeOptions& o = args->options;
        app.add_option("-o,--output", args->output, "cache file to write")->required();
-       app.add_option("--points", o.points, "target number of points (when no spacing)")
-           ->capture_default_str()
-           ->check(CLI::Range(1u, 50000000u));
-       app.add_option("--vpls", o.vpls, "target number of VPLs (when no spacing)")
-           ->capture_default_str()
-           ->check(CLI::Range(1u, 10000000u));
-       app.add_option("--point-spacing", o.pointSpacing,
-                      "base Poisson-disc radius of the points, m (overrides --points)")
-           ->check(CLI::PositiveNumber);
-       app.add_option("--vpl-spacing", o.vplSpacing,
-                      "base Poisson-disc radius of the VPLs, m (overrides --vpls)")
-           ->check(CLI::PositiveNumber);
-       app.add_option("--seed", o.seed, "random seed")->capture_default_str();
+       AddPrecomputeOptions(app, args->options, "--seed");
        app.add_option("--threads", args->threads, "worker threads (default: all cores)")
            ->check(CLI::Range(1, 1024));
        app.add_flag("-q,--quiet", args->quiet, "no progress bar, no summary");

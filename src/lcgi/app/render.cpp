@@ -36,17 +36,6 @@ struct RenderArgs {
   GiArgs gi;                  ///< --gi and the pre-process / Lightcuts options (gioptions.h)
 };
 
-/// The relative L1 difference sum |a - b| / sum |b| over all pixels and channels.
-double RelativeL1(const Image& a, const Image& b) {
-  double diff = 0, ref = 0;
-  for (size_t i = 0; i < a.pixels.size(); ++i)
-    for (int c = 0; c < 3; ++c) {
-      diff += std::abs(static_cast<double>(a.pixels[i][c]) - b.pixels[i][c]);
-      ref += std::abs(static_cast<double>(b.pixels[i][c]));
-    }
-  return ref > 0 ? diff / ref : (diff > 0 ? INFINITY : 0.0);
-}
-
 /// Prints "lcgi render: 42%" on stderr, over itself, once the render has taken a second.
 class Progress {
  public:

@@ -48,6 +48,16 @@ float SrgbToLinear(float encoded) {
   return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
 }
 
+double RelativeL1(const Image& a, const Image& b) {
+  double diff = 0, ref = 0;
+  for (size_t i = 0; i < std::min(a.pixels.size(), b.pixels.size()); ++i)
+    for (int c = 0; c < 3; ++c) {
+      diff += std::abs(static_cast<double>(a.pixels[i][c]) - b.pixels[i][c]);
+      ref += std::abs(static_cast<double>(b.pixels[i][c]));
+    }
+  return ref > 0 ? diff / ref : (diff > 0 ? INFINITY : 0.0);
+}
+
 namespace {
 
 enum class Format { kExr, kPng };
