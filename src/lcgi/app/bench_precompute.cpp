@@ -237,6 +237,7 @@ int Run(const Args& args) {
              {"h", thesis.maxDistance()},
              {"block_bits", thesis.blockBits()},
              {"base_block_bits", thesis.baseBlockBits()},
+             {"base_carries", thesis.baseCarries()},
              {"base_bytes", thesis.BaseBytes()},
              {"raw_base_bytes", uint64_t{thesis.baseCount()} * vis.stride() * 8}};
   schemes.push_back(s);

@@ -63,6 +63,13 @@ inline uint64_t Get64(const uint64_t* words, uint64_t pos) {
   const uint32_t s = static_cast<uint32_t>(pos & 63);
   return s ? (words[w] >> s) | (words[w + 1] << (64 - s)) : words[w];
 }
+/// At least 57 bits of a bit string from bit pos (one unaligned load; the bits above 57 may be
+/// garbage): for short fields. The caller guarantees 8 bytes from byte pos / 8 exist.
+inline uint64_t Peek(const uint64_t* words, uint64_t pos) {
+  uint64_t v;
+  std::memcpy(&v, reinterpret_cast<const uint8_t*>(words) + (pos >> 3), 8);
+  return v >> (pos & 7);
+}
 /// The low n bits set, 1 <= n <= 64.
 inline uint64_t LowBits(uint32_t n) {
   return ~uint64_t{0} >> (64 - n);
@@ -385,11 +392,11 @@ inline uint64_t SkipZeros(const uint64_t* s, uint64_t pos, uint32_t k) {
   const uint64_t counts = o0 + shape.header;
   const uint64_t positions = counts + OnesOf(o1 - counts, shape.shift);
   const uint64_t u = PastZeros(s, counts, FlaggedBefore(s, o0, k)) - counts;
-  const uint32_t flagged = static_cast<uint32_t>(Get64(s, o0 + k) & 1);
+  const uint32_t flagged = static_cast<uint32_t>(Peek(s, o0 + k) & 1);
   const uint32_t n =
       (static_cast<uint32_t>(std::countr_one(Get64(s, counts + u))) + 1) & (0u - flagged);
   uint64_t pos = positions + u * shape.shift;
-  const uint64_t p = Get64(s, pos);
+  const uint64_t p = Peek(s, pos);  // 8 positions of at most 6 bits
   const uint64_t field = shape.bits - 1;
   const uint32_t base = (k << shape.shift) & 63;
   uint64_t t = 0;
@@ -664,8 +671,8 @@ uint64_t CompressedVisibility::SizeInBytes() const {
 }
 
 uint32_t CompressedVisibility::RowBase(uint32_t r) const {
-  return static_cast<uint32_t>(
-      Get(rowBaseBits_.data(), uint64_t{r} * baseIndexBits_, baseIndexBits_));
+  return static_cast<uint32_t>(Peek(rowBaseBits_.data(), uint64_t{r} * baseIndexBits_) &
+                               (LowBits0(baseIndexBits_)));
 }
 
 bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) const {
@@ -682,14 +689,14 @@ bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) 
   // The row's bits in [lo, hi), within one word of columns: the base's bits from the carry of
   // the first block and the boundaries in the blocks of [lo, hi) (a block without boundaries is
   // constant, its carry), xor the delta's ones in its blocks of [lo, hi).
-  auto bitsIn = [&](uint32_t lo, uint32_t hi) {
+  auto bitsIn = [&](uint32_t lo, uint32_t hi) __attribute__((always_inline)) {
     uint64_t word = 0;
     if (b0 != b1) {
       const uint32_t k0 = lo >> baseBlockShift_, k1 = (hi - 1) >> baseBlockShift_;
-      const uint64_t flags = Get64(bs, b0 + k0) & LowBits(k1 - k0 + 1);
+      const uint64_t flags = Peek(bs, b0 + k0) & LowBits(k1 - k0 + 1);
       uint64_t carry;
       if (baseCarries_) {
-        carry = Get64(bs, b0 + baseShape.blocks + k0) & 1;
+        carry = Peek(bs, b0 + baseShape.blocks + k0) & 1;
       } else {  // the parity of the boundaries before block k0
         const uint64_t counts = b0 + baseShape.header;
         carry = (PastZeros(bs, counts, FlaggedBefore(bs, b0, k0)) - counts) & 1;
@@ -701,7 +708,7 @@ bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) 
     }
     if (o0 != o1) {
       const uint32_t k0 = lo >> blockShift_, k1 = (hi - 1) >> blockShift_;
-      const uint64_t flags = Get64(ds, o0 + k0) & LowBits(k1 - k0 + 1);
+      const uint64_t flags = Peek(ds, o0 + k0) & LowBits(k1 - k0 + 1);
       if (flags)
         word ^=
             k0 == k1 ? BlockOnes(ds, o0, o1, shape, k0) : OnesInWord(ds, o0, o1, shape, k0, flags);
