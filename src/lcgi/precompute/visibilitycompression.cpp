@@ -678,6 +678,29 @@ uint32_t CompressedVisibility::RowBase(uint32_t r) const {
 bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) const {
   end = std::min(end, cols_);
   if (begin >= end) return false;
+  // The usual query, kept small: one word of columns whose blocks hold no base boundary and no
+  // delta one is the carry of its first block.
+  if (baseCarries_ && (begin >> 6) == ((end - 1) >> 6)) {
+    const uint32_t b = RowBase(r);
+    const uint64_t b0 = baseOffset_[b], b1 = baseOffset_[b + 1];
+    const uint64_t o0 = RowOffset(r), o1 = RowOffset(r + 1);
+    const uint32_t dk0 = begin >> blockShift_, dk1 = (end - 1) >> blockShift_;
+    const uint64_t dflags = o0 == o1 ? 0 : Peek(stream_.data(), o0 + dk0) & LowBits(dk1 - dk0 + 1);
+    if (b0 == b1) {
+      if (dflags == 0) return false;
+    } else {
+      const uint32_t k0 = begin >> baseBlockShift_, k1 = (end - 1) >> baseBlockShift_;
+      const uint64_t flags = Peek(baseStream_.data(), b0 + k0) & LowBits(k1 - k0 + 1);
+      if ((flags | dflags) == 0) {
+        const uint32_t blocks = (cols_ + baseBlockBits_ - 1) >> baseBlockShift_;
+        return (Peek(baseStream_.data(), b0 + blocks + k0) & 1) != 0;
+      }
+    }
+  }
+  return AnyInRangeDecoding(r, begin, end);
+}
+
+bool CompressedVisibility::AnyInRangeDecoding(uint32_t r, uint32_t begin, uint32_t end) const {
   const uint32_t b = RowBase(r);
   const uint64_t b0 = baseOffset_[b], b1 = baseOffset_[b + 1];
   const uint64_t o0 = RowOffset(r), o1 = RowOffset(r + 1);

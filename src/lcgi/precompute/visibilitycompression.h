@@ -128,6 +128,10 @@ class CompressedVisibility {
     return anchor_.empty() ? 0 : anchor_[r >> groupShift_] + rowRel_[r];
   }
   [[nodiscard]] uint32_t RowBase(uint32_t r) const;
+  /// AnyInRange past its flags-and-carry answer, for 0 <= begin < end <= cols: decodes the
+  /// range's boundaries and delta ones.
+  [[gnu::noinline]] [[nodiscard]] bool AnyInRangeDecoding(uint32_t r, uint32_t begin,
+                                                          uint32_t end) const;
   /// Writes base b's words into words (stride() words).
   void DecodeBase(uint32_t b, uint64_t* words) const;
 
