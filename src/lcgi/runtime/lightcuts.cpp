@@ -79,6 +79,55 @@ class CutHeap {
   uint32_t size_ = 0;
 };
 
+// An approximate max-queue of slots keyed by floats above a threshold t: buckets of half an
+// octave of key / t (LIFO within a bucket), the largest non-empty one found from a bit mask.
+// The group cut's keys are frozen when a node is added, so the order decides only how soon the
+// running estimates are good, not which nodes are refined; keys <= t are never popped and are
+// not queued at all.
+class BucketQueue {
+ public:
+  static constexpr uint32_t kBuckets = 128;
+  void Clear() {
+    for (uint32_t w = 0; w < 2; ++w)
+      for (uint64_t m = mask_[w]; m; m &= m - 1)
+        bucket_[w * 64 + static_cast<uint32_t>(std::countr_zero(m))].clear();
+    mask_[0] = mask_[1] = 0;
+    size_ = 0;
+  }
+  [[nodiscard]] uint32_t size() const { return size_; }
+  /// ratio = key / t > 1 (infinity allowed).
+  void Push(float ratio, uint32_t slot) {
+    // Half octaves: the exponent and the first mantissa bit of ratio (> 1, so >= 0).
+    const uint32_t b = std::min(kBuckets - 1, (std::bit_cast<uint32_t>(ratio) >> 22) - (127u << 1));
+    bucket_[b].push_back(slot);
+    mask_[b >> 6] |= uint64_t{1} << (b & 63);
+    ++size_;
+  }
+  /// Removes and returns a slot of the largest non-empty bucket (size() > 0).
+  uint32_t Pop() {
+    const uint32_t w = mask_[1] ? 1 : 0;
+    const uint32_t b = w * 64 + 63 - static_cast<uint32_t>(std::countl_zero(mask_[w]));
+    const uint32_t slot = bucket_[b].back();
+    bucket_[b].pop_back();
+    if (bucket_[b].empty()) mask_[w] &= ~(uint64_t{1} << (b & 63));
+    --size_;
+    return slot;
+  }
+  /// Appends every queued slot to out.
+  void AppendTo(std::vector<uint32_t>& out) const {
+    for (uint32_t w = 0; w < 2; ++w)
+      for (uint64_t m = mask_[w]; m; m &= m - 1) {
+        const auto& v = bucket_[w * 64 + static_cast<uint32_t>(std::countr_zero(m))];
+        out.insert(out.end(), v.begin(), v.end());
+      }
+  }
+
+ private:
+  std::vector<uint32_t> bucket_[kBuckets];
+  uint64_t mask_[2] = {0, 0};
+  uint32_t size_ = 0;
+};
+
 struct Receiver {
   Vec3 x, n;
   BitRow row;
@@ -233,8 +282,7 @@ class GroupCutter {
         lights_(lighting.lights),
         exactLeaves_(ExactLeaves(options, lighting.lights.count)),
         o_(options),
-        scalar_(lighting, options),
-        heap_(options.maxCut + 2) {}
+        scalar_(lighting, options) {}
 
   uint64_t evaluated = 0, cutNodes = 0, groupEvaluations = 0, refined = 0, exactLights = 0;
 
@@ -269,9 +317,10 @@ class GroupCutter {
     active_ = (1u << count) - 1;
 
     // 1. The shared cut.
-    heap_.Clear();
+    queue_.Clear();
     slots_ = 0;
     exact_.clear();
+    kept_.clear();
     tr_ = tg_ = tb_ = F16(0.0f);
     fr_ = fg_ = fb_ = F16(0.0f);
     uint32_t start = 0, vis = active_;
@@ -284,10 +333,8 @@ class GroupCutter {
     }
     uint32_t cutSize = 0;
     Descend(start, vis, cutSize);
-    while (heap_.size() > 0 && cutSize < o_.maxCut) {
-      if (heap_.TopKey() <= o_.tau) break;
-      const uint32_t slot = heap_.TopNode();
-      heap_.Pop();
+    while (queue_.size() > 0 && cutSize < o_.maxCut) {
+      const uint32_t slot = queue_.Pop();
       Prefetch();
       const Slot& sl = slotInfo_[slot];
       const CutNode& node = nodes_[sl.node];
@@ -302,11 +349,12 @@ class GroupCutter {
       if (lv) Descend(l, lv, cutSize);
       if (rv) Descend(r, rv, cutSize);
     }
+    queue_.AppendTo(kept_);  // when the cut reached maxCut
     // 2. Exact totals over the final shared cut (no cancellation from the refinement).
     F16 sr = fr_, sg = fg_, sb = fb_;
     SumExact(sr, sg, sb);
-    for (uint32_t i = 0; i < heap_.size(); ++i) {
-      const float* d = SlotData(heap_.NodeAt(i));
+    for (const uint32_t slot : kept_) {
+      const float* d = SlotData(slot);
       sr = sr + F16::Load(d + 16), sg = sg + F16::Load(d + 32), sb = sb + F16::Load(d + 48);
     }
     alignas(64) float tr[16], tg[16], tb[16];
@@ -314,8 +362,7 @@ class GroupCutter {
     // 3. Per receiver: refine where the shared cut violates its own criterion.
     const F16 thr = (sr * 0.2126f + sg * 0.7152f + sb * 0.0722f) * o_.tau;
     uint32_t violating = 0;
-    for (uint32_t i = 0; i < heap_.size(); ++i)
-      violating |= (F16::Load(SlotData(heap_.NodeAt(i))) > thr).k;
+    for (const uint32_t slot : kept_) violating |= (F16::Load(SlotData(slot)) > thr).k;
     violating &= active_;
     for (uint32_t k = 0; k < count; ++k) {
       if (!(violating >> k & 1u)) {
@@ -427,7 +474,11 @@ class GroupCutter {
     slotInfo_[slot] = {k, static_cast<uint16_t>(lv), static_cast<uint16_t>(rv)};
     float* d = SlotData(slot);
     bound.Store(d), er.Store(d + 16), eg.Store(d + 32), eb.Store(d + 48);
-    heap_.Push(key, slot);
+    if (key > o_.tau) {
+      queue_.Push(key / o_.tau, slot);  // to be refined
+    } else {
+      kept_.push_back(slot);  // in the final cut
+    }
   }
 
   // A small cluster of the shared cut summed exactly over its lights (thesis Algorithm 1 would
@@ -497,8 +548,7 @@ class GroupCutter {
       // into its heap; stop when none is left.
       const float thr = o_.tau * static_cast<float>(total.Luminance());
       bool any = false;
-      for (uint32_t i = 0; i < heap_.size(); ++i) {
-        const uint32_t slot = heap_.NodeAt(i);
+      for (const uint32_t slot : kept_) {
         const float bound = SlotData(slot)[k];
         if (!inserted_[slot] && bound > thr) {
           inserted_[slot] = 1;
@@ -521,7 +571,8 @@ class GroupCutter {
   uint32_t exactLeaves_;
   const CutOptions& o_;
   CutBuilder scalar_;
-  CutHeap heap_;                 // keys: bounds relative to the estimates; values: slots
+  BucketQueue queue_;            // slots to refine, keyed by bounds relative to the estimates
+  std::vector<uint32_t> kept_;   // slots of the final cut's clusters that are not exact
   std::vector<Slot> slotInfo_;   // slot -> node and its children's visible lanes
   std::vector<float> slotData_;  // slot -> its 16 lanes' bound and estimate
   std::vector<uint8_t> inserted_;
