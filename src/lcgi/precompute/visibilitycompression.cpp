@@ -603,14 +603,19 @@ CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowC
   std::vector<uint64_t> boundaries(size_t{c.baseCount_} * c.stride_);
   for (uint32_t b = 0; b < c.baseCount_; ++b)
     Boundaries(RowOf(m, clusters.baseRows[b]), c.cols_, boundaries.data() + size_t{b} * c.stride_);
-  uint64_t bestBits = ~uint64_t{0};
-  for (uint32_t bb : {8u, 16u, 32u, 64u}) {
-    const BcShape shape(bb, c.cols_, carries);
-    uint64_t bits = 0;
+  // With carries, the smallest block size within 1/64 of the fewest bits: smaller blocks answer
+  // more queries from their flags and carries alone.
+  std::array<uint64_t, 4> bits{};
+  const std::array<uint32_t, 4> sizes = {8u, 16u, 32u, 64u};
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    const BcShape shape(sizes[i], c.cols_, carries);
     for (uint32_t b = 0; b < c.baseCount_; ++b)
-      bits += BcBits(boundaries.data() + size_t{b} * c.stride_, c.stride_, shape);
-    if (bits < bestBits) bestBits = bits, c.baseBlockBits_ = bb;
+      bits[i] += BcBits(boundaries.data() + size_t{b} * c.stride_, c.stride_, shape);
   }
+  const uint64_t fewest = *std::min_element(bits.begin(), bits.end());
+  for (size_t i = sizes.size(); i-- > 0;)
+    if (bits[i] == fewest || (carries && bits[i] <= fewest + fewest / 64))
+      c.baseBlockBits_ = sizes[i];
   c.baseBlockShift_ = static_cast<uint32_t>(std::countr_zero(c.baseBlockBits_));
   {
     const BcShape shape(c.baseBlockBits_, c.cols_, carries);
