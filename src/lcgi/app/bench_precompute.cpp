@@ -27,6 +27,7 @@
 #include <string>
 
 #include "lcgi/app/bench.h"
+#include "lcgi/app/gioptions.h"
 #include "lcgi/app/sceneargs.h"
 #include "lcgi/precompute/precompute.h"
 #include "lcgi/precompute/visibilitycompression.h"
@@ -302,13 +303,7 @@ const BenchRegistrar kRegistrar{
        PrecomputeOptions& o = args->options;
        o.points = 20000;
        o.vpls = 6500;
-       app.add_option("--points", o.points, "target number of points")
-           ->capture_default_str()
-           ->check(CLI::Range(1u, 50000000u));
-       app.add_option("--vpls", o.vpls, "target number of VPLs")
-           ->capture_default_str()
-           ->check(CLI::Range(1u, 10000000u));
-       app.add_option("--seed", o.seed, "random seed")->capture_default_str();
+       AddPrecomputeOptions(app, o, "--seed");
        app.add_option("--sample-rays", args->sampleRays,
                       "shadow rays of the visibility vs raw Embree comparison")
            ->capture_default_str()
