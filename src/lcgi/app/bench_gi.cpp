@@ -27,6 +27,7 @@
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/runtime/bruteforce.h"
 #include "lcgi/runtime/gipipeline.h"
+#include "lcgi/runtime/receivergroups.h"
 #include "lcgi/util/error.h"
 
 namespace lcgi::app {
@@ -160,7 +161,8 @@ int Run(const BenchGiArgs& args) {
           frameCpu.push_back(s.vplCpuMs + s.treeCpuMs + s.cutsCpuMs);
           meanCut.push_back(s.meanCut);
           nodes += s.meanCut * pre.points.size();
-          const double groups = std::ceil(static_cast<double>(s.cuts.receivers) / 16);
+          const double groups =
+              std::ceil(static_cast<double>(s.cuts.receivers) / ReceiverGroups::kLanes);
           if (groups > 0) {
             exactLights += static_cast<double>(s.cuts.exactLights) / groups / poses.size();
             groupNodes += static_cast<double>(s.cuts.groupEvaluations - s.cuts.exactLights) /

@@ -53,11 +53,11 @@ bool UsesBruteForce(const Precomputed& pre, const GiOptions& options) {
          (options.method == GiMethod::kAuto && pre.vpls.size() < options.autoThreshold);
 }
 
-// The cut options in use: --bound auto uses sphere bounds for Lightcuts.
-CutOptions CutsOf(const GiOptions& options) {
-  CutOptions cuts = options.cuts;
-  if (options.method == GiMethod::kAuto) cuts.bound = Bound::kSphere;
-  return cuts;
+// The options in use: --bound auto uses sphere bounds for Lightcuts.
+GiOptions Resolved(const GiOptions& options) {
+  GiOptions o = options;
+  if (o.method == GiMethod::kAuto) o.cuts.bound = Bound::kSphere;
+  return o;
 }
 
 }  // namespace
@@ -65,10 +65,9 @@ CutOptions CutsOf(const GiOptions& options) {
 GiPipeline::GiPipeline(const RayTracer& tracer, const Precomputed& pre, const GiOptions& options)
     : tracer_(tracer),
       pre_(pre),
-      options_(options),
+      options_(Resolved(options)),
       brute_(UsesBruteForce(pre, options)),
-      in_(pre, brute_, CutsOf(options)) {
-  options_.cuts = CutsOf(options);
+      in_(pre, brute_, options_.cuts) {
   irradiance_.assign(pre.points.size(), Rgb{});
 }
 

@@ -71,7 +71,6 @@ class CutHeap {
     key_[i] = key;
     node_[i] = node;
   }
-  [[nodiscard]] uint32_t NodeAt(uint32_t i) const { return node_[i]; }
 
  private:
   std::vector<float> key_;
@@ -607,8 +606,7 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
                 std::to_string(receivers.size()) + " receivers");
   if (!(options.tau >= 0) || options.maxCut == 0)
     throw Error("ComputeIrradiance: tau must be >= 0 and maxCut > 0");
-  if (groups && ReadsInterleavedRows(options) && !groups->interleaved() &&
-      groups->receivers() > 0 && visibility.stride() > 0)
+  if (groups && ReadsInterleavedRows(options) && !groups->interleaved())
     throw Error(
         "ComputeIrradiance: the receiver groups were made without their rows (cut reuse "
         "reads them)");

@@ -43,7 +43,10 @@ std::vector<uint32_t> MortonOrder(std::span<const SurfacePoint> receivers) {
 
 ReceiverGroups::ReceiverGroups(std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
                                bool interleave)
-    : order_(MortonOrder(receivers)), stride_(visibility.stride()), cols_(visibility.cols()) {
+    : order_(MortonOrder(receivers)),
+      stride_(visibility.stride()),
+      cols_(visibility.cols()),
+      interleaved_(interleave) {
   if (visibility.rows() != receivers.size())
     throw Error("ReceiverGroups: visibility has " + std::to_string(visibility.rows()) +
                 " rows for " + std::to_string(receivers.size()) + " receivers");

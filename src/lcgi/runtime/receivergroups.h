@@ -46,8 +46,8 @@ class ReceiverGroups {
   /// Words per visibility row, and the visibility's columns.
   [[nodiscard]] uint32_t stride() const { return stride_; }
   [[nodiscard]] uint32_t cols() const { return cols_; }
-  /// Whether Lines and NonZero were made.
-  [[nodiscard]] bool interleaved() const { return !lines_.empty(); }
+  /// Whether Lines and NonZero were made (interleave = true).
+  [[nodiscard]] bool interleaved() const { return interleaved_; }
   /// Group g's rows interleaved: stride() lines.
   [[nodiscard]] const WordLine* Lines(uint32_t g) const { return &lines_[size_t{g} * stride_]; }
   /// For each word of group g, bit k set when lane k's word is not zero: stride() entries.
@@ -60,6 +60,7 @@ class ReceiverGroups {
  private:
   std::vector<uint32_t> order_;
   uint32_t stride_ = 0, cols_ = 0;
+  bool interleaved_ = false;
   std::vector<WordLine> lines_;
   std::vector<uint16_t> nonZero_;
 };
