@@ -81,26 +81,29 @@ class CutHeap {
 // An approximate max-queue of slots keyed by floats above a threshold t: buckets of half an
 // octave of key / t (LIFO within a bucket), the largest non-empty one found from a bit mask.
 // The group cut's keys are frozen when a node is added, so the order decides only how soon the
-// running estimates are good, not which nodes are refined; keys <= t are never popped and are
-// not queued at all.
+// running estimates are good, not which nodes are refined; keys <= t are kept aside, never
+// popped (the push does not branch on the key).
 class BucketQueue {
  public:
   static constexpr uint32_t kBuckets = 128;
   void Clear() {
-    for (uint32_t w = 0; w < 2; ++w)
+    for (uint32_t w = 0; w < 3; ++w)
       for (uint64_t m = mask_[w]; m; m &= m - 1)
         bucket_[w * 64 + static_cast<uint32_t>(std::countr_zero(m))].clear();
-    mask_[0] = mask_[1] = 0;
+    mask_[0] = mask_[1] = mask_[2] = 0;
     size_ = 0;
   }
   [[nodiscard]] uint32_t size() const { return size_; }
-  /// ratio = key / t > 1 (infinity allowed).
+  /// Queues slot when ratio = key / t > 1 (infinity allowed), else keeps it aside (never
+  /// popped, listed by AppendTo); without a branch on ratio.
   void Push(float ratio, uint32_t slot) {
     // Half octaves: the exponent and the first mantissa bit of ratio (> 1, so >= 0).
-    const uint32_t b = std::min(kBuckets - 1, (std::bit_cast<uint32_t>(ratio) >> 22) - (127u << 1));
+    const uint32_t q = std::min(kBuckets - 1, (std::bit_cast<uint32_t>(ratio) >> 22) - (127u << 1));
+    const bool queued = ratio > 1.0f;
+    const uint32_t b = queued ? q : kBuckets;
     bucket_[b].push_back(slot);
     mask_[b >> 6] |= uint64_t{1} << (b & 63);
-    ++size_;
+    size_ += queued;
   }
   /// Removes and returns a slot of the largest non-empty bucket (size() > 0).
   uint32_t Pop() {
@@ -112,9 +115,9 @@ class BucketQueue {
     --size_;
     return slot;
   }
-  /// Appends every queued slot to out.
+  /// Appends every queued and kept slot to out.
   void AppendTo(std::vector<uint32_t>& out) const {
-    for (uint32_t w = 0; w < 2; ++w)
+    for (uint32_t w = 0; w < 3; ++w)
       for (uint64_t m = mask_[w]; m; m &= m - 1) {
         const auto& v = bucket_[w * 64 + static_cast<uint32_t>(std::countr_zero(m))];
         out.insert(out.end(), v.begin(), v.end());
@@ -122,8 +125,8 @@ class BucketQueue {
   }
 
  private:
-  std::vector<uint32_t> bucket_[kBuckets];
-  uint64_t mask_[2] = {0, 0};
+  std::vector<uint32_t> bucket_[kBuckets + 1];
+  uint64_t mask_[3] = {0, 0, 0};
   uint32_t size_ = 0;
 };
 
@@ -322,7 +325,7 @@ class GroupCutter {
     kept_.clear();
     tr_ = tg_ = tb_ = F16(0.0f);
     fr_ = fg_ = fb_ = F16(0.0f);
-    uint32_t start = 0, vis = active_;
+    uint32_t vis = active_;  // of the root, node 0
     if (o_.visibilityBound) {
       vis = VisibleLanes(nodes_[0].first, nodes_[0].first + nodes_[0].count);
       if (vis == 0) {
@@ -331,7 +334,7 @@ class GroupCutter {
       }
     }
     uint32_t cutSize = 0;
-    Descend(start, vis, cutSize);
+    Add(0, vis, cutSize);
     while (queue_.size() > 0 && cutSize < o_.maxCut) {
       const uint32_t slot = queue_.Pop();
       Prefetch();
@@ -344,9 +347,16 @@ class GroupCutter {
       const float* d = SlotData(slot);
       tr_ = tr_ - F16::Load(d + 16), tg_ = tg_ - F16::Load(d + 32), tb_ = tb_ - F16::Load(d + 48);
       --cutSize;
-      const uint32_t l = node.left, r = node.right, lv = sl.leftVis, rv = sl.rightVis;
-      if (lv) Descend(l, lv, cutSize);
-      if (rv) Descend(r, rv, cutSize);
+      // §4.2.1 for the group: a child that no receiver of the group sees is skipped. Tested
+      // when the node is refined, not when it is added (half the nodes added are never refined).
+      const uint32_t split = node.first + node.leftCount;
+      uint32_t lv = sl.vis, rv = sl.vis;
+      if (o_.visibilityBound) {
+        lv = VisibleLanes(node.first, split);
+        rv = lv ? VisibleLanes(split, node.first + node.count) : sl.vis;  // all on the right
+      }
+      if (lv) Add(node.left, lv, cutSize);
+      if (rv) Add(node.right, rv, cutSize);
     }
     queue_.AppendTo(kept_);  // when the cut reached maxCut
     // 2. Exact totals over the final shared cut (no cancellation from the refinement).
@@ -376,7 +386,7 @@ class GroupCutter {
  private:
   struct Slot {
     uint32_t node;
-    uint16_t leftVis, rightVis;  // lanes that see a light of the left / right child
+    uint16_t vis;  // lanes that see a light of the node
   };
   static constexpr uint32_t kSlotFloats = 64;  // bound, estimate r, g, b: 16 lanes each
 
@@ -414,25 +424,7 @@ class GroupCutter {
     const uint32_t rep = nodes_[node].representative;
     return TestWords(rep >> 6, uint64_t{1} << (rep & 63)) & active_;
   }
-  // §4.2.1 for the group: skip children that no receiver of the group sees, then add.
-  void Descend(uint32_t node, uint32_t vis, uint32_t& cutSize) {
-    uint32_t lv = active_, rv = active_;
-    // The children's leaf ranges come from the node itself: no child is touched until it is
-    // descended into or added.
-    while (nodes_[node].left != kNoChild) {
-      if (!o_.visibilityBound) break;
-      const CutNode& n = nodes_[node];
-      const uint32_t split = n.first + n.leftCount;
-      lv = VisibleLanes(n.first, split);
-      rv = lv ? VisibleLanes(split, n.first + n.count) : vis;  // all of it is on the right
-      if (lv && rv) break;
-      vis = lv ? lv : rv;
-      node = lv ? n.left : n.right;
-      lv = rv = active_;
-    }
-    Add(node, vis, lv, rv, cutSize);
-  }
-  void Add(uint32_t k, uint32_t vis, uint32_t lv, uint32_t rv, uint32_t& cutSize) {
+  void Add(uint32_t k, uint32_t vis, uint32_t& cutSize) {
     const CutNode& n = nodes_[k];
     evaluated += std::popcount(active_);
     ++groupEvaluations;
@@ -470,14 +462,10 @@ class GroupCutter {
       slotInfo_.resize(2 * slot + 64);
       slotData_.resize(slotInfo_.size() * kSlotFloats);
     }
-    slotInfo_[slot] = {k, static_cast<uint16_t>(lv), static_cast<uint16_t>(rv)};
+    slotInfo_[slot] = {k, static_cast<uint16_t>(vis)};
     float* d = SlotData(slot);
     bound.Store(d), er.Store(d + 16), eg.Store(d + 32), eb.Store(d + 48);
-    if (key > o_.tau) {
-      queue_.Push(key / o_.tau, slot);  // to be refined
-    } else {
-      kept_.push_back(slot);  // in the final cut
-    }
+    queue_.Push(key / o_.tau, slot);  // refined when > 1, else in the final cut
   }
 
   // A small cluster of the shared cut summed exactly over its lights (thesis Algorithm 1 would
