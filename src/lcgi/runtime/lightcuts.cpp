@@ -340,10 +340,6 @@ class GroupCutter {
       Prefetch();
       const Slot& sl = slotInfo_[slot];
       const CutNode& node = nodes_[sl.node];
-      if (node.count <= exactLeaves_) {  // a small cluster: its exact sum beats refining it
-        AddExact(node);
-        continue;
-      }
       const float* d = SlotData(slot);
       tr_ = tr_ - F16::Load(d + 16), tg_ = tg_ - F16::Load(d + 32), tb_ = tb_ - F16::Load(d + 48);
       --cutSize;
@@ -455,6 +451,10 @@ class GroupCutter {
     }
     if (!(top > 0)) {  // no light reaches any receiver: exact
       fr_ = fr_ + er, fg_ = fg_ + eg, fb_ = fb_ + eb;
+      return;
+    }
+    if (key > o_.tau && n.count <= exactLeaves_) {  // to refine, but small: its exact sum is
+      AddExact(n);                                  // cheaper than refining it
       return;
     }
     const uint32_t slot = slots_++;
