@@ -323,7 +323,7 @@ class GroupCutter {
     slots_ = 0;
     exact_.clear();
     kept_.clear();
-    tr_ = tg_ = tb_ = F16(0.0f);
+    tl_ = F16(0.0f);
     fr_ = fg_ = fb_ = F16(0.0f);
     uint32_t vis = active_;  // of the root, node 0
     if (o_.visibilityBound) {
@@ -340,8 +340,7 @@ class GroupCutter {
       Prefetch();
       const Slot& sl = slotInfo_[slot];
       const CutNode& node = nodes_[sl.node];
-      const float* d = SlotData(slot);
-      tr_ = tr_ - F16::Load(d + 16), tg_ = tg_ - F16::Load(d + 32), tb_ = tb_ - F16::Load(d + 48);
+      tl_ = tl_ - F16::Load(SlotData(slot) + 16) * node.luminance;
       --cutSize;
       // §4.2.1 for the group: a child that no receiver of the group sees is skipped. Tested
       // when the node is refined, not when it is added (half the nodes added are never refined).
@@ -359,8 +358,9 @@ class GroupCutter {
     F16 sr = fr_, sg = fg_, sb = fb_;
     SumExact(sr, sg, sb);
     for (const uint32_t slot : kept_) {
-      const float* d = SlotData(slot);
-      sr = sr + F16::Load(d + 16), sg = sg + F16::Load(d + 32), sb = sb + F16::Load(d + 48);
+      const F16 mg = F16::Load(SlotData(slot) + 16);
+      const Rgb& i = nodes_[slotInfo_[slot].node].intensity;
+      sr = sr + mg * i.r, sg = sg + mg * i.g, sb = sb + mg * i.b;
     }
     alignas(64) float tr[16], tg[16], tb[16];
     sr.Store(tr), sg.Store(tg), sb.Store(tb);
@@ -384,7 +384,7 @@ class GroupCutter {
     uint32_t node;
     uint16_t vis;  // lanes that see a light of the node
   };
-  static constexpr uint32_t kSlotFloats = 64;  // bound, estimate r, g, b: 16 lanes each
+  static constexpr uint32_t kSlotFloats = 32;  // bound, M G of the representative: 16 lanes each
 
   float* SlotData(uint32_t slot) { return &slotData_[size_t{slot} * kSlotFloats]; }
 
@@ -429,10 +429,9 @@ class GroupCutter {
     F16 mg = bounds::LightMG<F16>(n.repPosition, n.repNormal, X, Y, Z, NX, NY, NZ);
     if (o_.clamp > 0) mg = lanes::Min(mg, F16(o_.clamp));
     mg = lanes::Select(rep, mg, F16(0.0f));
-    const F16 er = mg * n.intensity.r, eg = mg * n.intensity.g, eb = mg * n.intensity.b;
-    tr_ = tr_ + er, tg_ = tg_ + eg, tb_ = tb_ + eb;
+    tl_ = tl_ + mg * n.luminance;
     if (n.left == kNoChild) {  // a single light is exact
-      fr_ = fr_ + er, fg_ = fg_ + eg, fb_ = fb_ + eb;
+      AddFinal(mg, n.intensity);
       return;
     }
     F16 bound = o_.bound == Bound::kSphere ? bounds::Sphere<F16>(n.geometry, X, Y, Z, NX, NY, NZ)
@@ -441,8 +440,7 @@ class GroupCutter {
     bound = lanes::Select(M16{static_cast<__mmask16>(vis)}, bound * n.luminance, F16(0.0f));
     // Key: the bound relative to each receiver's current estimate, its kQuorum-th largest over
     // the receivers, so that a node one receiver alone needs refined is left to that receiver.
-    const F16 lum = tr_ * 0.2126f + tg_ * 0.7152f + tb_ * 0.0722f;
-    const F16 rel = lanes::Select(bound > F16(0.0f), bound * lanes::Rcp(lum), F16(0.0f));
+    const F16 rel = lanes::Select(bound > F16(0.0f), bound * lanes::Rcp(tl_), F16(0.0f));
     float top, key;
     if (kQuorum == 1) {
       top = key = HorizontalMax(rel);
@@ -450,7 +448,7 @@ class GroupCutter {
       TopTwo(rel, &top, &key);
     }
     if (!(top > 0)) {  // no light reaches any receiver: exact
-      fr_ = fr_ + er, fg_ = fg_ + eg, fb_ = fb_ + eb;
+      AddFinal(mg, n.intensity);
       return;
     }
     if (key > o_.tau && n.count <= exactLeaves_) {  // to refine, but small: its exact sum is
@@ -464,8 +462,13 @@ class GroupCutter {
     }
     slotInfo_[slot] = {k, static_cast<uint16_t>(vis)};
     float* d = SlotData(slot);
-    bound.Store(d), er.Store(d + 16), eg.Store(d + 32), eb.Store(d + 48);
+    bound.Store(d), mg.Store(d + 16);
     queue_.Push(key / o_.tau, slot);  // refined when > 1, else in the final cut
+  }
+
+  // An exact node of the cut (a light, or a cluster with a zero bound) with M G = mg.
+  void AddFinal(F16 mg, const Rgb& i) {
+    fr_ = fr_ + mg * i.r, fg_ = fg_ + mg * i.g, fb_ = fb_ + mg * i.b;
   }
 
   // A small cluster of the shared cut summed exactly over its lights (thesis Algorithm 1 would
@@ -572,7 +575,7 @@ class GroupCutter {
   const char* prefetch_ = nullptr;                   // the next group's lines not prefetched yet
   const char* prefetchEnd_ = nullptr;
   F16 X, Y, Z, NX, NY, NZ;  // the 16 receivers
-  F16 tr_, tg_, tb_;        // running estimate (refinement keys)
+  F16 tl_;                  // running estimate's luminance (refinement keys)
   F16 fr_, fg_, fb_;        // sum of the exact nodes of the cut (leaves, zero bounds)
 };
 #endif
