@@ -13,8 +13,13 @@
 // - "trees": BuildLightTree time for both metrics;
 // - "compression": ratio, compression and decode time of the thesis scheme, Roaring per row and
 //   Roaring deltas, and the speed of AnyInRange on random (point, tree node) ranges, 32 nodes
-//   per point, against raw bits: thread CPU time, schemes alternating, best of --repeat
-//   (query_ratio = scheme ns / raw ns).
+//   per point in a row as Lightcuts asks them, against raw bits: thread CPU time, schemes
+//   alternating, best of --repeat. query_ns takes each scheme's row view once per run of
+//   queries on the same point (raw bits: BitMatrix::Row, the thesis: CompressedVisibility::Row;
+//   Roaring offers none, so its rows are looked up per query) and query_ratio = scheme ns / raw
+//   ns; query_ns_row_per_query takes the row view for every query (the thesis:
+//   AnyInRange(row, begin, end)), query_ratio_row_per_query is that over raw bits timed the
+//   same way.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -115,6 +120,24 @@ double TimeQueries(const std::vector<Query>& queries, F&& f, uint64_t& trues) {
   uint64_t n = 0;
   const double t = CpuSeconds(CLOCK_THREAD_CPUTIME_ID);
   for (const Query& q : queries) n += f(q.row, q.begin, q.end);
+  const double ns = (CpuSeconds(CLOCK_THREAD_CPUTIME_ID) - t) * 1e9 /
+                    static_cast<double>(std::max<size_t>(1, queries.size()));
+  trues = n;
+  return ns;
+}
+
+/// The same with one row view per run of queries on the same row: row(r) gives the view, whose
+/// AnyInRange(begin, end) answers (the view's cost is shared by the run's queries).
+template <class R>
+double TimeRowQueries(const std::vector<Query>& queries, R&& row, uint64_t& trues) {
+  uint64_t n = 0;
+  const double t = CpuSeconds(CLOCK_THREAD_CPUTIME_ID);
+  for (size_t i = 0; i < queries.size();) {
+    const uint32_t r = queries[i].row;
+    const auto view = row(r);
+    for (; i < queries.size() && queries[i].row == r; ++i)
+      n += view.AnyInRange(queries[i].begin, queries[i].end);
+  }
   const double ns = (CpuSeconds(CLOCK_THREAD_CPUTIME_ID) - t) * 1e9 /
                     static_cast<double>(std::max<size_t>(1, queries.size()));
   trues = n;
@@ -253,19 +276,28 @@ int Run(const Args& args) {
     r.decodeSeconds = Since(t);
     schemes.push_back(r);
   }
-  // Schemes alternate within each repetition; the best time of each counts.
-  std::vector<double> ns(schemes.size(), 1e30);
-  std::vector<uint64_t> trues(schemes.size(), 0);
+  // Schemes alternate within each repetition; the best time of each counts. ns: a row view per
+  // run of queries on one row; perQuery: a row view per query (raw bits and the thesis).
+  std::vector<double> ns(schemes.size(), 1e30), perQuery(2, 1e30);
+  std::vector<uint64_t> trues(schemes.size(), 0), truesPerQuery(2, 0);
   for (int r = 0; r < repeat; ++r) {
     auto best = [&](size_t i, double v) { ns[i] = std::min(ns[i], v); };
-    best(0, TimeQueries(
-                queries,
-                [&](uint32_t row, uint32_t b, uint32_t e) { return vis.Row(row).AnyInRange(b, e); },
-                trues[0]));
-    best(1, TimeQueries(
-                queries,
-                [&](uint32_t row, uint32_t b, uint32_t e) { return thesis.AnyInRange(row, b, e); },
-                trues[1]));
+    best(0, TimeRowQueries(
+                queries, [&](uint32_t row) { return vis.Row(row); }, trues[0]));
+    best(1, TimeRowQueries(
+                queries, [&](uint32_t row) { return thesis.Row(row); }, trues[1]));
+    perQuery[0] = std::min(perQuery[0], TimeQueries(
+                                            queries,
+                                            [&](uint32_t row, uint32_t b, uint32_t e) {
+                                              return vis.Row(row).AnyInRange(b, e);
+                                            },
+                                            truesPerQuery[0]));
+    perQuery[1] = std::min(perQuery[1], TimeQueries(
+                                            queries,
+                                            [&](uint32_t row, uint32_t b, uint32_t e) {
+                                              return thesis.AnyInRange(row, b, e);
+                                            },
+                                            truesPerQuery[1]));
     for (size_t k = 0; k < roaring.size(); ++k)
       best(2 + k, TimeQueries(
                       queries,
@@ -282,6 +314,12 @@ int Run(const Args& args) {
     j["ratio"] = static_cast<double>(rawBytes) /
                  static_cast<double>(std::max<uint64_t>(1, schemes[i].bytes));
     j["query_ns"] = ns[i];
+    if (i < 2) j["query_ns_row_per_query"] = perQuery[i];
+    if (i == 1) {
+      j["query_ratio_row_per_query"] = perQuery[1] / perQuery[0];
+      j["queries_agree_row_per_query"] =
+          truesPerQuery[1] == trues[0] && truesPerQuery[0] == trues[0];
+    }
     if (i > 0) {
       j["compress_seconds"] = schemes[i].compressSeconds;
       j["decode_seconds"] = schemes[i].decodeSeconds;

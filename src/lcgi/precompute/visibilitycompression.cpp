@@ -675,55 +675,23 @@ uint64_t CompressedVisibility::SizeInBytes() const {
          anchor_.size() * 8 + rowRel_.size() * 4 + (deltaBits() + 63) / 64 * 8;
 }
 
-uint32_t CompressedVisibility::RowBase(uint32_t r) const {
-  return static_cast<uint32_t>(Peek(rowBaseBits_.data(), uint64_t{r} * baseIndexBits_) &
-                               (LowBits0(baseIndexBits_)));
-}
-
-bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) const {
-  end = std::min(end, cols_);
-  if (begin >= end) return false;
-  // The usual query, kept small: one word of columns whose blocks hold no base boundary and no
-  // delta one is the carry of its first block.
-  if (baseCarries_ && (begin >> 6) == ((end - 1) >> 6)) {
-    const uint32_t b = RowBase(r);
-    const uint64_t b0 = baseOffset_[b], b1 = baseOffset_[b + 1];
-    const uint64_t o0 = RowOffset(r), o1 = RowOffset(r + 1);
-    const uint32_t dk0 = begin >> blockShift_, dk1 = (end - 1) >> blockShift_;
-    const uint64_t dflags = o0 == o1 ? 0 : Peek(stream_.data(), o0 + dk0) & LowBits(dk1 - dk0 + 1);
-    if (b0 == b1) {
-      if (dflags == 0) return false;
-    } else {
-      const uint32_t k0 = begin >> baseBlockShift_, k1 = (end - 1) >> baseBlockShift_;
-      const uint64_t flags = Peek(baseStream_.data(), b0 + k0) & LowBits(k1 - k0 + 1);
-      if ((flags | dflags) == 0) {
-        const uint32_t blocks = (cols_ + baseBlockBits_ - 1) >> baseBlockShift_;
-        return (Peek(baseStream_.data(), b0 + blocks + k0) & 1) != 0;
-      }
-    }
-  }
-  return AnyInRangeDecoding(r, begin, end);
-}
-
-bool CompressedVisibility::AnyInRangeDecoding(uint32_t r, uint32_t begin, uint32_t end) const {
-  const uint32_t b = RowBase(r);
-  const uint64_t b0 = baseOffset_[b], b1 = baseOffset_[b + 1];
-  const uint64_t o0 = RowOffset(r), o1 = RowOffset(r + 1);
+bool CompressedVisibility::RowView::AnyInRangeDecoding(uint32_t begin, uint32_t end) const {
+  const uint64_t b0 = b0_, b1 = b1_, o0 = o0_, o1 = o1_;
   if (b0 == b1 && o0 == o1) return false;  // a zero base and no delta
-  const BcShape baseShape(baseBlockBits_, cols_, baseCarries_);
-  const BcShape shape(blockBits_, cols_);
-  const uint64_t* bs = baseStream_.data();
-  const uint64_t* ds = stream_.data();
+  const BcShape baseShape(1u << baseShift_, cols_, carries_);
+  const BcShape shape(1u << shift_, cols_);
+  const uint64_t* bs = bs_;
+  const uint64_t* ds = ds_;
   // The row's bits in [lo, hi), within one word of columns: the base's bits from the carry of
   // the first block and the boundaries in the blocks of [lo, hi) (a block without boundaries is
   // constant, its carry), xor the delta's ones in its blocks of [lo, hi).
   auto bitsIn = [&](uint32_t lo, uint32_t hi) __attribute__((always_inline)) {
     uint64_t word = 0;
     if (b0 != b1) {
-      const uint32_t k0 = lo >> baseBlockShift_, k1 = (hi - 1) >> baseBlockShift_;
+      const uint32_t k0 = lo >> baseShift_, k1 = (hi - 1) >> baseShift_;
       const uint64_t flags = Peek(bs, b0 + k0) & LowBits(k1 - k0 + 1);
       uint64_t carry;
-      if (baseCarries_) {
+      if (carries_) {
         carry = Peek(bs, b0 + baseShape.blocks + k0) & 1;
       } else {  // the parity of the boundaries before block k0
         const uint64_t counts = b0 + baseShape.header;
@@ -735,7 +703,7 @@ bool CompressedVisibility::AnyInRangeDecoding(uint32_t r, uint32_t begin, uint32
       word = PrefixXor(word) ^ (0 - carry);
     }
     if (o0 != o1) {
-      const uint32_t k0 = lo >> blockShift_, k1 = (hi - 1) >> blockShift_;
+      const uint32_t k0 = lo >> shift_, k1 = (hi - 1) >> shift_;
       const uint64_t flags = Peek(ds, o0 + k0) & LowBits(k1 - k0 + 1);
       if (flags)
         word ^=
@@ -745,11 +713,11 @@ bool CompressedVisibility::AnyInRangeDecoding(uint32_t r, uint32_t begin, uint32
   };
   const uint32_t w0 = begin >> 6, w1 = (end - 1) >> 6;
   if (w0 == w1) return bitsIn(begin, end) != 0;
-  if (baseCarries_) {
+  if (carries_) {
     // From the flags and carries alone when the delta has no flagged block in the range: an
     // all-ones base block in it answers true, no boundary in it and zero carries false.
-    const uint32_t dkb = begin >> blockShift_, dke = (end - 1) >> blockShift_;
-    const uint32_t bkb = begin >> baseBlockShift_, bke = (end - 1) >> baseBlockShift_;
+    const uint32_t dkb = begin >> shift_, dke = (end - 1) >> shift_;
+    const uint32_t bkb = begin >> baseShift_, bke = (end - 1) >> baseShift_;
     if (dke - dkb < 64 && bke - bkb < 64 &&
         (o0 == o1 || (Get64(ds, o0 + dkb) & LowBits(dke - dkb + 1)) == 0)) {
       if (b0 == b1) return false;
@@ -768,11 +736,11 @@ bool CompressedVisibility::AnyInRangeDecoding(uint32_t r, uint32_t begin, uint32
   }
   // The base's boundaries from the start of word w0 (a block start: b <= 64) to the end of word
   // w1; the base's bits before w0's are the parity of the boundaries before it.
-  BcCursor bc(baseStream_.data(), b0, b1, baseShape, (w0 * 64) >> baseBlockShift_,
-              std::min(baseShape.blocks - 1, (w1 * 64 + 63) >> baseBlockShift_), true);
+  BcCursor bc(bs, b0, b1, baseShape, (w0 * 64) >> baseShift_,
+              std::min(baseShape.blocks - 1, (w1 * 64 + 63) >> baseShift_), true);
   uint64_t carry = 0 - (bc.onesBefore & 1);
   // The delta's ones in [begin, end).
-  BcCursor dc(stream_.data(), o0, o1, shape, begin >> blockShift_, (end - 1) >> blockShift_, false);
+  BcCursor dc(ds, o0, o1, shape, begin >> shift_, (end - 1) >> shift_, false);
   while (dc.next < begin) dc.Advance();
   for (uint32_t w = w0; w <= w1; ++w) {
     const uint32_t limit = (w + 1) * 64;

@@ -7,7 +7,9 @@
 // al.) for comparison, either row by row or as the same base + XOR delta with Roaring deltas.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <string>
 #include <vector>
@@ -69,8 +71,14 @@ struct CompressionOptions {
 /// base's bit before block k, so a query reads the base's bit before its range directly, and a
 /// range whose blocks hold no boundary and no delta one is answered from flags and carries alone.
 /// Base indices are bit-packed; stream offsets are 64-bit per group of rows plus 32 bits per row.
+///
+/// Row(r) finds row r's base and both streams once (four dependent lookups: packed base index,
+/// base offsets, row offset anchor + relative offset); its AnyInRange then reads only the range's
+/// flags and carry when they answer, as BitMatrix::Row(r) serves many queries on one row.
 class CompressedVisibility {
  public:
+  class RowView;
+
   CompressedVisibility() = default;
 
   /// Compresses m. Lossless: Decode() == m.
@@ -81,7 +89,10 @@ class CompressedVisibility {
   [[nodiscard]] BitMatrix Decode() const;
   /// Writes row r into words (stride() words).
   void DecodeRow(uint32_t r, uint64_t* words) const;
+  /// Row r for range queries (r < rows()); valid while this object is alive and unchanged.
+  [[nodiscard]] RowView Row(uint32_t r) const;
   /// True when any bit of row r in columns [begin, end) is set; no decompression of the row.
+  /// Row(r).AnyInRange(begin, end): for many queries on one row, take the row view once.
   [[nodiscard]] bool AnyInRange(uint32_t r, uint32_t begin, uint32_t end) const;
   [[nodiscard]] bool Test(uint32_t r, uint32_t c) const { return AnyInRange(r, c, c + 1); }
 
@@ -128,10 +139,6 @@ class CompressedVisibility {
     return anchor_.empty() ? 0 : anchor_[r >> groupShift_] + rowRel_[r];
   }
   [[nodiscard]] uint32_t RowBase(uint32_t r) const;
-  /// AnyInRange past its flags-and-carry answer, for 0 <= begin < end <= cols: decodes the
-  /// range's boundaries and delta ones.
-  [[gnu::noinline]] [[nodiscard]] bool AnyInRangeDecoding(uint32_t r, uint32_t begin,
-                                                          uint32_t end) const;
   /// Writes base b's words into words (stride() words).
   void DecodeBase(uint32_t b, uint64_t* words) const;
 
@@ -149,6 +156,82 @@ class CompressedVisibility {
   std::vector<uint32_t> rowRel_;       ///< rows + 1 offsets relative to their group's anchor
   std::vector<uint64_t> stream_;       ///< delta streams, plus one zero word of padding
 };
+
+/// One row of a CompressedVisibility: its base stream [b0, b1) and delta stream [o0, o1), with
+/// the geometry a query needs, copied so that the usual query reads nothing else (one cache line).
+class CompressedVisibility::RowView {
+ public:
+  RowView() = default;
+  /// True when any bit in columns [begin, end) is set.
+  [[nodiscard]] bool AnyInRange(uint32_t begin, uint32_t end) const {
+    end = std::min(end, cols_);
+    if (begin >= end) return false;
+    // The usual query, kept small: one word of columns whose blocks hold no base boundary and
+    // no delta one is the carry of its first block.
+    if (carries_ && (begin >> 6) == ((end - 1) >> 6)) {
+      const uint32_t dk0 = begin >> shift_, dk1 = (end - 1) >> shift_;
+      const uint64_t dflags = o0_ == o1_ ? 0 : Peek(ds_, o0_ + dk0) & LowBits(dk1 - dk0 + 1);
+      if (b0_ == b1_) {
+        if (dflags == 0) return false;
+      } else {
+        const uint32_t k0 = begin >> baseShift_, k1 = (end - 1) >> baseShift_;
+        const uint64_t flags = Peek(bs_, b0_ + k0) & LowBits(k1 - k0 + 1);
+        if ((flags | dflags) == 0) return (Peek(bs_, b0_ + baseBlocks_ + k0) & 1) != 0;
+      }
+    }
+    return AnyInRangeDecoding(begin, end);
+  }
+  [[nodiscard]] bool Test(uint32_t c) const { return AnyInRange(c, c + 1); }
+
+ private:
+  friend class CompressedVisibility;
+  /// At least 57 bits of a bit string from bit pos (one unaligned load; the bits above 57 may
+  /// be garbage). The streams' padding word makes the 8 bytes exist.
+  static uint64_t Peek(const uint64_t* words, uint64_t pos) {
+    uint64_t v;
+    std::memcpy(&v, reinterpret_cast<const uint8_t*>(words) + (pos >> 3), 8);
+    return v >> (pos & 7);
+  }
+  /// The low n bits set, 1 <= n <= 64.
+  static uint64_t LowBits(uint32_t n) { return ~uint64_t{0} >> (64 - n); }
+  /// AnyInRange past its flags-and-carry answer, for 0 <= begin < end <= cols: decodes the
+  /// range's boundaries and delta ones.
+  [[gnu::noinline]] [[nodiscard]] bool AnyInRangeDecoding(uint32_t begin, uint32_t end) const;
+
+  const uint64_t* bs_ = nullptr;  ///< base streams
+  const uint64_t* ds_ = nullptr;  ///< delta streams
+  uint64_t b0_ = 0, b1_ = 0;      ///< the base's stream, bits of bs_
+  uint64_t o0_ = 0, o1_ = 0;      ///< the row's delta stream, bits of ds_
+  uint32_t cols_ = 0;
+  uint32_t baseBlocks_ = 0;            ///< blocks of a base stream (flags before its carries)
+  uint8_t shift_ = 5, baseShift_ = 5;  ///< log2 of the delta and base block sizes
+  bool carries_ = false;               ///< base streams with carry bits
+};
+static_assert(sizeof(CompressedVisibility::RowView) <= 64);
+
+inline uint32_t CompressedVisibility::RowBase(uint32_t r) const {
+  const uint64_t v = RowView::Peek(rowBaseBits_.data(), uint64_t{r} * baseIndexBits_);
+  return baseIndexBits_ ? static_cast<uint32_t>(v & RowView::LowBits(baseIndexBits_)) : 0;
+}
+
+inline CompressedVisibility::RowView CompressedVisibility::Row(uint32_t r) const {
+  RowView v;
+  const uint32_t b = RowBase(r);
+  v.bs_ = baseStream_.data();
+  v.ds_ = stream_.data();
+  v.b0_ = baseOffset_[b], v.b1_ = baseOffset_[b + 1];
+  v.o0_ = RowOffset(r), v.o1_ = RowOffset(r + 1);
+  v.cols_ = cols_;
+  v.baseBlocks_ = (cols_ + baseBlockBits_ - 1) >> baseBlockShift_;
+  v.shift_ = static_cast<uint8_t>(blockShift_);
+  v.baseShift_ = static_cast<uint8_t>(baseBlockShift_);
+  v.carries_ = baseCarries_;
+  return v;
+}
+
+inline bool CompressedVisibility::AnyInRange(uint32_t r, uint32_t begin, uint32_t end) const {
+  return Row(r).AnyInRange(begin, end);
+}
 
 /// The same matrix with CRoaring bitmaps.
 class RoaringVisibility {

@@ -136,6 +136,37 @@ TEST(VisibilityCompression, ThesisSchemeRoundTripsBitExact) {
   }
 }
 
+// Row views: one view per row answers every range as the raw bits do. Exhaustive (every
+// [begin, end), end past the columns too) on the first rows of the narrower cases; every begin
+// with the lengths 1 to 130 (one word, across words) on the first rows of the wider ones; the
+// ranges of ExpectSameQueries on all rows.
+TEST(VisibilityCompression, RowViewsMatchRawBitsOnEveryRange) {
+  for (const Case& c : Cases()) {
+    SCOPED_TRACE(c.name);
+    for (CarryBits carries : {CarryBits::kOff, CarryBits::kOn})
+      for (uint32_t block : {0u, 8u, 64u}) {
+        CompressionOptions o;
+        o.blockBits = block;
+        o.carries = carries;
+        const CompressedVisibility v = CompressedVisibility::Compress(c.m, o);
+        const uint32_t cols = c.m.cols();
+        for (uint32_t r = 0; r < std::min(c.m.rows(), 6u); ++r) {
+          const BitRow raw(c.m.words().data() + size_t{r} * c.m.stride(), cols);
+          const CompressedVisibility::RowView view = v.Row(r);
+          for (uint32_t b = 0; b <= cols; ++b)
+            for (uint32_t e = b; e <= (cols <= 333 ? cols + 1 : std::min(cols, b + 130)); ++e)
+              ASSERT_EQ(view.AnyInRange(b, e), raw.AnyInRange(b, std::min(e, cols)))
+                  << "row " << r << " [" << b << ", " << e << "), block " << block << ", carries "
+                  << v.baseCarries();
+          for (uint32_t col = 0; col < cols; ++col) ASSERT_EQ(view.Test(col), raw.Test(col));
+        }
+        ExpectSameQueries(
+            c.m, [&](uint32_t r, uint32_t b, uint32_t e) { return v.Row(r).AnyInRange(b, e); },
+            block + 7 * static_cast<uint32_t>(carries));
+      }
+  }
+}
+
 TEST(VisibilityCompression, RoaringRoundTripsBitExact) {
   for (const Case& c : Cases()) {
     SCOPED_TRACE(c.name);
