@@ -110,8 +110,6 @@ CliResult* ExperimentsQuick::result_ = nullptr;
 TEST_F(ExperimentsQuick, RunsToTheEnd) {
   ASSERT_TRUE(result_->exited && result_->code == 0) << Describe(*result_) << "\n" << result_->err;
   EXPECT_NE(result_->err.find("[lcgi experiments"), std::string::npos) << "progress on stderr";
-  EXPECT_NE(result_->err.find("timed pipeline matches GiPipeline"), std::string::npos)
-      << result_->err;
 }
 
 TEST_F(ExperimentsQuick, CsvTablesAreWellFormed) {

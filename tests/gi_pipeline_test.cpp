@@ -16,6 +16,7 @@
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/runtime/gipipeline.h"
 #include "lcgi/scene/sceneloader.h"
+#include "lcgi/util/error.h"
 
 namespace lcgi {
 namespace {
@@ -166,6 +167,31 @@ TEST(GiPipeline, ATinyLightStepChangesTheResultByATinyAmount) {
   }
   EXPECT_GT(total, 0);
   EXPECT_LT(diff / total, 2e-3);
+}
+
+// The stages run one by one compute what Update does, the cuts again on the same lighting give
+// the same result, and the cuts refuse to run before any lighting.
+TEST(GiPipeline, StagesOneByOneMatchUpdate) {
+  const Prepared& p = Prepare("cornell", 3000, 1500);
+  std::vector<Light> moved = p.scene.lights;
+  moved[0].position += Vec3{0.1f, -0.05f, 0.02f};
+  for (GiMethod method : {GiMethod::kLightcuts, GiMethod::kBruteForce}) {
+    GiOptions o;
+    o.method = method;
+    GiPipeline whole(*p.tracer, p.pre, o), staged(*p.tracer, p.pre, o);
+    EXPECT_THROW(staged.ComputeIrradiance(), Error);
+    staged.UpdateLighting(p.scene.lights);
+    const std::vector<Rgb> first = staged.ComputeIrradiance();
+    EXPECT_EQ(first, whole.Update(p.scene.lights));
+    EXPECT_EQ(staged.vplIntensity(), VplIntensities(p.pre.vpls, staged.vplPower()));
+    GiFrameStats s;
+    EXPECT_EQ(staged.ComputeIrradiance(&s), first);
+    EXPECT_EQ(s.bruteForce, method == GiMethod::kBruteForce);
+    EXPECT_EQ(s.meanCut > 0, method == GiMethod::kLightcuts);
+    staged.UpdateLighting(moved);
+    EXPECT_EQ(staged.ComputeIrradiance(), whole.Update(moved));
+    EXPECT_NE(whole.irradiance(), first);
+  }
 }
 
 // The clamp reaches both methods: the brute force equals an independent clamped double sum,

@@ -307,21 +307,5 @@ std::string Context::Picture(const std::string& name, const Image& image) {
   return rel;
 }
 
-void Context::CheckPipeline(const RayTracer& tracer, const Precomputed& pre,
-                            std::span<const Light> lights) {
-  if (pipelineChecked) return;
-  pipelineChecked = true;
-  for (const GiOptions& o :
-       {CutsOptions(0.02f, Bound::kSphere), CutsOptions(0.02f, Bound::kBox), BruteOptions()})
-    if (!MatchesGiPipeline(tracer, pre, o, lights)) {
-      warnings.push_back(
-          "the experiments' timed pipeline (experiments_support.cpp) no longer computes what "
-          "GiPipeline::Update computes: update TimedPipeline");
-      Log("warning: %s", warnings.back().c_str());
-      return;
-    }
-  Log("timed pipeline matches GiPipeline::Update bit for bit");
-}
-
 }  // namespace exp
 }  // namespace lcgi::app

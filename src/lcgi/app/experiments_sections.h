@@ -73,7 +73,6 @@ struct Context {
   std::vector<std::string> warnings;  ///< shown at the top of the report
   /// §5.2.2's fixed light pose per scene (animation time, s), chosen from a sweep.
   std::map<std::string, float> averagePose;
-  bool pipelineChecked = false;
 
   /// Appends a line (or several) to the report.
   void Md(const std::string& text) { report += text + "\n"; }
@@ -89,9 +88,6 @@ struct Context {
   void Figure(const std::string& png, const std::string& caption);
   /// Writes an image under images/ (PNG, exposure 0) and returns its path relative to out.
   std::string Picture(const std::string& name, const Image& image);
-  /// Checks once that TimedPipeline computes what GiPipeline does (adds a warning if not).
-  void CheckPipeline(const RayTracer& tracer, const Precomputed& pre,
-                     std::span<const Light> lights);
 };
 
 /// The lights of scene at animation time t (its static lights when it has no animation).

@@ -13,7 +13,6 @@
 #include <fstream>
 #include <sstream>
 
-#include "lcgi/runtime/bruteforce.h"
 #include "lcgi/scene/sceneloader.h"
 #include "lcgi/util/error.h"
 
@@ -41,35 +40,28 @@ double Stopwatch::CpuMs() const {
   return 1e3 * (ProcessCpuSeconds() - cpu_);
 }
 
-namespace {
-StageTime Elapsed(const Stopwatch& w) {
-  return {w.WallMs(), w.CpuMs()};
-}
-}  // namespace
-
 // ---- the per-frame stage ----
+
+namespace {
+
+const GiOptions& Explicit(const GiOptions& options) {
+  if (options.method == GiMethod::kAuto)
+    throw Error("experiments: TimedPipeline needs an explicit method");
+  return options;
+}
+
+}  // namespace
 
 TimedPipeline::TimedPipeline(const RayTracer& tracer, const Precomputed& pre,
                              const GiOptions& options)
-    : tracer_(tracer),
-      pre_(pre),
-      options_(options),
-      brute_(options.method == GiMethod::kBruteForce),
-      in_(pre, brute_, options.cuts) {
-  if (options.method == GiMethod::kAuto)
-    throw Error("experiments: TimedPipeline needs an explicit method");
-  irradiance_.assign(pre.points.size(), Rgb{});
-}
+    : pipeline_(tracer, pre, Explicit(options)) {}
 
 FrameTimes TimedPipeline::Update(std::span<const Light> lights) {
+  GiFrameStats s;
+  pipeline_.UpdateLighting(lights, &s);
   FrameTimes t;
-  Stopwatch w;
-  power_ = ComputeVplPower(tracer_, *in_.vpls, lights, options_.energy);
-  intensity_ = VplIntensities(*in_.vpls, power_);
-  t.vpl = Elapsed(w);
-  w.Restart();
-  if (!brute_) RefreshTree(*in_.tree, *in_.vpls, intensity_, lighting_);
-  t.tree = Elapsed(w);
+  t.vpl = {s.vplMs, s.vplCpuMs};
+  t.tree = {s.treeMs, s.treeCpuMs};
   t.cuts = RerunCuts(1);
   t.meanCut = meanCut_;
   return t;
@@ -78,27 +70,12 @@ FrameTimes TimedPipeline::Update(std::span<const Light> lights) {
 StageTime TimedPipeline::RerunCuts(int repeat) {
   StageTime best{0, INFINITY};
   for (int r = 0; r < std::max(1, repeat); ++r) {
-    Stopwatch w;
-    if (brute_) {
-      BruteForceIrradiance(*in_.vpls, intensity_, pre_.points, *in_.visibility, irradiance_);
-    } else {
-      CutStats stats;
-      ComputeIrradiance(*in_.tree, lighting_, pre_.points, *in_.visibility, in_.groups,
-                        options_.cuts, irradiance_, &stats);
-      meanCut_ = stats.MeanCutSize();
-    }
-    const StageTime t = Elapsed(w);
-    if (t.cpu < best.cpu) best = t;
+    GiFrameStats s;
+    pipeline_.ComputeIrradiance(&s);
+    meanCut_ = s.meanCut;
+    if (s.cutsCpuMs < best.cpu) best = {s.cutsMs, s.cutsCpuMs};
   }
   return best;
-}
-
-bool MatchesGiPipeline(const RayTracer& tracer, const Precomputed& pre, const GiOptions& options,
-                       std::span<const Light> lights) {
-  TimedPipeline timed(tracer, pre, options);
-  timed.Update(lights);
-  GiPipeline product(tracer, pre, options);
-  return product.Update(lights) == timed.irradiance();
 }
 
 RelativeErrors RelativeError(std::span<const Rgb> e, std::span<const Rgb> ref) {

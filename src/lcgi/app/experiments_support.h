@@ -56,11 +56,8 @@ struct FrameTimes {
   double meanCut = 0;
 };
 
-/// The per-frame stage exactly as GiPipeline::Update runs it (ComputeVplPower ->
-/// VplIntensities -> RefreshTree -> ComputeIrradiance or BruteForceIrradiance), with each stage
-/// timed separately in wall-clock and process CPU time, and the cuts re-runnable on the same
-/// frame for best-of-N timings. MatchesGiPipeline checks that it still computes what
-/// GiPipeline computes.
+/// GiPipeline with its stages' times as FrameTimes and the cuts re-runnable on the same frame
+/// for best-of-N timings: the experiments time what the product runs.
 class TimedPipeline {
  public:
   /// tracer and pre must outlive the pipeline. options.method kAuto is not accepted.
@@ -73,28 +70,17 @@ class TimedPipeline {
   StageTime RerunCuts(int repeat);
 
   /// The last result, W/m^2, RGB, indexed like Precomputed::points.
-  [[nodiscard]] const std::vector<Rgb>& irradiance() const { return irradiance_; }
+  [[nodiscard]] const std::vector<Rgb>& irradiance() const { return pipeline_.irradiance(); }
   [[nodiscard]] double meanCut() const { return meanCut_; }
   /// The VPLs in the leaf order of the tree in use, and their last intensities (W/sr, RGB).
-  [[nodiscard]] std::span<const Vpl> vpls() const { return *in_.vpls; }
-  [[nodiscard]] std::span<const Rgb> intensity() const { return intensity_; }
-  [[nodiscard]] bool bruteForce() const { return brute_; }
+  [[nodiscard]] std::span<const Vpl> vpls() const { return pipeline_.vpls(); }
+  [[nodiscard]] std::span<const Rgb> intensity() const { return pipeline_.vplIntensity(); }
+  [[nodiscard]] bool bruteForce() const { return pipeline_.usesBruteForce(); }
 
  private:
-  const RayTracer& tracer_;
-  const Precomputed& pre_;
-  GiOptions options_;
-  bool brute_ = false;
-  GiInputs in_;  // what GiPipeline reads, chosen the same way
-  TreeLighting lighting_;
-  std::vector<Rgb> power_, intensity_, irradiance_;
+  GiPipeline pipeline_;
   double meanCut_ = 0;
 };
-
-/// True when TimedPipeline and GiPipeline give bit-identical irradiance for these lights and
-/// options (the experiments must time what the product runs).
-[[nodiscard]] bool MatchesGiPipeline(const RayTracer& tracer, const Precomputed& pre,
-                                     const GiOptions& options, std::span<const Light> lights);
 
 /// Mean and 99th percentile of the per-point relative luminance error of e against ref, over
 /// the points whose reference is above 1e-3 of the mean reference (as `bench gi`).

@@ -151,7 +151,6 @@ void RunSweep(Context& ctx) {
   std::vector<Series> series;
   for (uint32_t m : p.sweepVpls) {
     auto pre = ctx.workspace->Pre(p.sweepScene, p.points, m);
-    ctx.CheckPipeline(*L->tracer, *pre, PoseAt(scene, 0));
     TimedPipeline cuts(*L->tracer, *pre, CutsOptions(0.02f, Bound::kSphere));
     Series s;
     s.requested = m;
@@ -348,7 +347,6 @@ void RunVplCounts(Context& ctx) {
     std::vector<CountCell>& cells = results[name];
     for (uint32_t m : p.vplCounts) {
       auto pre = ctx.workspace->Pre(name, p.points, m);
-      ctx.CheckPipeline(*L->tracer, *pre, lights);
       CountCell cell;
       cell.vpls = pre->vpls.size();
       TimedPipeline brute(*L->tracer, *pre, BruteOptions());

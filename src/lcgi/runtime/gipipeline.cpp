@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "lcgi/runtime/bruteforce.h"
+#include "lcgi/util/error.h"
 
 namespace lcgi {
 
@@ -73,7 +74,14 @@ GiPipeline::GiPipeline(const RayTracer& tracer, const Precomputed& pre, const Gi
 
 const std::vector<Rgb>& GiPipeline::Update(std::span<const Light> lights, GiFrameStats* stats) {
   GiFrameStats s;
-  s.bruteForce = brute_;
+  UpdateLighting(lights, &s);
+  ComputeIrradiance(&s);
+  if (stats) *stats = s;
+  return irradiance_;
+}
+
+void GiPipeline::UpdateLighting(std::span<const Light> lights, GiFrameStats* stats) {
+  GiFrameStats s;
   const StageTimer vpl;
   power_ = ComputeVplPower(tracer_, *in_.vpls, lights, options_.energy);
   intensity_ = VplIntensities(*in_.vpls, power_);
@@ -82,19 +90,32 @@ const std::vector<Rgb>& GiPipeline::Update(std::span<const Light> lights, GiFram
   const StageTimer tree;
   if (!brute_) RefreshTree(*in_.tree, *in_.vpls, intensity_, lighting_);
   tree.Stop(s.treeMs, s.treeCpuMs);
+  if (stats) {
+    stats->vplMs = s.vplMs, stats->vplCpuMs = s.vplCpuMs;
+    stats->treeMs = s.treeMs, stats->treeCpuMs = s.treeCpuMs;
+  }
+}
 
+const std::vector<Rgb>& GiPipeline::ComputeIrradiance(GiFrameStats* stats) {
+  if (intensity_.size() != in_.vpls->size())
+    throw Error("GiPipeline::ComputeIrradiance: no lighting yet (UpdateLighting first)");
+  GiFrameStats s;
+  s.bruteForce = brute_;
   const StageTimer cuts;
   if (brute_) {
     BruteForceOptions brute;
     brute.clamp = options_.cuts.clamp;
     BruteForceIrradiance(*in_.vpls, intensity_, pre_.points, *in_.visibility, irradiance_, brute);
   } else {
-    ComputeIrradiance(*in_.tree, lighting_, pre_.points, *in_.visibility, in_.groups, options_.cuts,
-                      irradiance_, &s.cuts);
+    lcgi::ComputeIrradiance(*in_.tree, lighting_, pre_.points, *in_.visibility, in_.groups,
+                            options_.cuts, irradiance_, &s.cuts);
     s.meanCut = s.cuts.MeanCutSize();
   }
   cuts.Stop(s.cutsMs, s.cutsCpuMs);
-  if (stats) *stats = s;
+  if (stats) {
+    stats->cutsMs = s.cutsMs, stats->cutsCpuMs = s.cutsCpuMs;
+    stats->meanCut = s.meanCut, stats->bruteForce = s.bruteForce, stats->cuts = s.cuts;
+  }
   return irradiance_;
 }
 

@@ -73,13 +73,21 @@ class GiPipeline {
   GiPipeline(const RayTracer& tracer, const Precomputed& pre, const GiOptions& options);
 
   /// Recomputes the points' irradiance for these lights; returns it (W/m^2, RGB, indexed like
-  /// Precomputed::points).
+  /// Precomputed::points). The same as UpdateLighting then ComputeIrradiance.
   const std::vector<Rgb>& Update(std::span<const Light> lights, GiFrameStats* stats = nullptr);
+  /// The stages before the cuts: the VPLs' power and intensities for these lights, and the tree
+  /// refresh (Lightcuts only). Fills the vpl and tree fields of stats.
+  void UpdateLighting(std::span<const Light> lights, GiFrameStats* stats = nullptr);
+  /// The last stage on the current lighting (Lightcuts or the brute force over the points);
+  /// may be run again on the same lighting (best-of-N timings). Fills the cut fields of stats.
+  const std::vector<Rgb>& ComputeIrradiance(GiFrameStats* stats = nullptr);
 
   /// The last Update's point irradiance, W/m^2, RGB.
   [[nodiscard]] const std::vector<Rgb>& irradiance() const { return irradiance_; }
   /// The last Update's VPL power, W, RGB, in the order of vpls().
   [[nodiscard]] const std::vector<Rgb>& vplPower() const { return power_; }
+  /// The last Update's VPL intensities, W/sr, RGB, in the order of vpls().
+  [[nodiscard]] const std::vector<Rgb>& vplIntensity() const { return intensity_; }
   /// The VPLs in the leaf order of the tree in use.
   [[nodiscard]] std::span<const Vpl> vpls() const { return *in_.vpls; }
   [[nodiscard]] const Precomputed& precomputed() const { return pre_; }
