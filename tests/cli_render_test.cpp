@@ -180,5 +180,35 @@ TEST(CliRender, BenchRaysPrintsJsonLines) {
   EXPECT_NE(none.code, 0);
 }
 
+// bench gi: one JSON object per VPL count x bound x tau, Lightcuts within tau of the brute force
+// in the same run, with and without cut reuse and the visibility bound (--no-cut-reuse: no
+// 16-wide group evaluations at all).
+TEST(CliRender, BenchGiPrintsJsonLinesWithTheCutSwitches) {
+  const Scratch scratch("benchgi");
+  const fs::path& dir = scratch.dir;
+  for (const std::string switches : {"", " --no-cut-reuse", " --no-visibility-bound"}) {
+    const Result r = Lcgi(dir,
+                          "bench gi cornell --points 600 --vpls 300 --frames 1 --no-scalar "
+                          "--bound sphere,box" +
+                              switches);
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::istringstream lines(r.out);
+    std::string line;
+    std::vector<nlohmann::json> objects;
+    while (std::getline(lines, line)) objects.push_back(nlohmann::json::parse(line));
+    ASSERT_EQ(objects.size(), 2u) << r.out;
+    for (const nlohmann::json& j : objects) {
+      EXPECT_EQ(j["cut_reuse"].get<bool>(), switches != " --no-cut-reuse") << j;
+      EXPECT_EQ(j["visibility_bound"].get<bool>(), switches != " --no-visibility-bound") << j;
+      EXPECT_LE(j["err_mean"].get<double>(), 0.015) << j;
+      EXPECT_GT(j["mean_cut"].get<double>(), 0) << j;
+      EXPECT_EQ(j["group_nodes"].get<double>() > 0, switches != " --no-cut-reuse") << j;
+    }
+  }
+  const Result bad = Lcgi(dir, "bench gi cornell --no-cut-reuse=maybe");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_EQ(Lines(bad.err), 1) << bad.err;
+}
+
 }  // namespace
 }  // namespace lcgi

@@ -41,7 +41,9 @@ struct BenchGiArgs {
   std::string bounds = "sphere,box";
   int frames = 3;
   uint64_t seed = 1;
-  bool scalar = true;  ///< also time the scalar brute force (thesis baseline)
+  bool scalar = true;           ///< also time the scalar brute force (thesis baseline)
+  bool reuseCuts = true;        ///< CutOptions::reuseCuts
+  bool visibilityBound = true;  ///< CutOptions::visibilityBound
 };
 
 template <class T>
@@ -148,6 +150,8 @@ int Run(const BenchGiArgs& args) {
         o.method = GiMethod::kLightcuts;
         o.cuts.tau = tau;
         o.cuts.bound = b == "box" ? Bound::kBox : Bound::kSphere;
+        o.cuts.reuseCuts = args.reuseCuts;
+        o.cuts.visibilityBound = args.visibilityBound;
         GiPipeline cuts(tracer, pre, o);
         std::vector<double> vplMs, treeMs, cutMs, cutCpu, frameCpu, meanCut, errMean, errP99;
         double nodes = 0, exactLights = 0, groupNodes = 0;
@@ -182,6 +186,8 @@ int Run(const BenchGiArgs& args) {
             {"vpls", pre.vpls.size()},
             {"tau", tau},
             {"bound", b},
+            {"cut_reuse", args.reuseCuts},
+            {"visibility_bound", args.visibilityBound},
             {"frames", poses.size()},
             {"threads", threads},
             {"vpl_update_ms", Median(vplMs)},
@@ -230,6 +236,7 @@ const BenchRegistrar kRegistrar{
            ->check(CLI::Range(1, 1000));
        app.add_option("--seed", args->seed, "pre-process seed")->capture_default_str();
        app.add_flag("!--no-scalar", args->scalar, "skip the scalar brute-force baseline");
+       AddCutSwitches(app, args->reuseCuts, args->visibilityBound);
        return [args] { return Run(*args); };
      }}};
 

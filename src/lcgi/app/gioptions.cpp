@@ -59,7 +59,16 @@ void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch) {
             return "";
           },
           "auto|off|VALUE"));
+  AddCutSwitches(app, args.gi.cuts.reuseCuts, args.gi.cuts.visibilityBound);
   app.add_flag("--nearest", args.nearest, "nearest-point lookup instead of interpolation");
+}
+
+void AddCutSwitches(CLI::App& app, bool& reuseCuts, bool& visibilityBound) {
+  app.add_flag("!--no-cut-reuse", reuseCuts,
+               "every point refines its own cut from the root (no cut shared by 16 neighbours)");
+  app.add_flag("!--no-visibility-bound", visibilityBound,
+               "Lightcuts without the visibility bound (thesis 4.2.1: clusters with no "
+               "visible light are no longer skipped)");
 }
 
 float ResolveClamp(const std::string& clamp, float vplSpacing) {

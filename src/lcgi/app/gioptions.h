@@ -34,8 +34,11 @@ void AddPrecomputeOptions(CLI::App& app, PrecomputeOptions& options,
                           const std::string& seedName = "--seed");
 
 /// Adds --gi (when withSwitch), --cache, --rebuild, the pre-process options, --tau, --bound,
-/// --max-cut, --clamp, --nearest.
+/// --max-cut, --clamp, the cut switches, --nearest.
 void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch = true);
+/// Adds --no-cut-reuse and --no-visibility-bound (CutOptions::reuseCuts, visibilityBound):
+/// the parts of the cut loop that can be switched off for comparison.
+void AddCutSwitches(CLI::App& app, bool& reuseCuts, bool& visibilityBound);
 
 /// The M * G clamp --clamp asks for with VPLs of this spacing (m): 0 = off.
 [[nodiscard]] float ResolveClamp(const std::string& clamp, float vplSpacing);
