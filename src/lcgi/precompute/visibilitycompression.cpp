@@ -567,12 +567,14 @@ CompressedVisibility CompressedVisibility::Compress(const BitMatrix& m,
   std::vector<bool> carries = {options.carries == CarryBits::kOn};
   if (options.carries == CarryBits::kAuto) carries = {false, true};
   // results[i][c]: the smallest encoding of candidate h i without (c = 0) and with carries.
+  // The sizes compare with the base block size of the fewest bits.
   std::vector<std::array<CompressedVisibility, 2>> results(hs.size());
+  std::vector<RowClustering> clusterings(hs.size());
   tbb::parallel_for(size_t{0}, hs.size(), [&](size_t i) {
-    const RowClustering clusters = ClusterRows(m, hs[i]);
+    clusterings[i] = ClusterRows(m, hs[i]);
     for (const bool c : carries)
       for (uint32_t block : bs) {
-        CompressedVisibility v = Encode(m, clusters, hs[i], block, c);
+        CompressedVisibility v = Encode(m, clusterings[i], hs[i], block, c, false);
         if (block == bs.front() || v.SizeInBytes() < results[i][c].SizeInBytes())
           results[i][c] = std::move(v);
       }
@@ -581,15 +583,20 @@ CompressedVisibility CompressedVisibility::Compress(const BitMatrix& m,
   for (const bool c : carries)
     for (size_t i = 1; i < results.size(); ++i)
       if (results[i][c].SizeInBytes() < results[best[c]][c].SizeInBytes()) best[c] = i;
-  if (carries.size() == 1) return std::move(results[best[carries[0]]][carries[0]]);
-  // Automatic: carries when they add at most 1/16 to the size.
-  const uint64_t without = results[best[0]][0].SizeInBytes();
-  const bool c = results[best[1]][1].SizeInBytes() <= without + without / 16;
-  return std::move(results[best[c]][c]);
+  bool c = carries[0];
+  if (carries.size() > 1) {  // automatic: carries when they add at most 1/16 to the size
+    const uint64_t without = results[best[0]][0].SizeInBytes();
+    c = results[best[1]][1].SizeInBytes() <= without + without / 16;
+  }
+  if (!c) return std::move(results[best[0]][0]);
+  // With carries, the chosen h and delta block size again with the faster base block rule.
+  const size_t i = best[1];
+  return Encode(m, clusterings[i], hs[i], results[i][1].blockBits(), true, true);
 }
 
 CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowClustering& clusters,
-                                                  uint32_t h, uint32_t blockBits, bool carries) {
+                                                  uint32_t h, uint32_t blockBits, bool carries,
+                                                  bool fastBases) {
   CompressedVisibility c;
   c.rows_ = m.rows();
   c.cols_ = m.cols();
@@ -599,35 +606,6 @@ CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowC
   c.blockShift_ = static_cast<uint32_t>(std::countr_zero(blockBits));
   c.baseCount_ = static_cast<uint32_t>(clusters.baseRows.size());
   c.baseCarries_ = carries;
-  // Bases: the run boundaries, BC coded with the block size that gives the fewest bits.
-  std::vector<uint64_t> boundaries(size_t{c.baseCount_} * c.stride_);
-  for (uint32_t b = 0; b < c.baseCount_; ++b)
-    Boundaries(RowOf(m, clusters.baseRows[b]), c.cols_, boundaries.data() + size_t{b} * c.stride_);
-  // With carries, the smallest block size within 1/64 of the fewest bits: smaller blocks answer
-  // more queries from their flags and carries alone.
-  std::array<uint64_t, 4> bits{};
-  const std::array<uint32_t, 4> sizes = {8u, 16u, 32u, 64u};
-  for (size_t i = 0; i < sizes.size(); ++i) {
-    const BcShape shape(sizes[i], c.cols_, carries);
-    for (uint32_t b = 0; b < c.baseCount_; ++b)
-      bits[i] += BcBits(boundaries.data() + size_t{b} * c.stride_, c.stride_, shape);
-  }
-  const uint64_t fewest = *std::min_element(bits.begin(), bits.end());
-  for (size_t i = sizes.size(); i-- > 0;)
-    if (bits[i] == fewest || (carries && bits[i] <= fewest + fewest / 64))
-      c.baseBlockBits_ = sizes[i];
-  c.baseBlockShift_ = static_cast<uint32_t>(std::countr_zero(c.baseBlockBits_));
-  {
-    const BcShape shape(c.baseBlockBits_, c.cols_, carries);
-    c.baseOffset_.assign(size_t{c.baseCount_} + 1, 0);
-    BitWriter out(c.baseStream_);
-    for (uint32_t b = 0; b < c.baseCount_; ++b) {
-      c.baseOffset_[b] = out.bits();
-      PutBc(out, boundaries.data() + size_t{b} * c.stride_, c.stride_, shape);
-    }
-    c.baseOffset_[c.baseCount_] = out.bits();
-    c.baseStream_.push_back(0);  // padding: Get64 may read one word past the last bit
-  }
   // Base indices, bit-packed.
   c.baseIndexBits_ = IndexBits(c.baseCount_);
   {
@@ -650,6 +628,38 @@ CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowC
     }
     offsets[c.rows_] = out.bits();
     c.stream_.push_back(0);
+  }
+  // Bases: the run boundaries, BC coded with the block size that gives the fewest bits.
+  std::vector<uint64_t> boundaries(size_t{c.baseCount_} * c.stride_);
+  for (uint32_t b = 0; b < c.baseCount_; ++b)
+    Boundaries(RowOf(m, clusters.baseRows[b]), c.cols_, boundaries.data() + size_t{b} * c.stride_);
+  // With carries, smaller blocks answer more queries from their flags and carries alone: the
+  // smallest block size within 1/64 of the fewest bits, or with fastBases the smallest that adds
+  // at most 1/8 of the matrix's size with the fewest (the deltas, indices and offsets as well).
+  std::array<uint64_t, 4> bits{};
+  const std::array<uint32_t, 4> sizes = {8u, 16u, 32u, 64u};
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    const BcShape shape(sizes[i], c.cols_, carries);
+    for (uint32_t b = 0; b < c.baseCount_; ++b)
+      bits[i] += BcBits(boundaries.data() + size_t{b} * c.stride_, c.stride_, shape);
+  }
+  const uint64_t fewest = *std::min_element(bits.begin(), bits.end());
+  const uint64_t rest = offsets[c.rows_] + uint64_t{c.rows_} * c.baseIndexBits_ +
+                        (uint64_t{c.rows_} + 1) * 32 + uint64_t{c.baseCount_ + 1} * 64;
+  const uint64_t slack = !carries ? 0 : fastBases ? (fewest + rest) / 8 : fewest / 64;
+  for (size_t i = sizes.size(); i-- > 0;)
+    if (bits[i] <= fewest + slack) c.baseBlockBits_ = sizes[i];
+  c.baseBlockShift_ = static_cast<uint32_t>(std::countr_zero(c.baseBlockBits_));
+  {
+    const BcShape shape(c.baseBlockBits_, c.cols_, carries);
+    c.baseOffset_.assign(size_t{c.baseCount_} + 1, 0);
+    BitWriter out(c.baseStream_);
+    for (uint32_t b = 0; b < c.baseCount_; ++b) {
+      c.baseOffset_[b] = out.bits();
+      PutBc(out, boundaries.data() + size_t{b} * c.stride_, c.stride_, shape);
+    }
+    c.baseOffset_[c.baseCount_] = out.bits();
+    c.baseStream_.push_back(0);  // padding: Get64 may read one word past the last bit
   }
   // Offsets: a 64-bit anchor per group of 1 << g rows and 32 bits per row; the largest g <= 6
   // whose groups all span fewer than 2^32 bits (g = 0 always fits: a row's relative offset is 0).

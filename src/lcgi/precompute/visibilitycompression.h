@@ -41,8 +41,9 @@ struct CompressionOptions {
   /// of the candidates cols / 256, cols / 128, cols / 64, cols / 32 and cols / 16).
   uint32_t maxDistance = 0;
   /// b: bits per block of the bit-block compression of the deltas: 8, 16, 32 or 64; 0 =
-  /// automatic (the smallest result of 16, 32 and 64). The bases' block size is always the
-  /// smallest result of 8, 16, 32 and 64.
+  /// automatic (the smallest result of 16, 32 and 64). The bases' block size is always
+  /// automatic, of 8, 16, 32 and 64: the fewest bits without carries; with carries the smallest
+  /// that makes the whole at most 1/8 larger than the fewest-bit size (docs/cache-format.md).
   uint32_t blockBits = 0;
   /// Carry bits in the base streams: they let most range queries answer from the flags and
   /// carries of the range's blocks, without skipping to the base's positions.
@@ -130,9 +131,12 @@ class CompressedVisibility {
   bool operator==(const CompressedVisibility&) const = default;
 
  private:
-  /// The encoding of m for a clustering made with h, with b-bit delta blocks.
+  /// The encoding of m for a clustering made with h, with b-bit delta blocks. The base block
+  /// size: with carries and fastBases the smallest that makes the matrix at most 1/8 larger than
+  /// the fewest-bit size would, else the smallest within 1/64 of the fewest base bits.
   [[nodiscard]] static CompressedVisibility Encode(const BitMatrix& m, const RowClustering& c,
-                                                   uint32_t h, uint32_t blockBits, bool carries);
+                                                   uint32_t h, uint32_t blockBits, bool carries,
+                                                   bool fastBases);
   /// Throws Error("<where>: ...") unless every field and stream is well formed.
   void Validate(const std::string& where) const;
   [[nodiscard]] uint64_t RowOffset(uint32_t r) const {

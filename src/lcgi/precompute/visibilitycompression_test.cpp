@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <bit>
 #include <cstring>
 #include <functional>
@@ -241,6 +243,46 @@ TEST(VisibilityCompression, SizeIsTheThesisBitBlockSize) {
   // Random rows cannot be clustered: every row becomes a base.
   const CompressedVisibility rv = CompressedVisibility::Compress(Random(200, 2048, 0.5f, 8));
   EXPECT_EQ(rv.baseCount(), 200u);
+}
+
+// With carries, the base block size is the smallest of 8, 16, 32, 64 whose base streams add at
+// most 1/8 of the whole (base streams with the fewest-bit size, deltas, indices, offsets) to the
+// fewest-bit size; without carries the fewest-bit size. Sizes counted here from the bits.
+TEST(VisibilityCompression, BaseBlockSizeRule) {
+  std::vector<Case> cases;
+  cases.push_back({"clustered", Clustered(400, 1000, 21)});
+  cases.push_back({"runs", Runs(300, 1000, 22)});
+  cases.push_back({"real", Real()});
+  for (const Case& k : cases) {
+    SCOPED_TRACE(k.name);
+    const BitMatrix& m = k.m;
+    for (CarryBits carries : {CarryBits::kOff, CarryBits::kOn}) {
+      CompressionOptions o;
+      o.carries = carries;
+      const CompressedVisibility v = CompressedVisibility::Compress(m, o);
+      const bool on = carries == CarryBits::kOn;
+      const RowClustering c = ClusterRows(m, v.maxDistance());
+      const std::array<uint32_t, 4> sizes = {8, 16, 32, 64};
+      std::array<uint64_t, 4> baseBits{};
+      for (size_t i = 0; i < sizes.size(); ++i)
+        for (uint32_t b = 0; b < c.baseRows.size(); ++b) {
+          std::vector<bool> runs(m.cols());
+          for (uint32_t j = 0; j < m.cols(); ++j)
+            runs[j] = m.Test(c.baseRows[b], j) != (j > 0 && m.Test(c.baseRows[b], j - 1));
+          const uint64_t bc = ThesisBcBits(runs, sizes[i]);
+          baseBits[i] += bc + (bc && on ? (m.cols() + sizes[i] - 1) / sizes[i] : 0);
+        }
+      const uint64_t fewest = *std::min_element(baseBits.begin(), baseBits.end());
+      const uint64_t indexBits = c.baseRows.size() > 1 ? std::bit_width(c.baseRows.size() - 1) : 0;
+      const uint64_t rest =
+          v.deltaBits() + m.rows() * indexBits + (m.rows() + 1) * 32 + (c.baseRows.size() + 1) * 64;
+      const uint64_t limit = fewest + (on ? (fewest + rest) / 8 : 0);
+      size_t want = 0;
+      while (baseBits[want] > limit) ++want;
+      EXPECT_EQ(v.baseBlockBits(), sizes[want]) << "carries " << on;
+      EXPECT_EQ(v.baseBits(), baseBits[want]);
+    }
+  }
 }
 
 TEST(VisibilityCompression, ClusteringKeepsRowsWithinH) {
