@@ -28,8 +28,9 @@ struct CutOptions {
   /// price of a bias (energy lost where d is small); the brute force must use the same clamp to
   /// be compared.
   float clamp = 0;
-  /// Reuse the cut of the first receiver of each group of 16 spatial neighbours for the whole
-  /// group (evaluated 16 wide), refining per receiver where a bound is violated. Off: every
+  /// Refine one cut shared by each group of 16 spatial neighbours (every node evaluated for the
+  /// 16 at once, refined while its bound is too large for any of them), then per receiver
+  /// where a bound of the shared cut is still too large for its own estimate. Off: every
   /// receiver builds its cut from the root. The result obeys the same error criterion either way.
   bool reuseCuts = true;
   /// Cut reuse: a cluster of at most this many lights that the shared cut would refine is
