@@ -155,15 +155,20 @@ TEST(CliRender, CompareAcceptsTheSameImageAndRejectsAnother) {
   EXPECT_EQ(Lines(other.err), 1) << other.err;
 }
 
+// A benchmark's output: one JSON object per line.
+std::vector<nlohmann::json> JsonLines(const std::string& out) {
+  std::istringstream lines(out);
+  std::vector<nlohmann::json> objects;
+  for (std::string line; std::getline(lines, line);) objects.push_back(nlohmann::json::parse(line));
+  return objects;
+}
+
 TEST(CliRender, BenchRaysPrintsJsonLines) {
   const Scratch scratch("bench");
   const fs::path& dir = scratch.dir;
   const Result r = Lcgi(dir, "bench rays cornell --width 64 --height 48 --frames 1");
   ASSERT_EQ(r.code, 0) << r.err;
-  std::istringstream lines(r.out);
-  std::string line;
-  std::vector<nlohmann::json> objects;
-  while (std::getline(lines, line)) objects.push_back(nlohmann::json::parse(line));
+  const std::vector<nlohmann::json> objects = JsonLines(r.out);
   ASSERT_EQ(objects.size(), 3u) << r.out;
   EXPECT_EQ(objects[0]["measure"], "primary");
   EXPECT_EQ(objects[0]["rays_per_frame"], 64 * 48);
@@ -192,10 +197,7 @@ TEST(CliRender, BenchGiPrintsJsonLinesWithTheCutSwitches) {
                           "--bound sphere,box" +
                               switches);
     ASSERT_EQ(r.code, 0) << r.err;
-    std::istringstream lines(r.out);
-    std::string line;
-    std::vector<nlohmann::json> objects;
-    while (std::getline(lines, line)) objects.push_back(nlohmann::json::parse(line));
+    const std::vector<nlohmann::json> objects = JsonLines(r.out);
     ASSERT_EQ(objects.size(), 2u) << r.out;
     for (const nlohmann::json& j : objects) {
       EXPECT_EQ(j["cut_reuse"].get<bool>(), switches != " --no-cut-reuse") << j;
