@@ -194,6 +194,26 @@ TEST(GiPipeline, StagesOneByOneMatchUpdate) {
   }
 }
 
+// --bound auto: the brute force below autoThreshold VPLs, Lightcuts with sphere bounds from it
+// on (whatever bound the options name), with the same results as those methods chosen directly.
+TEST(GiPipeline, AutoPicksByVplCount) {
+  const Prepared& p = Prepare("cornell", 3000, 1500);
+  const auto vpls = static_cast<uint32_t>(p.pre.vpls.size());
+  GiOptions o;
+  o.method = GiMethod::kAuto;
+  o.cuts.bound = Bound::kBox;
+  o.autoThreshold = vpls + 1;
+  GiPipeline below(*p.tracer, p.pre, o);
+  EXPECT_TRUE(below.usesBruteForce());
+  EXPECT_EQ(below.Update(p.scene.lights), Irradiance(p, p.scene.lights, GiMethod::kBruteForce));
+  o.autoThreshold = vpls;
+  GiPipeline at(*p.tracer, p.pre, o);
+  EXPECT_FALSE(at.usesBruteForce());
+  EXPECT_EQ(at.options().cuts.bound, Bound::kSphere);
+  EXPECT_EQ(at.Update(p.scene.lights), Irradiance(p, p.scene.lights, GiMethod::kLightcuts));
+  EXPECT_EQ(GiOptions{}.autoThreshold, 6000u);
+}
+
 // The clamp reaches both methods: the brute force equals an independent clamped double sum,
 // Lightcuts stays within tau of it, and the clamp removes energy only where M * G exceeds it.
 TEST(GiPipeline, ClampAppliesToBothMethods) {

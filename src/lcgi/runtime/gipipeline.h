@@ -30,10 +30,10 @@ struct GiOptions {
   VplEnergyOptions energy;  ///< the VPL intensity updater
   /// kAuto: below this many VPLs the vectorised brute force is as fast or faster. Measured on
   /// colourful, 20594 points, tau 0.02, sphere bounds, process CPU ms of brute force / Lightcuts
-  /// (`lcgi bench gi colourful --vpls ...`, brute_cpu_ms / cuts_cpu_ms, commit da071e3):
-  /// 6513 VPLs 22.2 / 27.1, 15610 VPLs 46.2 / 47.7, 30625 VPLs 118.9 / 91.5, 65611 VPLs
-  /// 229.1 / 108.7.
-  uint32_t autoThreshold = 20000;
+  /// (`lcgi bench gi colourful --vpls 3546,4800,6506 --frames 3 --no-scalar --bound sphere`,
+  /// commit 783b151): 3558 VPLs 11.9 / 14.1, 4769 VPLs 16.3 / 18.3, 6513 VPLs 21.4 / 19.7 (and
+  /// 23.9 / 21.0, 24.3 / 23.3 in two more runs).
+  uint32_t autoThreshold = 6000;
 };
 
 /// Where one frame's time went, ms, and what the cuts did.
