@@ -60,7 +60,7 @@ TEST(CliPrecompute, WritesACacheThatInspectReads) {
   const Result i = Lcgi("inspect '" + cache + "'", dir);
   ASSERT_EQ(i.code, 0) << i.err;
   for (const char* word :
-       {"points", "vpls", "sphere tree", "box tree", "visibility", "ratio", "seed 2", "version 4"})
+       {"points", "vpls", "sphere tree", "box tree", "visibility", "ratio", "seed 2", "version 5"})
     EXPECT_NE(i.out.find(word), std::string::npos) << word << " in\n" << i.out;
 }
 

@@ -254,14 +254,17 @@ int Run(const Args& args) {
   t = Clock::now();
   s.exact = thesis.Decode() == vis;
   s.decodeSeconds = Since(t);
-  // base_bytes: the bases as stored (run-boundary BC streams); raw_base_bytes: what they take
-  // raw, as in the thesis (bytes - base_bytes + raw_base_bytes is the thesis' layout's size,
-  // apart from the packed indices and 32-bit offsets).
+  // base_bytes: the bases as stored (word kinds, dictionary indices and dictionaries);
+  // raw_base_bytes: what they take raw, as in the thesis (bytes - base_bytes + raw_base_bytes is
+  // the thesis' layout's size, apart from the packed indices and 32-bit offsets);
+  // dictionary_base_words: the base words that are neither all zeros nor all ones.
   s.extra = {{"bases", thesis.baseCount()},
              {"h", thesis.maxDistance()},
              {"block_bits", thesis.blockBits()},
-             {"base_block_bits", thesis.baseBlockBits()},
-             {"base_carries", thesis.baseCarries()},
+             {"base_words", uint64_t{thesis.baseCount()} * vis.stride()},
+             {"dictionary_base_words", thesis.dictionaryBaseWords()},
+             {"dictionary_words", thesis.dictionaryWords()},
+             {"word_index_bits", thesis.wordIndexBits()},
              {"base_bytes", thesis.BaseBytes()},
              {"raw_base_bytes", uint64_t{thesis.baseCount()} * vis.stride() * 8}};
   schemes.push_back(s);

@@ -16,7 +16,7 @@
 namespace lcgi {
 
 /// The cache format version this build writes and reads.
-inline constexpr uint32_t kCacheVersion = 4;
+inline constexpr uint32_t kCacheVersion = 5;
 
 /// XXH64 (Collet) of bytes with seed 0: the checksums of the cache file.
 [[nodiscard]] uint64_t Hash64(std::span<const uint8_t> bytes, uint64_t seed = 0);

@@ -210,24 +210,26 @@ RowClustering ClusterRows(const BitMatrix& m, uint32_t maxDistance) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The thesis' scheme, with run-boundary coded bases.
+// The thesis' scheme, with dictionary coded bases.
 
 namespace {
 
-/// Geometry of the BC streams of one block size. With carries (the base streams), K carry bits
-/// follow the K flags: carry bit k is the parity of the stream's ones before block k (for a run-
-/// boundary stream: the base vector's bit just before block k).
+/// Geometry of the BC streams of one block size.
 struct BcShape {
   uint32_t bits = 32, shift = 5, blocks = 0;
-  bool carries = false;
-  uint64_t header = 0;  ///< bits before the counts: K flags (and K carries)
-  BcShape(uint32_t blockBits, uint32_t cols, bool withCarries = false)
+  uint64_t header = 0;  ///< bits before the counts: K flags
+  BcShape(uint32_t blockBits, uint32_t cols)
       : bits(blockBits),
         shift(static_cast<uint32_t>(std::countr_zero(blockBits))),
         blocks((cols + blockBits - 1) >> shift),
-        carries(withCarries),
-        header(uint64_t{blocks} << (withCarries ? 1 : 0)) {}
+        header(blocks) {}
 };
+
+/// The columns' bits of word w of a row of cols columns (all ones but in the last word).
+inline uint64_t ColumnMask(uint32_t cols, uint32_t w) {
+  const uint32_t rest = cols - w * 64;
+  return rest >= 64 ? ~uint64_t{0} : LowBits0(rest);
+}
 
 /// Flags of blocks [k0, min(k0 + 64, blocks)) of a stream starting at o0.
 inline uint64_t Flags(const uint64_t* s, uint64_t o0, uint32_t k0, uint32_t blocks) {
@@ -264,18 +266,6 @@ void PutBc(BitWriter& out, const uint64_t* v, uint32_t stride, const BcShape& sh
     for (uint32_t k = 0; k < n; ++k) flags |= uint64_t{block(k0 + k) != 0} << k;
     out.Put(flags, n);
   }
-  if (shape.carries) {
-    uint64_t parity = 0;
-    for (uint32_t k0 = 0; k0 < shape.blocks; k0 += 64) {
-      uint64_t carries = 0;
-      const uint32_t n = std::min(64u, shape.blocks - k0);
-      for (uint32_t k = 0; k < n; ++k) {
-        carries |= parity << k;
-        parity ^= static_cast<uint64_t>(std::popcount(block(k0 + k)) & 1);
-      }
-      out.Put(carries, n);
-    }
-  }
   for (uint32_t k = 0; k < shape.blocks; ++k)
     if (const uint64_t x = block(k)) {
       out.Ones(static_cast<uint32_t>(std::popcount(x)) - 1);
@@ -284,35 +274,6 @@ void PutBc(BitWriter& out, const uint64_t* v, uint32_t stride, const BcShape& sh
   for (uint32_t k = 0; k < shape.blocks; ++k)
     for (uint64_t x = block(k); x; x &= x - 1)
       out.Put(static_cast<uint64_t>(std::countr_zero(x)), shape.shift);
-}
-
-/// Bits of the BC stream of a vector with the given ones per block (PutBc without writing).
-uint64_t BcBits(const uint64_t* v, uint32_t stride, const BcShape& shape) {
-  uint64_t ones = 0;
-  for (uint32_t w = 0; w < stride; ++w) ones += static_cast<uint64_t>(std::popcount(v[w]));
-  return ones ? shape.header + ones * (1 + shape.shift) : 0;
-}
-
-/// Run boundaries of row x of cols columns: t[c] = x[c] xor x[c - 1] for c < cols, x[-1] = 0.
-void Boundaries(const uint64_t* x, uint32_t cols, uint64_t* t) {
-  const uint32_t stride = (cols + 63) / 64;
-  uint64_t carry = 0;
-  for (uint32_t w = 0; w < stride; ++w) {
-    t[w] = x[w] ^ ((x[w] << 1) | carry);
-    carry = x[w] >> 63;
-  }
-  if (cols & 63) t[stride - 1] &= (uint64_t{1} << (cols & 63)) - 1;
-}
-
-/// Prefix xor within a word: bit i of the result is the xor of bits 0..i of t.
-inline uint64_t PrefixXor(uint64_t t) {
-  t ^= t << 1;
-  t ^= t << 2;
-  t ^= t << 4;
-  t ^= t << 8;
-  t ^= t << 16;
-  t ^= t << 32;
-  return t;
 }
 
 /// Calls f(position) for each one of the BC stream [o0, o1), in increasing order.
@@ -499,13 +460,9 @@ class BcCursor {
 void ValidateBc(const uint64_t* s, uint64_t o0, uint64_t o1, const BcShape& shape, uint32_t cols,
                 const std::string& row) {
   if (o0 == o1) return;
-  if (o1 - o0 < shape.header)
-    throw Error(row + (shape.carries ? "stream shorter than its block flags and carries"
-                                     : "stream shorter than its block flags"));
+  if (o1 - o0 < shape.header) throw Error(row + "stream shorter than its block flags");
   if ((o1 - o0 - shape.header) % (1 + shape.shift) != 0)
-    throw Error(row + (shape.carries
-                           ? "stream length is not flags + carries + (1 + log2 b) bits per one"
-                           : "stream length is not flags + (1 + log2 b) bits per one"));
+    throw Error(row + "stream length is not flags + (1 + log2 b) bits per one");
   const uint64_t counts = o0 + shape.header, ones = (o1 - counts) / (1 + shape.shift);
   const uint64_t positions = counts + ones;
   uint64_t u = 0;
@@ -518,7 +475,6 @@ void ValidateBc(const uint64_t* s, uint64_t o0, uint64_t o1, const BcShape& shap
         throw Error(row + "block " + std::to_string(k) + " has a bad count");
       uint64_t pos = positions + u * shape.shift;
       u += count;
-      // A block's count sets the parity of the next block's carry; checked below.
       uint32_t previous = 0;
       for (uint32_t j = 0; j < count; ++j, pos += shape.shift) {
         const auto i = static_cast<uint32_t>(Get(s, pos, shape.shift));
@@ -529,18 +485,6 @@ void ValidateBc(const uint64_t* s, uint64_t o0, uint64_t o1, const BcShape& shap
       }
     }
   if (u != ones) throw Error(row + "more counts than flagged blocks");
-  if (!shape.carries) return;
-  // Carry bit k: the parity of the ones before block k (the counts of the flagged blocks).
-  uint64_t parity = 0, v = 0;
-  for (uint32_t k = 0; k < shape.blocks; ++k) {
-    if ((Get64(s, o0 + shape.blocks + k) & 1) != parity)
-      throw Error(row + "block " + std::to_string(k) + " has a wrong carry");
-    if (Get64(s, o0 + k) & 1) {
-      const uint32_t count = static_cast<uint32_t>(std::countr_one(Get64(s, counts + v))) + 1;
-      v += count;
-      parity ^= count & 1;
-    }
-  }
 }
 
 inline uint32_t IndexBits(uint32_t count) {
@@ -564,39 +508,23 @@ CompressedVisibility CompressedVisibility::Compress(const BitMatrix& m,
           std::max(1u, cols / 32), std::max(1u, cols / 16)};
   std::vector<uint32_t> bs = {b};
   if (!b) bs = {16, 32, 64};
-  std::vector<bool> carries = {options.carries == CarryBits::kOn};
-  if (options.carries == CarryBits::kAuto) carries = {false, true};
-  // results[i][c]: the smallest encoding of candidate h i without (c = 0) and with carries.
-  // The sizes compare with the base block size of the fewest bits.
-  std::vector<std::array<CompressedVisibility, 2>> results(hs.size());
-  std::vector<RowClustering> clusterings(hs.size());
+  std::vector<CompressedVisibility> results(hs.size());
   tbb::parallel_for(size_t{0}, hs.size(), [&](size_t i) {
-    clusterings[i] = ClusterRows(m, hs[i]);
-    for (const bool c : carries)
-      for (uint32_t block : bs) {
-        CompressedVisibility v = Encode(m, clusterings[i], hs[i], block, c, false);
-        if (block == bs.front() || v.SizeInBytes() < results[i][c].SizeInBytes())
-          results[i][c] = std::move(v);
-      }
+    const RowClustering clustering = ClusterRows(m, hs[i]);
+    for (uint32_t block : bs) {
+      CompressedVisibility v = Encode(m, clustering, hs[i], block);
+      if (block == bs.front() || v.SizeInBytes() < results[i].SizeInBytes())
+        results[i] = std::move(v);
+    }
   });
-  std::array<size_t, 2> best = {0, 0};
-  for (const bool c : carries)
-    for (size_t i = 1; i < results.size(); ++i)
-      if (results[i][c].SizeInBytes() < results[best[c]][c].SizeInBytes()) best[c] = i;
-  bool c = carries[0];
-  if (carries.size() > 1) {  // automatic: carries when they add at most 1/16 to the size
-    const uint64_t without = results[best[0]][0].SizeInBytes();
-    c = results[best[1]][1].SizeInBytes() <= without + without / 16;
-  }
-  if (!c) return std::move(results[best[0]][0]);
-  // With carries, the chosen h and delta block size again with the faster base block rule.
-  const size_t i = best[1];
-  return Encode(m, clusterings[i], hs[i], results[i][1].blockBits(), true, true);
+  size_t best = 0;
+  for (size_t i = 1; i < results.size(); ++i)
+    if (results[i].SizeInBytes() < results[best].SizeInBytes()) best = i;
+  return std::move(results[best]);
 }
 
 CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowClustering& clusters,
-                                                  uint32_t h, uint32_t blockBits, bool carries,
-                                                  bool fastBases) {
+                                                  uint32_t h, uint32_t blockBits) {
   CompressedVisibility c;
   c.rows_ = m.rows();
   c.cols_ = m.cols();
@@ -605,7 +533,6 @@ CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowC
   c.blockBits_ = blockBits;
   c.blockShift_ = static_cast<uint32_t>(std::countr_zero(blockBits));
   c.baseCount_ = static_cast<uint32_t>(clusters.baseRows.size());
-  c.baseCarries_ = carries;
   // Base indices, bit-packed.
   c.baseIndexBits_ = IndexBits(c.baseCount_);
   {
@@ -616,7 +543,7 @@ CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowC
   // Delta streams.
   const BcShape shape(blockBits, c.cols_);
   std::vector<uint64_t> offsets(size_t{c.rows_} + 1, 0);
-  std::vector<uint64_t> delta(c.stride_), base(c.stride_);
+  std::vector<uint64_t> delta(c.stride_);
   {
     BitWriter out(c.stream_);
     for (uint32_t r = 0; r < c.rows_; ++r) {
@@ -629,38 +556,48 @@ CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowC
     offsets[c.rows_] = out.bits();
     c.stream_.push_back(0);
   }
-  // Bases: the run boundaries, BC coded with the block size that gives the fewest bits.
-  std::vector<uint64_t> boundaries(size_t{c.baseCount_} * c.stride_);
-  for (uint32_t b = 0; b < c.baseCount_; ++b)
-    Boundaries(RowOf(m, clusters.baseRows[b]), c.cols_, boundaries.data() + size_t{b} * c.stride_);
-  // With carries, smaller blocks answer more queries from their flags and carries alone: the
-  // smallest block size within 1/64 of the fewest bits, or with fastBases the smallest that adds
-  // at most 1/8 of the matrix's size with the fewest (the deltas, indices and offsets as well).
-  std::array<uint64_t, 4> bits{};
-  const std::array<uint32_t, 4> sizes = {8u, 16u, 32u, 64u};
-  for (size_t i = 0; i < sizes.size(); ++i) {
-    const BcShape shape(sizes[i], c.cols_, carries);
+  // Bases: per word position the sorted distinct words that are neither zero nor all ones.
+  auto base = [&](uint32_t b) { return RowOf(m, clusters.baseRows[b]); };
+  c.dictStart_.assign(size_t{c.stride_} + 1, 0);
+  uint64_t largest = 0;
+  for (uint32_t w = 0; w < c.stride_; ++w) {
+    const uint64_t ones = ColumnMask(c.cols_, w);
+    const size_t first = c.dict_.size();
     for (uint32_t b = 0; b < c.baseCount_; ++b)
-      bits[i] += BcBits(boundaries.data() + size_t{b} * c.stride_, c.stride_, shape);
+      if (const uint64_t x = base(b)[w]; x != 0 && x != ones) c.dict_.push_back(x);
+    std::sort(c.dict_.begin() + static_cast<std::ptrdiff_t>(first), c.dict_.end());
+    c.dict_.erase(std::unique(c.dict_.begin() + static_cast<std::ptrdiff_t>(first), c.dict_.end()),
+                  c.dict_.end());
+    c.dictStart_[w + 1] = c.dict_.size();
+    largest = std::max<uint64_t>(largest, c.dict_.size() - first);
   }
-  const uint64_t fewest = *std::min_element(bits.begin(), bits.end());
-  const uint64_t rest = offsets[c.rows_] + uint64_t{c.rows_} * c.baseIndexBits_ +
-                        (uint64_t{c.rows_} + 1) * 32 + uint64_t{c.baseCount_ + 1} * 64;
-  const uint64_t slack = !carries ? 0 : fastBases ? (fewest + rest) / 8 : fewest / 64;
-  for (size_t i = sizes.size(); i-- > 0;)
-    if (bits[i] <= fewest + slack) c.baseBlockBits_ = sizes[i];
-  c.baseBlockShift_ = static_cast<uint32_t>(std::countr_zero(c.baseBlockBits_));
+  if (largest > 0xffffffffu) throw Error("visibility compression: too many distinct base words");
+  c.wordIndexBits_ = IndexBits(static_cast<uint32_t>(largest));
+  // Word kinds (two bit planes) and the dictionary words' indices, base after base.
+  c.baseIndexStart_.assign(size_t{c.baseCount_} + 1, 0);
   {
-    const BcShape shape(c.baseBlockBits_, c.cols_, carries);
-    c.baseOffset_.assign(size_t{c.baseCount_} + 1, 0);
-    BitWriter out(c.baseStream_);
+    BitWriter dictBits(c.dictWordBits_), onesBits(c.onesWordBits_), indices(c.wordIndices_);
+    uint64_t count = 0;
     for (uint32_t b = 0; b < c.baseCount_; ++b) {
-      c.baseOffset_[b] = out.bits();
-      PutBc(out, boundaries.data() + size_t{b} * c.stride_, c.stride_, shape);
+      c.baseIndexStart_[b] = count;
+      for (uint32_t w = 0; w < c.stride_; ++w) {
+        const uint64_t x = base(b)[w], ones = ColumnMask(c.cols_, w);
+        const bool isDict = x != 0 && x != ones;
+        dictBits.Put(isDict, 1);
+        onesBits.Put(x != 0 && x == ones, 1);
+        if (!isDict) continue;
+        const auto* first = c.dict_.data() + c.dictStart_[w];
+        const auto* last = c.dict_.data() + c.dictStart_[w + 1];
+        indices.Put(static_cast<uint64_t>(std::lower_bound(first, last, x) - first),
+                    c.wordIndexBits_);
+        ++count;
+      }
     }
-    c.baseOffset_[c.baseCount_] = out.bits();
-    c.baseStream_.push_back(0);  // padding: Get64 may read one word past the last bit
+    c.baseIndexStart_[c.baseCount_] = count;
   }
+  c.dictWordBits_.push_back(0);
+  c.onesWordBits_.push_back(0);
+  c.wordIndices_.push_back(0);
   // Offsets: a 64-bit anchor per group of 1 << g rows and 32 bits per row; the largest g <= 6
   // whose groups all span fewer than 2^32 bits (g = 0 always fits: a row's relative offset is 0).
   for (c.groupShift_ = 6;; --c.groupShift_) {
@@ -680,103 +617,77 @@ CompressedVisibility CompressedVisibility::Encode(const BitMatrix& m, const RowC
   return c;
 }
 
+uint64_t CompressedVisibility::BaseBytes() const {
+  const uint64_t kindWords = (uint64_t{baseCount_} * stride_ + 63) / 64;
+  return (dictStart_.size() + dict_.size() + baseIndexStart_.size()) * 8 + 2 * kindWords * 8 +
+         (dictionaryBaseWords() * wordIndexBits_ + 63) / 64 * 8;
+}
+
 uint64_t CompressedVisibility::SizeInBytes() const {
   return BaseBytes() + (rowBaseBits_.empty() ? 0 : (rowBaseBits_.size() - 1) * 8) +
          anchor_.size() * 8 + rowRel_.size() * 4 + (deltaBits() + 63) / 64 * 8;
 }
 
 bool CompressedVisibility::RowView::AnyInRangeDecoding(uint32_t begin, uint32_t end) const {
-  const uint64_t b0 = b0_, b1 = b1_, o0 = o0_, o1 = o1_;
-  if (b0 == b1 && o0 == o1) return false;  // a zero base and no delta
-  const BcShape baseShape(1u << baseShift_, cols_, carries_);
   const BcShape shape(1u << shift_, cols_);
-  const uint64_t* bs = bs_;
   const uint64_t* ds = ds_;
-  // The row's bits in [lo, hi), within one word of columns: the base's bits from the carry of
-  // the first block and the boundaries in the blocks of [lo, hi) (a block without boundaries is
-  // constant, its carry), xor the delta's ones in its blocks of [lo, hi).
-  auto bitsIn = [&](uint32_t lo, uint32_t hi) __attribute__((always_inline)) {
-    uint64_t word = 0;
-    if (b0 != b1) {
-      const uint32_t k0 = lo >> baseShift_, k1 = (hi - 1) >> baseShift_;
-      const uint64_t flags = Peek(bs, b0 + k0) & LowBits(k1 - k0 + 1);
-      uint64_t carry;
-      if (carries_) {
-        carry = Peek(bs, b0 + baseShape.blocks + k0) & 1;
-      } else {  // the parity of the boundaries before block k0
-        const uint64_t counts = b0 + baseShape.header;
-        carry = (PastZeros(bs, counts, FlaggedBefore(bs, b0, k0)) - counts) & 1;
-      }
-      if (flags)
-        word = k0 == k1 ? BlockOnes(bs, b0, b1, baseShape, k0)
-                        : OnesInWord(bs, b0, b1, baseShape, k0, flags);
-      word = PrefixXor(word) ^ (0 - carry);
-    }
-    if (o0 != o1) {
-      const uint32_t k0 = lo >> shift_, k1 = (hi - 1) >> shift_;
-      const uint64_t flags = Peek(ds, o0 + k0) & LowBits(k1 - k0 + 1);
-      if (flags)
-        word ^=
-            k0 == k1 ? BlockOnes(ds, o0, o1, shape, k0) : OnesInWord(ds, o0, o1, shape, k0, flags);
-    }
-    return word & (~uint64_t{0} << (lo & 63)) & (~uint64_t{0} >> (63 - ((hi - 1) & 63)));
-  };
+  const uint64_t o0 = o0_, o1 = o1_;
   const uint32_t w0 = begin >> 6, w1 = (end - 1) >> 6;
-  if (w0 == w1) return bitsIn(begin, end) != 0;
-  if (carries_) {
-    // From the flags and carries alone when the delta has no flagged block in the range: an
-    // all-ones base block in it answers true, no boundary in it and zero carries false.
-    const uint32_t dkb = begin >> shift_, dke = (end - 1) >> shift_;
-    const uint32_t bkb = begin >> baseShift_, bke = (end - 1) >> baseShift_;
-    if (dke - dkb < 64 && bke - bkb < 64 &&
-        (o0 == o1 || (Get64(ds, o0 + dkb) & LowBits(dke - dkb + 1)) == 0)) {
-      if (b0 == b1) return false;
-      const uint64_t mask = LowBits(bke - bkb + 1);
-      const uint64_t flags = Get64(bs, b0 + bkb) & mask;
-      const uint64_t carries = Get64(bs, b0 + baseShape.blocks + bkb) & mask;
-      if ((carries & ~flags) != 0) return true;
-      if (flags == 0) return false;
-    }
-    // A few words: word by word, each from its own carry.
-    if (w1 - w0 < 4) {
-      for (uint32_t w = w0; w <= w1; ++w)
-        if (bitsIn(std::max(begin, w * 64), std::min(end, w * 64 + 64))) return true;
-      return false;
-    }
+  const uint64_t first = ~uint64_t{0} << (begin & 63);
+  const uint64_t last = ~uint64_t{0} >> (63 - ((end - 1) & 63));
+  const uint32_t dkb = begin >> shift_, dke = (end - 1) >> shift_;
+  bool delta = false;  // any delta one in the blocks of the range?
+  if (o0 != o1)
+    for (uint32_t k = dkb; k <= dke && !delta; k += 64)
+      delta = (Get64(ds, o0 + k) & LowBits(std::min(64u, dke + 1 - k))) != 0;
+  if (!delta) {
+    // The base alone: a whole word inside the range that is not zero answers true.
+    if (w0 == w1) return (BaseWord(w0) & first & last) != 0;
+    if (w1 - w0 > 1 &&
+        (Rank(dictBits_, kb_ + w0 + 1, w1 - w0 - 1) || Rank(onesBits_, kb_ + w0 + 1, w1 - w0 - 1)))
+      return true;
+    return (BaseWord(w0) & first) != 0 || (BaseWord(w1) & last) != 0;
   }
-  // The base's boundaries from the start of word w0 (a block start: b <= 64) to the end of word
-  // w1; the base's bits before w0's are the parity of the boundaries before it.
-  BcCursor bc(bs, b0, b1, baseShape, (w0 * 64) >> baseShift_,
-              std::min(baseShape.blocks - 1, (w1 * 64 + 63) >> baseShift_), true);
-  uint64_t carry = 0 - (bc.onesBefore & 1);
-  // The delta's ones in [begin, end).
-  BcCursor dc(ds, o0, o1, shape, begin >> shift_, (end - 1) >> shift_, false);
+  if (w0 == w1) {
+    const uint64_t flags = Peek(ds, o0 + dkb) & LowBits(dke - dkb + 1);
+    const uint64_t ones =
+        dkb == dke ? BlockOnes(ds, o0, o1, shape, dkb) : OnesInWord(ds, o0, o1, shape, dkb, flags);
+    return ((BaseWord(w0) ^ ones) & first & last) != 0;
+  }
+  // Word by word: the base's words (the dictionary indices in order from the first) xor the
+  // delta's ones in the range.
+  BcCursor dc(ds, o0, o1, shape, dkb, dke, false);
   while (dc.next < begin) dc.Advance();
+  uint64_t index = ib_ + uint64_t{Rank(dictBits_, kb_, w0)} * indexBits_;
+  const uint64_t indexMask = indexBits_ ? LowBits(indexBits_) : 0;
   for (uint32_t w = w0; w <= w1; ++w) {
-    const uint32_t limit = (w + 1) * 64;
-    uint64_t t = 0;
-    for (; bc.next < limit; bc.Advance()) t |= uint64_t{1} << (bc.next & 63);
-    uint64_t word = PrefixXor(t) ^ carry;
-    carry = 0 - (word >> 63);
-    for (; dc.next < limit; dc.Advance()) word ^= uint64_t{1} << (dc.next & 63);
-    if (w == w0) word &= ~uint64_t{0} << (begin & 63);
-    if (w == w1) word &= ~uint64_t{0} >> (63 - ((end - 1) & 63));
+    uint64_t word;
+    if (Peek(dictBits_, kb_ + w) & 1) {
+      word = dict_[dictStart_[w] + (Peek(indices_, index) & indexMask)];
+      index += indexBits_;
+    } else {
+      word = 0 - (Peek(onesBits_, kb_ + w) & 1);
+    }
+    for (const uint32_t limit = (w + 1) * 64; dc.next < limit; dc.Advance())
+      word ^= uint64_t{1} << (dc.next & 63);
+    if (w == w0) word &= first;
+    if (w == w1) word &= last;
     if (word) return true;
   }
   return false;
 }
 
 void CompressedVisibility::DecodeBase(uint32_t b, uint64_t* words) const {
-  std::fill_n(words, stride_, 0);
-  ForEachBcOne(baseStream_.data(), baseOffset_[b], baseOffset_[b + 1],
-               BcShape(baseBlockBits_, cols_, baseCarries_),
-               [&](uint32_t c) { words[c >> 6] |= uint64_t{1} << (c & 63); });
-  uint64_t carry = 0;
+  const uint64_t kb = uint64_t{b} * stride_;
+  uint64_t index = baseIndexStart_[b] * wordIndexBits_;
   for (uint32_t w = 0; w < stride_; ++w) {
-    words[w] = PrefixXor(words[w]) ^ carry;
-    carry = 0 - (words[w] >> 63);
+    if (Get(dictWordBits_.data(), kb + w, 1)) {
+      words[w] = dict_[dictStart_[w] + Get(wordIndices_.data(), index, wordIndexBits_)];
+      index += wordIndexBits_;
+    } else {
+      words[w] = Get(onesWordBits_.data(), kb + w, 1) ? ColumnMask(cols_, w) : 0;
+    }
   }
-  if (cols_ & 63) words[stride_ - 1] &= (uint64_t{1} << (cols_ & 63)) - 1;
 }
 
 void CompressedVisibility::DecodeRow(uint32_t r, uint64_t* words) const {
@@ -794,14 +705,18 @@ BitMatrix CompressedVisibility::Decode() const {
 }
 
 void CompressedVisibility::Serialize(std::vector<uint8_t>& out) const {
-  const uint64_t baseWords = (baseBits() + 63) / 64, streamWords = (deltaBits() + 63) / 64;
-  for (uint32_t v : {rows_, cols_, maxDistance_, blockBits_, baseBlockBits_, baseCount_,
-                     baseIndexBits_, groupShift_, uint32_t{baseCarries_}})
+  const uint64_t streamWords = (deltaBits() + 63) / 64;
+  for (uint32_t v : {rows_, cols_, maxDistance_, blockBits_, baseCount_, baseIndexBits_,
+                     groupShift_, wordIndexBits_})
     Append(out, v);
-  Append(out, baseWords);
+  Append(out, uint64_t{dict_.size()});
+  Append(out, uint64_t{wordIndices_.size() - 1});
   Append(out, streamWords);
-  Append(out, baseOffset_.data(), baseOffset_.size());
-  Append(out, baseStream_.data(), baseWords);
+  Append(out, dictStart_.data(), dictStart_.size());
+  Append(out, dict_.data(), dict_.size());
+  Append(out, dictWordBits_.data(), dictWordBits_.size() - 1);
+  Append(out, onesWordBits_.data(), onesWordBits_.size() - 1);
+  Append(out, wordIndices_.data(), wordIndices_.size() - 1);
   Append(out, rowBaseBits_.data(), rowBaseBits_.size() - 1);
   Append(out, anchor_.data(), anchor_.size());
   Append(out, rowRel_.data(), rowRel_.size());
@@ -816,17 +731,16 @@ CompressedVisibility CompressedVisibility::Deserialize(std::span<const uint8_t> 
   c.cols_ = in.Read<uint32_t>();
   c.maxDistance_ = in.Read<uint32_t>();
   c.blockBits_ = in.Read<uint32_t>();
-  c.baseBlockBits_ = in.Read<uint32_t>();
   c.baseCount_ = in.Read<uint32_t>();
   c.baseIndexBits_ = in.Read<uint32_t>();
   c.groupShift_ = in.Read<uint32_t>();
-  const auto carries = in.Read<uint32_t>();
-  const auto baseWords = in.Read<uint64_t>();
+  c.wordIndexBits_ = in.Read<uint32_t>();
+  const auto dictWords = in.Read<uint64_t>();
+  const auto indexWords = in.Read<uint64_t>();
   const auto streamWords = in.Read<uint64_t>();
-  for (const auto& [b, what] : {std::pair{c.blockBits_, "delta"}, {c.baseBlockBits_, "base"}})
-    if (b != 8 && b != 16 && b != 32 && b != 64)
-      throw Error(where + ": " + what + " block size " + std::to_string(b) +
-                  " is not 8, 16, 32 or 64");
+  if (c.blockBits_ != 8 && c.blockBits_ != 16 && c.blockBits_ != 32 && c.blockBits_ != 64)
+    throw Error(where + ": delta block size " + std::to_string(c.blockBits_) +
+                " is not 8, 16, 32 or 64");
   if (c.cols_ > (1u << 30)) throw Error(where + ": " + std::to_string(c.cols_) + " columns");
   if (c.baseCount_ > c.rows_ || (c.rows_ > 0 && c.baseCount_ == 0))
     throw Error(where + ": " + std::to_string(c.baseCount_) + " base vectors for " +
@@ -834,47 +748,102 @@ CompressedVisibility CompressedVisibility::Deserialize(std::span<const uint8_t> 
   if (c.baseIndexBits_ != IndexBits(c.baseCount_))
     throw Error(where + ": " + std::to_string(c.baseIndexBits_) + "-bit base indices for " +
                 std::to_string(c.baseCount_) + " bases");
-  if (carries > 1)
-    throw Error(where + ": base carries field " + std::to_string(carries) + " is not 0 or 1");
-  c.baseCarries_ = carries == 1;
   if (c.groupShift_ > 6)
     throw Error(where + ": offset groups of 2^" + std::to_string(c.groupShift_) + " rows");
+  if (c.wordIndexBits_ > 32)
+    throw Error(where + ": " + std::to_string(c.wordIndexBits_) + "-bit dictionary indices");
   c.blockShift_ = static_cast<uint32_t>(std::countr_zero(c.blockBits_));
-  c.baseBlockShift_ = static_cast<uint32_t>(std::countr_zero(c.baseBlockBits_));
   c.stride_ = (c.cols_ + 63) / 64;
-  in.ReadArray(c.baseOffset_, uint64_t{c.baseCount_} + 1, "the base offsets");
-  in.ReadArray(c.baseStream_, baseWords, "the base streams");
+  const uint64_t kindWords = (uint64_t{c.baseCount_} * c.stride_ + 63) / 64;
+  in.ReadArray(c.dictStart_, uint64_t{c.stride_} + 1, "the dictionary starts");
+  in.ReadArray(c.dict_, dictWords, "the dictionaries");
+  in.ReadArray(c.dictWordBits_, kindWords, "the dictionary word bits");
+  in.ReadArray(c.onesWordBits_, kindWords, "the all-ones word bits");
+  in.ReadArray(c.wordIndices_, indexWords, "the dictionary indices");
   in.ReadArray(c.rowBaseBits_, (uint64_t{c.rows_} * c.baseIndexBits_ + 63) / 64, "the row bases");
   in.ReadArray(c.anchor_, (uint64_t{c.rows_} >> c.groupShift_) + 1, "the offset anchors");
   in.ReadArray(c.rowRel_, uint64_t{c.rows_} + 1, "the row offsets");
   in.ReadArray(c.stream_, streamWords, "the delta streams");
   if (in.remaining() != 0)
     throw Error(where + ": " + std::to_string(in.remaining()) + " bytes after the delta streams");
-  c.baseStream_.push_back(0);
+  c.dictWordBits_.push_back(0);
+  c.onesWordBits_.push_back(0);
+  c.wordIndices_.push_back(0);
   c.rowBaseBits_.push_back(0);
   c.stream_.push_back(0);
+  // Each base's first dictionary index: the dictionary words before it.
+  c.baseIndexStart_.assign(size_t{c.baseCount_} + 1, 0);
+  for (uint32_t b = 0; b < c.baseCount_; ++b)
+    c.baseIndexStart_[b + 1] =
+        c.baseIndexStart_[b] +
+        RowView::Rank(c.dictWordBits_.data(), uint64_t{b} * c.stride_, c.stride_);
   c.Validate(where);
   return c;
 }
 
 void CompressedVisibility::Validate(const std::string& where) const {
-  // Base streams.
-  const uint64_t baseTotal = (baseStream_.size() - 1) * 64;
-  if (baseOffset_[0] != 0) throw Error(where + ": the first base's stream does not start at 0");
-  if (baseOffset_[baseCount_] > baseTotal || baseTotal - baseOffset_[baseCount_] >= 64)
-    throw Error(where + ": the base streams' length does not match their offsets");
-  if ((baseBits() & 63) && baseStream_[baseBits() / 64] >> (baseBits() & 63))
-    throw Error(where + ": bits after the last base stream");
-  for (uint32_t b = 0; b < baseCount_; ++b)
-    if (baseOffset_[b + 1] < baseOffset_[b])
-      throw Error(where + ": base " + std::to_string(b) + ": stream offsets decrease");
-  const BcShape baseShape(baseBlockBits_, cols_, baseCarries_);
-  for (uint32_t b = 0; b < baseCount_; ++b)
-    ValidateBc(baseStream_.data(), baseOffset_[b], baseOffset_[b + 1], baseShape, cols_,
-               where + ": base " + std::to_string(b) + ": ");
+  // Dictionaries: each word position's words start where the previous one's end, increase
+  // strictly, are within the columns and neither zero nor all ones.
+  if (dictStart_[0] != 0) throw Error(where + ": the first dictionary does not start at 0");
+  for (uint32_t w = 0; w < stride_; ++w) {
+    const std::string at = where + ": dictionary of word " + std::to_string(w);
+    if (dictStart_[w + 1] < dictStart_[w] || dictStart_[w + 1] > dict_.size())
+      throw Error(at + ": its end " + std::to_string(dictStart_[w + 1]) + " is outside [" +
+                  std::to_string(dictStart_[w]) + ", " + std::to_string(dict_.size()) + "]");
+    if (dictStart_[w + 1] - dictStart_[w] > (uint64_t{1} << wordIndexBits_))
+      throw Error(at + ": " + std::to_string(dictStart_[w + 1] - dictStart_[w]) + " words for " +
+                  std::to_string(wordIndexBits_) + "-bit indices");
+    const uint64_t ones = ColumnMask(cols_, w);
+    for (uint64_t i = dictStart_[w]; i < dictStart_[w + 1]; ++i) {
+      const uint64_t x = dict_[i];
+      if (x == 0 || x == ones || (x & ~ones) != 0)
+        throw Error(at + ": a word that is constant or past the columns");
+      if (i > dictStart_[w] && x <= dict_[i - 1])
+        throw Error(at + ": words not in increasing order");
+    }
+  }
+  if (dictStart_[stride_] != dict_.size())
+    throw Error(where + ": " + std::to_string(dict_.size() - dictStart_[stride_]) +
+                " dictionary words after the last dictionary");
+  uint64_t largest = 0;
+  for (uint32_t w = 0; w < stride_; ++w)
+    largest = std::max(largest, dictStart_[w + 1] - dictStart_[w]);
+  if (largest > 0xffffffffu || wordIndexBits_ != IndexBits(static_cast<uint32_t>(largest)))
+    throw Error(where + ": " + std::to_string(wordIndexBits_) + "-bit dictionary indices for " +
+                std::to_string(largest) + " words");
+  // Word kinds: no word is both a dictionary word and all ones; the bits past the last are zero.
+  const uint64_t kinds = uint64_t{baseCount_} * stride_;
+  for (size_t i = 0; i + 1 < dictWordBits_.size(); ++i)
+    if (const uint64_t both = dictWordBits_[i] & onesWordBits_[i])
+      throw Error(
+          where + ": base " +
+          std::to_string((i * 64 + static_cast<uint64_t>(std::countr_zero(both))) / stride_) +
+          ": a word both a dictionary word and all ones");
+  if ((kinds & 63) && ((dictWordBits_[kinds / 64] | onesWordBits_[kinds / 64]) >> (kinds & 63)))
+    throw Error(where + ": bits after the last base word's kind");
+  // Dictionary indices: one per dictionary word (baseIndexStart_ counts them), each within its
+  // word position's dictionary.
+  const uint64_t indexBits = dictionaryBaseWords() * wordIndexBits_;
+  if (wordIndices_.size() - 1 != (indexBits + 63) / 64)
+    throw Error(where + ": " + std::to_string(wordIndices_.size() - 1) +
+                " words of dictionary indices for " + std::to_string(dictionaryBaseWords()) +
+                " x " + std::to_string(wordIndexBits_) + " bits");
+  if ((indexBits & 63) && wordIndices_[indexBits / 64] >> (indexBits & 63))
+    throw Error(where + ": bits after the last dictionary index");
+  for (uint32_t b = 0; b < baseCount_; ++b) {
+    uint64_t n = baseIndexStart_[b];
+    for (uint32_t w = 0; w < stride_; ++w) {
+      if (!Get(dictWordBits_.data(), uint64_t{b} * stride_ + w, 1)) continue;
+      const uint64_t i = Get(wordIndices_.data(), n++ * wordIndexBits_, wordIndexBits_);
+      if (i >= dictStart_[w + 1] - dictStart_[w])
+        throw Error(where + ": base " + std::to_string(b) + " word " + std::to_string(w) +
+                    ": dictionary index " + std::to_string(i) + " is past its " +
+                    std::to_string(dictStart_[w + 1] - dictStart_[w]) + " dictionary words");
+    }
+  }
   // Base indices; the bits past the last index are zero.
-  const uint64_t indexBits = uint64_t{rows_} * baseIndexBits_;
-  if ((indexBits & 63) && rowBaseBits_[indexBits / 64] >> (indexBits & 63))
+  const uint64_t baseIndexBits = uint64_t{rows_} * baseIndexBits_;
+  if ((baseIndexBits & 63) && rowBaseBits_[baseIndexBits / 64] >> (baseIndexBits & 63))
     throw Error(where + ": bits after the last base index");
   for (uint32_t r = 0; r < rows_; ++r)
     if (RowBase(r) >= baseCount_)

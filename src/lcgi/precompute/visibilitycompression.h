@@ -8,6 +8,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <cstring>
 #include <span>
@@ -29,28 +30,16 @@ struct RowClustering {
 };
 [[nodiscard]] RowClustering ClusterRows(const BitMatrix& m, uint32_t maxDistance);
 
-/// Whether the base vectors' streams carry, per block, the base's bit before the block.
-enum class CarryBits : uint8_t {
-  kAuto,  ///< when they add at most 1/16 to the compressed size
-  kOff,
-  kOn,
-};
-
 struct CompressionOptions {
   /// h: largest Hamming distance between a row and its base; 0 = automatic (the smallest result
   /// of the candidates cols / 256, cols / 128, cols / 64, cols / 32 and cols / 16).
   uint32_t maxDistance = 0;
   /// b: bits per block of the bit-block compression of the deltas: 8, 16, 32 or 64; 0 =
-  /// automatic (the smallest result of 16, 32 and 64). The bases' block size is always
-  /// automatic, of 8, 16, 32 and 64: the fewest bits without carries; with carries the smallest
-  /// that makes the whole at most 1/8 larger than the fewest-bit size (docs/cache-format.md).
+  /// automatic (the smallest result of 16, 32 and 64).
   uint32_t blockBits = 0;
-  /// Carry bits in the base streams: they let most range queries answer from the flags and
-  /// carries of the range's blocks, without skipping to the base's positions.
-  CarryBits carries = CarryBits::kAuto;
 };
 
-/// The thesis' compressed visibility, with run-boundary coded base vectors.
+/// The thesis' compressed visibility, with dictionary coded base vectors.
 ///
 /// Bit-block (BC) stream of a bit vector (bits, least significant first, 64-bit little-endian
 /// words): empty when the vector is zero; else the thesis' BC signature with its three parts
@@ -64,18 +53,18 @@ struct CompressionOptions {
 /// positions start after as many positions as count bits were skipped.
 ///
 /// Each row is stored as its base's index plus the BC stream of the XOR delta (thesis §3.5).
-/// Variant on top of the thesis (which keeps the bases raw): each base vector x is stored as the
-/// BC stream, with its own block size, of its run boundaries t (t[c] = x[c] xor x[c - 1],
-/// x[-1] = 0); x is the prefix xor of t, so a query rebuilds the base's words of its range from
-/// the boundaries in the range and the parity of the boundaries before it. With carries
-/// (CompressionOptions::carries), K more bits follow a base stream's flags: carry bit k is the
-/// base's bit before block k, so a query reads the base's bit before its range directly, and a
-/// range whose blocks hold no boundary and no delta one is answered from flags and carries alone.
+/// Variant on top of the thesis (which keeps the bases raw): a base vector is stored word by
+/// word (64 columns). Two bits per base and word say whether the word is a dictionary word and,
+/// if not, whether it is all zeros or all ones (a word within the columns); a dictionary word is
+/// a fixed-width index into the sorted distinct words that occur at that word position in some
+/// base (and are not constant). A base's indices are consecutive; the index of word w is found
+/// by a popcount of the base's dictionary bits before w. So a query reads the base's word of its
+/// range with at most three dependent loads (kind bit, index, dictionary word) and no loop.
 /// Base indices are bit-packed; stream offsets are 64-bit per group of rows plus 32 bits per row.
 ///
-/// Row(r) finds row r's base and both streams once (four dependent lookups: packed base index,
-/// base offsets, row offset anchor + relative offset); its AnyInRange then reads only the range's
-/// flags and carry when they answer, as BitMatrix::Row(r) serves many queries on one row.
+/// Row(r) finds row r's base and delta stream once (packed base index, the base's first word
+/// index, row offset anchor + relative offset); its AnyInRange then reads the range's base words
+/// and the delta's flags of the range, as BitMatrix::Row(r) serves many queries on one row.
 class CompressedVisibility {
  public:
   class RowView;
@@ -104,18 +93,19 @@ class CompressedVisibility {
   [[nodiscard]] uint32_t maxDistance() const { return maxDistance_; }
   /// b of the delta streams.
   [[nodiscard]] uint32_t blockBits() const { return blockBits_; }
-  /// b of the base vectors' run-boundary streams.
-  [[nodiscard]] uint32_t baseBlockBits() const { return baseBlockBits_; }
-  /// Whether the base streams hold carry bits.
-  [[nodiscard]] bool baseCarries() const { return baseCarries_; }
+  /// Distinct non-constant base words, over all word positions.
+  [[nodiscard]] uint64_t dictionaryWords() const { return dict_.size(); }
+  /// Base words that are dictionary words (the others are all zeros or all ones).
+  [[nodiscard]] uint64_t dictionaryBaseWords() const {
+    return baseIndexStart_.empty() ? 0 : baseIndexStart_.back();
+  }
+  /// Bits per dictionary index.
+  [[nodiscard]] uint32_t wordIndexBits() const { return wordIndexBits_; }
   /// Bits of all delta streams.
   [[nodiscard]] uint64_t deltaBits() const { return RowOffset(rows_); }
-  /// Bits of all base streams.
-  [[nodiscard]] uint64_t baseBits() const { return baseOffset_.empty() ? 0 : baseOffset_.back(); }
-  /// Bytes of the base vectors: offsets and run-boundary streams.
-  [[nodiscard]] uint64_t BaseBytes() const {
-    return baseOffset_.size() * 8 + (baseBits() + 63) / 64 * 8;
-  }
+  /// Bytes of the base vectors: dictionaries and their starts, word kinds, word indices and each
+  /// base's first index.
+  [[nodiscard]] uint64_t BaseBytes() const;
   /// Bytes of the compressed form: bases, packed base indices, stream offsets, delta streams.
   [[nodiscard]] uint64_t SizeInBytes() const;
   /// Bytes of the uncompressed matrix (rows x stride words).
@@ -123,7 +113,7 @@ class CompressedVisibility {
 
   /// Appends the serialised form (layout in docs/cache-format.md) to out.
   void Serialize(std::vector<uint8_t>& out) const;
-  /// Reads the serialised form, checking every length and every stream (it never reads out of
+  /// Reads the serialised form, checking every length, index and stream (it never reads out of
   /// bounds and the result decodes); throws Error("<where>: ...") when the bytes are invalid.
   [[nodiscard]] static CompressedVisibility Deserialize(std::span<const uint8_t> bytes,
                                                         const std::string& where);
@@ -131,12 +121,9 @@ class CompressedVisibility {
   bool operator==(const CompressedVisibility&) const = default;
 
  private:
-  /// The encoding of m for a clustering made with h, with b-bit delta blocks. The base block
-  /// size: with carries and fastBases the smallest that makes the matrix at most 1/8 larger than
-  /// the fewest-bit size would, else the smallest within 1/64 of the fewest base bits.
+  /// The encoding of m for a clustering made with h, with b-bit delta blocks.
   [[nodiscard]] static CompressedVisibility Encode(const BitMatrix& m, const RowClustering& c,
-                                                   uint32_t h, uint32_t blockBits, bool carries,
-                                                   bool fastBases);
+                                                   uint32_t h, uint32_t blockBits);
   /// Throws Error("<where>: ...") unless every field and stream is well formed.
   void Validate(const std::string& where) const;
   [[nodiscard]] uint64_t RowOffset(uint32_t r) const {
@@ -148,21 +135,26 @@ class CompressedVisibility {
 
   uint32_t rows_ = 0, cols_ = 0, stride_ = 0;
   uint32_t maxDistance_ = 0, blockBits_ = 32, blockShift_ = 5;
-  uint32_t baseBlockBits_ = 32, baseBlockShift_ = 5;
   uint32_t baseCount_ = 0;
-  uint32_t baseIndexBits_ = 0;         ///< bits per packed base index
-  uint32_t groupShift_ = 6;            ///< rows per offset anchor: 1 << groupShift_
-  bool baseCarries_ = false;           ///< base streams with carry bits
-  std::vector<uint64_t> baseOffset_;   ///< baseCount + 1 bit offsets into baseStream_
-  std::vector<uint64_t> baseStream_;   ///< run-boundary streams, plus one zero word of padding
-  std::vector<uint64_t> rowBaseBits_;  ///< packed base indices, plus one zero word of padding
-  std::vector<uint64_t> anchor_;       ///< (rows >> groupShift) + 1 bit offsets into stream_
-  std::vector<uint32_t> rowRel_;       ///< rows + 1 offsets relative to their group's anchor
-  std::vector<uint64_t> stream_;       ///< delta streams, plus one zero word of padding
+  uint32_t baseIndexBits_ = 0;       ///< bits per packed base index
+  uint32_t groupShift_ = 6;          ///< rows per offset anchor: 1 << groupShift_
+  uint32_t wordIndexBits_ = 0;       ///< bits per dictionary index
+  std::vector<uint64_t> dictStart_;  ///< stride + 1: where each word position's dictionary starts
+  std::vector<uint64_t> dict_;       ///< per word position, its distinct words in increasing order
+  /// Bit b * stride + w: word w of base b is a dictionary word (plus one zero word of padding).
+  std::vector<uint64_t> dictWordBits_;
+  /// Bit b * stride + w: word w of base b is all ones (plus one zero word of padding).
+  std::vector<uint64_t> onesWordBits_;
+  std::vector<uint64_t> wordIndices_;     ///< packed dictionary indices, plus one padding word
+  std::vector<uint64_t> baseIndexStart_;  ///< baseCount + 1: dictionary words before each base
+  std::vector<uint64_t> rowBaseBits_;     ///< packed base indices, plus one zero word of padding
+  std::vector<uint64_t> anchor_;          ///< (rows >> groupShift) + 1 bit offsets into stream_
+  std::vector<uint32_t> rowRel_;          ///< rows + 1 offsets relative to their group's anchor
+  std::vector<uint64_t> stream_;          ///< delta streams, plus one zero word of padding
 };
 
-/// One row of a CompressedVisibility: its base stream [b0, b1) and delta stream [o0, o1), with
-/// the geometry a query needs, copied so that the usual query reads nothing else (one cache line).
+/// One row of a CompressedVisibility: its base's first word kind bit and index, its delta stream
+/// [o0, o1), with the geometry a query needs, copied so that a query reads nothing else.
 class CompressedVisibility::RowView {
  public:
   RowView() = default;
@@ -170,18 +162,15 @@ class CompressedVisibility::RowView {
   [[nodiscard]] bool AnyInRange(uint32_t begin, uint32_t end) const {
     end = std::min(end, cols_);
     if (begin >= end) return false;
-    // The usual query, kept small: one word of columns whose blocks hold no base boundary and
-    // no delta one is the carry of its first block.
-    if (carries_ && (begin >> 6) == ((end - 1) >> 6)) {
+    // The usual query, kept small: one word of columns whose delta blocks hold no one is the
+    // base's word.
+    const uint32_t w = begin >> 6;
+    if (w == (end - 1) >> 6) {
       const uint32_t dk0 = begin >> shift_, dk1 = (end - 1) >> shift_;
       const uint64_t dflags = o0_ == o1_ ? 0 : Peek(ds_, o0_ + dk0) & LowBits(dk1 - dk0 + 1);
-      if (b0_ == b1_) {
-        if (dflags == 0) return false;
-      } else {
-        const uint32_t k0 = begin >> baseShift_, k1 = (end - 1) >> baseShift_;
-        const uint64_t flags = Peek(bs_, b0_ + k0) & LowBits(k1 - k0 + 1);
-        if ((flags | dflags) == 0) return (Peek(bs_, b0_ + baseBlocks_ + k0) & 1) != 0;
-      }
+      if (dflags == 0)
+        return (BaseWord(w) & (~uint64_t{0} << (begin & 63)) &
+                (~uint64_t{0} >> (63 - ((end - 1) & 63)))) != 0;
     }
     return AnyInRangeDecoding(begin, end);
   }
@@ -190,7 +179,7 @@ class CompressedVisibility::RowView {
  private:
   friend class CompressedVisibility;
   /// At least 57 bits of a bit string from bit pos (one unaligned load; the bits above 57 may
-  /// be garbage). The streams' padding word makes the 8 bytes exist.
+  /// be garbage). The padding words make the 8 bytes exist.
   static uint64_t Peek(const uint64_t* words, uint64_t pos) {
     uint64_t v;
     std::memcpy(&v, reinterpret_cast<const uint8_t*>(words) + (pos >> 3), 8);
@@ -198,20 +187,40 @@ class CompressedVisibility::RowView {
   }
   /// The low n bits set, 1 <= n <= 64.
   static uint64_t LowBits(uint32_t n) { return ~uint64_t{0} >> (64 - n); }
-  /// AnyInRange past its flags-and-carry answer, for 0 <= begin < end <= cols: decodes the
-  /// range's boundaries and delta ones.
+  /// The ones among the n bits of a bit string from bit pos.
+  static uint32_t Rank(const uint64_t* words, uint64_t pos, uint32_t n) {
+    uint32_t r = 0;
+    for (; n >= 57; n -= 56, pos += 56)
+      r += static_cast<uint32_t>(std::popcount(Peek(words, pos) & LowBits(56)));
+    return n ? r + static_cast<uint32_t>(std::popcount(Peek(words, pos) & LowBits(n))) : r;
+  }
+  /// Word w of the base: a dictionary word, or all zeros or all ones (past the columns too).
+  [[nodiscard]] uint64_t BaseWord(uint32_t w) const {
+    const uint64_t kind = kb_ + w;
+    if (Peek(dictBits_, kind) & 1) {
+      const uint64_t i = ib_ + uint64_t{Rank(dictBits_, kb_, w)} * indexBits_;
+      const uint64_t index = indexBits_ ? Peek(indices_, i) & LowBits(indexBits_) : 0;
+      return dict_[dictStart_[w] + index];
+    }
+    return 0 - (Peek(onesBits_, kind) & 1);
+  }
+  /// AnyInRange past its base word answer, for 0 <= begin < end <= cols: with the delta's ones
+  /// or over several words.
   [[gnu::noinline]] [[nodiscard]] bool AnyInRangeDecoding(uint32_t begin, uint32_t end) const;
 
-  const uint64_t* bs_ = nullptr;  ///< base streams
-  const uint64_t* ds_ = nullptr;  ///< delta streams
-  uint64_t b0_ = 0, b1_ = 0;      ///< the base's stream, bits of bs_
-  uint64_t o0_ = 0, o1_ = 0;      ///< the row's delta stream, bits of ds_
+  const uint64_t* dictBits_ = nullptr;   ///< dictionary word bits of all bases
+  const uint64_t* onesBits_ = nullptr;   ///< all-ones word bits of all bases
+  const uint64_t* indices_ = nullptr;    ///< dictionary indices of all bases
+  const uint64_t* dict_ = nullptr;       ///< dictionaries
+  const uint64_t* dictStart_ = nullptr;  ///< where each word position's dictionary starts
+  const uint64_t* ds_ = nullptr;         ///< delta streams
+  uint64_t kb_ = 0;                      ///< the base's first kind bit: base x stride
+  uint64_t ib_ = 0;                      ///< the bit of the base's first dictionary index
+  uint64_t o0_ = 0, o1_ = 0;             ///< the row's delta stream, bits of ds_
   uint32_t cols_ = 0;
-  uint32_t baseBlocks_ = 0;            ///< blocks of a base stream (flags before its carries)
-  uint8_t shift_ = 5, baseShift_ = 5;  ///< log2 of the delta and base block sizes
-  bool carries_ = false;               ///< base streams with carry bits
+  uint8_t shift_ = 5;      ///< log2 of the delta block size
+  uint8_t indexBits_ = 0;  ///< bits per dictionary index
 };
-static_assert(sizeof(CompressedVisibility::RowView) <= 64);
 
 inline uint32_t CompressedVisibility::RowBase(uint32_t r) const {
   const uint64_t v = RowView::Peek(rowBaseBits_.data(), uint64_t{r} * baseIndexBits_);
@@ -221,15 +230,18 @@ inline uint32_t CompressedVisibility::RowBase(uint32_t r) const {
 inline CompressedVisibility::RowView CompressedVisibility::Row(uint32_t r) const {
   RowView v;
   const uint32_t b = RowBase(r);
-  v.bs_ = baseStream_.data();
+  v.dictBits_ = dictWordBits_.data();
+  v.onesBits_ = onesWordBits_.data();
+  v.indices_ = wordIndices_.data();
+  v.dict_ = dict_.data();
+  v.dictStart_ = dictStart_.data();
   v.ds_ = stream_.data();
-  v.b0_ = baseOffset_[b], v.b1_ = baseOffset_[b + 1];
+  v.kb_ = uint64_t{b} * stride_;
+  v.ib_ = baseIndexStart_[b] * wordIndexBits_;
   v.o0_ = RowOffset(r), v.o1_ = RowOffset(r + 1);
   v.cols_ = cols_;
-  v.baseBlocks_ = (cols_ + baseBlockBits_ - 1) >> baseBlockShift_;
   v.shift_ = static_cast<uint8_t>(blockShift_);
-  v.baseShift_ = static_cast<uint8_t>(baseBlockShift_);
-  v.carries_ = baseCarries_;
+  v.indexBits_ = static_cast<uint8_t>(wordIndexBits_);
   return v;
 }
 

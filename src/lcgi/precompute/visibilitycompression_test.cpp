@@ -39,7 +39,7 @@ BitMatrix Clustered(uint32_t rows, uint32_t cols, uint64_t seed) {
 }
 
 /// Rows of a few long runs of ones (run boundaries at the first and the last column too), with a
-/// shifted boundary now and then: what the base vectors' run-boundary streams see.
+/// shifted boundary now and then: many base words all zeros or all ones, as in real visibility.
 BitMatrix Runs(uint32_t rows, uint32_t cols, uint64_t seed) {
   Rng rng(seed);
   BitMatrix m(rows, cols);
@@ -107,34 +107,29 @@ std::vector<Case> Cases() {
   cases.push_back({"all ones, 128 columns", std::move(ones128)});
   cases.push_back({"runs", Runs(200, 1000, 14)});
   cases.push_back({"runs, 4096 columns", Runs(100, 4096, 15)});
+  cases.push_back({"runs, 8000 columns", Runs(30, 8000, 23)});
   return cases;
 }
 
 TEST(VisibilityCompression, ThesisSchemeRoundTripsBitExact) {
   for (const Case& c : Cases()) {
     SCOPED_TRACE(c.name);
-    for (CarryBits carries : {CarryBits::kAuto, CarryBits::kOff, CarryBits::kOn})
-      for (uint32_t block : {0u, 8u, 32u, 64u})
-        for (uint32_t h : {0u, 3u, 64u}) {
-          CompressionOptions o;
-          o.blockBits = block;
-          o.maxDistance = h;
-          o.carries = carries;
-          const CompressedVisibility v = CompressedVisibility::Compress(c.m, o);
-          ASSERT_EQ(v.rows(), c.m.rows());
-          ASSERT_EQ(v.cols(), c.m.cols());
-          if (carries != CarryBits::kAuto) {
-            ASSERT_EQ(v.baseCarries(), carries == CarryBits::kOn);
-          }
-          ASSERT_TRUE(v.Decode() == c.m)
-              << "block " << block << ", h " << h << ", carries " << v.baseCarries();
-          ExpectSameQueries(
-              c.m, [&](uint32_t r, uint32_t b, uint32_t e) { return v.AnyInRange(r, b, e); },
-              block * 100 + h + static_cast<uint32_t>(carries) * 10000);
-          for (uint32_t r = 0; r < c.m.rows(); r += 7)
-            for (uint32_t col = 0; col < c.m.cols(); col += 3)
-              ASSERT_EQ(v.Test(r, col), c.m.Test(r, col));
-        }
+    for (uint32_t block : {0u, 8u, 32u, 64u})
+      for (uint32_t h : {0u, 3u, 64u}) {
+        CompressionOptions o;
+        o.blockBits = block;
+        o.maxDistance = h;
+        const CompressedVisibility v = CompressedVisibility::Compress(c.m, o);
+        ASSERT_EQ(v.rows(), c.m.rows());
+        ASSERT_EQ(v.cols(), c.m.cols());
+        ASSERT_TRUE(v.Decode() == c.m) << "block " << block << ", h " << h;
+        ExpectSameQueries(
+            c.m, [&](uint32_t r, uint32_t b, uint32_t e) { return v.AnyInRange(r, b, e); },
+            block * 100 + h);
+        for (uint32_t r = 0; r < c.m.rows(); r += 7)
+          for (uint32_t col = 0; col < c.m.cols(); col += 3)
+            ASSERT_EQ(v.Test(r, col), c.m.Test(r, col));
+      }
   }
 }
 
@@ -145,27 +140,24 @@ TEST(VisibilityCompression, ThesisSchemeRoundTripsBitExact) {
 TEST(VisibilityCompression, RowViewsMatchRawBitsOnEveryRange) {
   for (const Case& c : Cases()) {
     SCOPED_TRACE(c.name);
-    for (CarryBits carries : {CarryBits::kOff, CarryBits::kOn})
-      for (uint32_t block : {0u, 8u, 64u}) {
-        CompressionOptions o;
-        o.blockBits = block;
-        o.carries = carries;
-        const CompressedVisibility v = CompressedVisibility::Compress(c.m, o);
-        const uint32_t cols = c.m.cols();
-        for (uint32_t r = 0; r < std::min(c.m.rows(), 6u); ++r) {
-          const BitRow raw(c.m.words().data() + size_t{r} * c.m.stride(), cols);
-          const CompressedVisibility::RowView view = v.Row(r);
-          for (uint32_t b = 0; b <= cols; ++b)
-            for (uint32_t e = b; e <= (cols <= 333 ? cols + 1 : std::min(cols, b + 130)); ++e)
-              ASSERT_EQ(view.AnyInRange(b, e), raw.AnyInRange(b, std::min(e, cols)))
-                  << "row " << r << " [" << b << ", " << e << "), block " << block << ", carries "
-                  << v.baseCarries();
-          for (uint32_t col = 0; col < cols; ++col) ASSERT_EQ(view.Test(col), raw.Test(col));
-        }
-        ExpectSameQueries(
-            c.m, [&](uint32_t r, uint32_t b, uint32_t e) { return v.Row(r).AnyInRange(b, e); },
-            block + 7 * static_cast<uint32_t>(carries));
+    for (uint32_t block : {0u, 8u, 64u}) {
+      CompressionOptions o;
+      o.blockBits = block;
+      const CompressedVisibility v = CompressedVisibility::Compress(c.m, o);
+      const uint32_t cols = c.m.cols();
+      for (uint32_t r = 0; r < std::min(c.m.rows(), 6u); ++r) {
+        const BitRow raw(c.m.words().data() + size_t{r} * c.m.stride(), cols);
+        const CompressedVisibility::RowView view = v.Row(r);
+        for (uint32_t b = 0; b <= cols; ++b)
+          for (uint32_t e = b; e <= (cols <= 333 ? cols + 1 : std::min(cols, b + 130)); ++e)
+            ASSERT_EQ(view.AnyInRange(b, e), raw.AnyInRange(b, std::min(e, cols)))
+                << "row " << r << " [" << b << ", " << e << "), block " << block;
+        for (uint32_t col = 0; col < cols; ++col) ASSERT_EQ(view.Test(col), raw.Test(col));
       }
+      ExpectSameQueries(
+          c.m, [&](uint32_t r, uint32_t b, uint32_t e) { return v.Row(r).AnyInRange(b, e); },
+          block + 7);
+    }
   }
 }
 
@@ -199,90 +191,73 @@ uint64_t ThesisBcBits(const std::vector<bool>& v, uint32_t b) {
   return any ? bits : 0;
 }
 
+/// Bytes of the bases in the dictionary layout, counted from the matrix: per word position the
+/// distinct base words that are neither zero nor all ones within the columns (8 bytes each) and
+/// its start (8 bytes, one more for the end); two bits per base and word; an index of
+/// ceil(log2 (largest dictionary)) bits per dictionary word of a base; a 64-bit start per base
+/// and one more.
+uint64_t DictionaryBaseBytes(const BitMatrix& m, const RowClustering& c, uint64_t* dictWords,
+                             uint64_t* baseDictWords) {
+  uint64_t words = 0, used = 0, largest = 0;
+  for (uint32_t w = 0; w < m.stride(); ++w) {
+    std::vector<uint64_t> distinct;
+    for (uint32_t b = 0; b < c.baseRows.size(); ++b) {
+      uint64_t x = 0, ones = 0;
+      for (uint32_t i = 0; i < 64 && w * 64 + i < m.cols(); ++i) {
+        x |= uint64_t{m.Test(c.baseRows[b], w * 64 + i)} << i;
+        ones |= uint64_t{1} << i;
+      }
+      if (x == 0 || x == ones) continue;
+      ++used;
+      if (std::find(distinct.begin(), distinct.end(), x) == distinct.end()) distinct.push_back(x);
+    }
+    words += distinct.size();
+    largest = std::max<uint64_t>(largest, distinct.size());
+  }
+  *dictWords = words, *baseDictWords = used;
+  const uint64_t indexBits = largest > 1 ? std::bit_width(largest - 1) : 0;
+  const uint64_t kinds = c.baseRows.size() * uint64_t{m.stride()};
+  return (m.stride() + 1 + words + c.baseRows.size() + 1) * 8 + 2 * ((kinds + 63) / 64) * 8 +
+         (used * indexBits + 63) / 64 * 8;
+}
+
 TEST(VisibilityCompression, SizeIsTheThesisBitBlockSize) {
-  const BitMatrix m = Clustered(2000, 2048, 7);
-  for (CarryBits carries : {CarryBits::kOff, CarryBits::kOn}) {
-    CompressionOptions o;
-    o.carries = carries;
-    const CompressedVisibility v = CompressedVisibility::Compress(m, o);
-    ASSERT_EQ(v.baseCarries(), carries == CarryBits::kOn);
+  for (const Case& k : {Case{"clustered", Clustered(2000, 2048, 7)},
+                        Case{"runs", Runs(300, 1000, 22)}, Case{"real", Real()}}) {
+    SCOPED_TRACE(k.name);
+    const BitMatrix& m = k.m;
+    const CompressedVisibility v = CompressedVisibility::Compress(m);
     // Rows: per row the BC signature of its XOR delta (empty when the row equals its base), a
     // packed base index of ceil(log2 B) bits and a 32-bit stream offset, a 64-bit anchor per 64
-    // rows. Bases: the BC signature of the base's run boundaries (bit c set where bit c differs
-    // from bit c - 1, bit -1 being 0), with carries one more bit per block (the base's bit
-    // before the block), and a 64-bit offset each.
+    // rows. Bases: DictionaryBaseBytes.
     const RowClustering c = ClusterRows(m, v.maxDistance());
-    uint64_t bits = 0, baseBits = 0;
+    uint64_t bits = 0;
     for (uint32_t r = 0; r < m.rows(); ++r) {
       std::vector<bool> delta(m.cols());
       for (uint32_t i = 0; i < m.cols(); ++i)
         delta[i] = m.Test(r, i) != m.Test(c.baseRows[c.rowBase[r]], i);
       bits += ThesisBcBits(delta, v.blockBits());
     }
-    for (uint32_t b = 0; b < c.baseRows.size(); ++b) {
-      std::vector<bool> runs(m.cols());
-      for (uint32_t i = 0; i < m.cols(); ++i)
-        runs[i] = m.Test(c.baseRows[b], i) != (i > 0 && m.Test(c.baseRows[b], i - 1));
-      const uint64_t bc = ThesisBcBits(runs, v.baseBlockBits());
-      baseBits +=
-          bc + (bc && v.baseCarries() ? (m.cols() + v.baseBlockBits() - 1) / v.baseBlockBits() : 0);
-    }
+    uint64_t dictWords = 0, baseDictWords = 0;
+    const uint64_t baseBytes = DictionaryBaseBytes(m, c, &dictWords, &baseDictWords);
     const uint64_t indexBits =
         m.rows() * static_cast<uint64_t>(std::bit_width(c.baseRows.size() - 1));
     EXPECT_EQ(v.baseCount(), c.baseRows.size());
     EXPECT_EQ(v.deltaBits(), bits);
-    EXPECT_EQ(v.baseBits(), baseBits);
-    EXPECT_EQ(v.BaseBytes(), (c.baseRows.size() + 1) * 8 + (baseBits + 63) / 64 * 8);
-    EXPECT_EQ(v.SizeInBytes(), v.BaseBytes() + (indexBits + 63) / 64 * 8 + (m.rows() + 1) * 4 +
+    EXPECT_EQ(v.dictionaryWords(), dictWords);
+    EXPECT_EQ(v.dictionaryBaseWords(), baseDictWords);
+    EXPECT_EQ(v.BaseBytes(), baseBytes);
+    EXPECT_EQ(v.SizeInBytes(), baseBytes + (indexBits + 63) / 64 * 8 + (m.rows() + 1) * 4 +
                                    (m.rows() / 64 + 1) * 8 + (bits + 63) / 64 * 8);
-    // 8 prototypes with 1% noise: about 40 differing bits between two rows of one prototype,
-    // 344 of 2048 bits with 32-bit blocks; the bases are few.
-    EXPECT_GT(static_cast<double>(v.RawBytes()) / static_cast<double>(v.SizeInBytes()), 4.0);
-    EXPECT_LT(v.baseCount(), 100u);
   }
+  // 8 prototypes with 1% noise: about 40 differing bits between two rows of one prototype,
+  // 344 of 2048 bits with 32-bit blocks; the bases are few.
+  const CompressedVisibility v = CompressedVisibility::Compress(Clustered(2000, 2048, 7));
+  EXPECT_GT(static_cast<double>(v.RawBytes()) / static_cast<double>(v.SizeInBytes()), 4.0);
+  EXPECT_LT(v.baseCount(), 100u);
   // Random rows cannot be clustered: every row becomes a base.
   const CompressedVisibility rv = CompressedVisibility::Compress(Random(200, 2048, 0.5f, 8));
   EXPECT_EQ(rv.baseCount(), 200u);
-}
-
-// With carries, the base block size is the smallest of 8, 16, 32, 64 whose base streams add at
-// most 1/8 of the whole (base streams with the fewest-bit size, deltas, indices, offsets) to the
-// fewest-bit size; without carries the fewest-bit size. Sizes counted here from the bits.
-TEST(VisibilityCompression, BaseBlockSizeRule) {
-  std::vector<Case> cases;
-  cases.push_back({"clustered", Clustered(400, 1000, 21)});
-  cases.push_back({"runs", Runs(300, 1000, 22)});
-  cases.push_back({"real", Real()});
-  for (const Case& k : cases) {
-    SCOPED_TRACE(k.name);
-    const BitMatrix& m = k.m;
-    for (CarryBits carries : {CarryBits::kOff, CarryBits::kOn}) {
-      CompressionOptions o;
-      o.carries = carries;
-      const CompressedVisibility v = CompressedVisibility::Compress(m, o);
-      const bool on = carries == CarryBits::kOn;
-      const RowClustering c = ClusterRows(m, v.maxDistance());
-      const std::array<uint32_t, 4> sizes = {8, 16, 32, 64};
-      std::array<uint64_t, 4> baseBits{};
-      for (size_t i = 0; i < sizes.size(); ++i)
-        for (uint32_t b = 0; b < c.baseRows.size(); ++b) {
-          std::vector<bool> runs(m.cols());
-          for (uint32_t j = 0; j < m.cols(); ++j)
-            runs[j] = m.Test(c.baseRows[b], j) != (j > 0 && m.Test(c.baseRows[b], j - 1));
-          const uint64_t bc = ThesisBcBits(runs, sizes[i]);
-          baseBits[i] += bc + (bc && on ? (m.cols() + sizes[i] - 1) / sizes[i] : 0);
-        }
-      const uint64_t fewest = *std::min_element(baseBits.begin(), baseBits.end());
-      const uint64_t indexBits = c.baseRows.size() > 1 ? std::bit_width(c.baseRows.size() - 1) : 0;
-      const uint64_t rest =
-          v.deltaBits() + m.rows() * indexBits + (m.rows() + 1) * 32 + (c.baseRows.size() + 1) * 64;
-      const uint64_t limit = fewest + (on ? (fewest + rest) / 8 : 0);
-      size_t want = 0;
-      while (baseBits[want] > limit) ++want;
-      EXPECT_EQ(v.baseBlockBits(), sizes[want]) << "carries " << on;
-      EXPECT_EQ(v.baseBits(), baseBits[want]);
-    }
-  }
 }
 
 TEST(VisibilityCompression, ClusteringKeepsRowsWithinH) {
@@ -349,7 +324,30 @@ TEST(VisibilityCompression, BadBytesAreRefusedNeverCrash) {
   EXPECT_GT(refused, 0);
 }
 
-TEST(VisibilityCompression, BadHeaderFieldsAndBaseStreamsAreRefused) {
+/// Where the sections of a serialised CompressedVisibility start (docs/cache-format.md).
+struct Layout {
+  uint32_t stride = 0, bases = 0, wordIndexBits = 0;
+  uint64_t dictWords = 0, indexWords = 0, kindWords = 0;
+  size_t dictStart = 56, dict = 0, dictBits = 0, onesBits = 0, indices = 0;
+};
+Layout LayoutOf(const std::vector<uint8_t>& bytes) {
+  Layout l;
+  uint32_t cols = 0;
+  std::memcpy(&cols, bytes.data() + 4, 4);
+  std::memcpy(&l.bases, bytes.data() + 16, 4);
+  std::memcpy(&l.wordIndexBits, bytes.data() + 28, 4);
+  std::memcpy(&l.dictWords, bytes.data() + 32, 8);
+  std::memcpy(&l.indexWords, bytes.data() + 40, 8);
+  l.stride = (cols + 63) / 64;
+  l.kindWords = (uint64_t{l.bases} * l.stride + 63) / 64;
+  l.dict = l.dictStart + (l.stride + 1) * 8;
+  l.dictBits = l.dict + l.dictWords * 8;
+  l.onesBits = l.dictBits + l.kindWords * 8;
+  l.indices = l.onesBits + l.kindWords * 8;
+  return l;
+}
+
+TEST(VisibilityCompression, BadHeaderFieldsAndBaseSectionsAreRefused) {
   const CompressedVisibility v = CompressedVisibility::Compress(Runs(100, 300, 16));
   std::vector<uint8_t> bytes;
   v.Serialize(bytes);
@@ -364,32 +362,37 @@ TEST(VisibilityCompression, BadHeaderFieldsAndBaseStreamsAreRefused) {
     }
   };
   refused(12, 7, "delta block size 7");
-  refused(16, 128, "base block size 128");
-  refused(24, v.baseCount() > 1 ? 31 : 1, "-bit base indices");
-  refused(28, 7, "offset groups");
-  refused(32, 2, "base carries field 2");
-  // Stream lengths whose byte counts overflow 64 bits (found by the cache fuzz target).
-  for (size_t offset : {size_t{36}, size_t{44}}) {
+  refused(20, v.baseCount() > 1 ? 31 : 1, "-bit base indices");
+  refused(24, 7, "offset groups");
+  refused(28, 33, "33-bit dictionary indices");
+  refused(28, v.wordIndexBits() + 1, "-bit dictionary indices for");
+  // Lengths whose byte counts overflow 64 bits (found by the cache fuzz target).
+  for (size_t offset : {size_t{32}, size_t{40}, size_t{48}}) {
     std::vector<uint8_t> bad = bytes;
     const uint64_t words = (uint64_t{1} << 61) + 1;  // x 8 bytes wraps to 8
     std::memcpy(bad.data() + offset, &words, 8);
     EXPECT_THROW((void)CompressedVisibility::Deserialize(bad, "test"), Error);
   }
-  // Flipped bits in the base streams (after the 52-byte header and the base offsets) are
-  // refused or give a matrix that decodes and answers queries in bounds.
-  const size_t first = 52 + (size_t{v.baseCount()} + 1) * 8, words = (v.baseBits() + 63) / 64;
-  ASSERT_GT(words, 0u);
+  // Flipped bits in the base sections (dictionary starts, dictionaries, word kinds, indices)
+  // are refused or give a matrix that decodes and answers queries in bounds.
+  const Layout l = LayoutOf(bytes);
+  ASSERT_GT(l.dictWords, 0u);
+  const size_t first = l.dictStart, size = l.indices + l.indexWords * 8 - l.dictStart;
   Rng rng(18);
   int refusedFlips = 0;
-  for (int i = 0; i < 300; ++i) {
+  for (int i = 0; i < 600; ++i) {
     std::vector<uint8_t> bad = bytes;
-    bad[first + rng.NextBelow(static_cast<uint32_t>(words * 8))] ^=
+    bad[first + rng.NextBelow(static_cast<uint32_t>(size))] ^=
         static_cast<uint8_t>(1u << rng.NextBelow(8));
     try {
       const CompressedVisibility w = CompressedVisibility::Deserialize(bad, "test");
       const BitMatrix m = w.Decode();
-      for (uint32_t r = 0; r < w.rows(); ++r) (void)w.AnyInRange(r, 0, w.cols());
-      EXPECT_FALSE(m == v.Decode());  // a changed stream that loads is another matrix
+      for (uint32_t r = 0; r < w.rows(); ++r) {
+        (void)w.AnyInRange(r, 0, w.cols());
+        (void)w.AnyInRange(r, 70, 200);
+        (void)w.Test(r, 250);
+      }
+      EXPECT_FALSE(m == v.Decode());  // a changed base that loads is another matrix
     } catch (const Error& e) {
       ++refusedFlips;
       EXPECT_EQ(std::string(e.what()).rfind("test: ", 0), 0u) << e.what();
@@ -398,59 +401,47 @@ TEST(VisibilityCompression, BadHeaderFieldsAndBaseStreamsAreRefused) {
   EXPECT_GT(refusedFlips, 0);
 }
 
-TEST(VisibilityCompression, WrongCarryBitsAreRefused) {
-  // Every carry bit of every base stream flipped in turn: each is refused by name.
-  CompressionOptions o;
-  o.carries = CarryBits::kOn;
-  o.blockBits = 32;
-  const CompressedVisibility v = CompressedVisibility::Compress(Runs(20, 300, 17), o);
-  ASSERT_TRUE(v.baseCarries());
-  std::vector<uint8_t> bytes;
-  v.Serialize(bytes);
-  const size_t first = 52 + (size_t{v.baseCount()} + 1) * 8;
-  std::vector<uint64_t> offsets(v.baseCount() + 1);
-  std::memcpy(offsets.data(), bytes.data() + 52, offsets.size() * 8);
-  const uint32_t blocks = (v.cols() + v.baseBlockBits() - 1) / v.baseBlockBits();
-  int flipped = 0;
-  for (uint32_t b = 0; b < v.baseCount(); ++b) {
-    if (offsets[b] == offsets[b + 1]) continue;
-    for (uint32_t k = 0; k < blocks; ++k) {
-      const uint64_t bit = offsets[b] + blocks + k;
-      std::vector<uint8_t> bad = bytes;
-      bad[first + bit / 8] ^= static_cast<uint8_t>(1u << (bit % 8));
-      try {
-        (void)CompressedVisibility::Deserialize(bad, "test");
-        ADD_FAILURE() << "base " << b << " block " << k << ": a wrong carry was accepted";
-      } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("wrong carry"), std::string::npos) << e.what();
+TEST(VisibilityCompression, CorruptDictionaryIndicesAreRefused) {
+  // Every dictionary index set in turn to its word position's dictionary size (one past its
+  // last word, when the index width holds it): each is refused by name.
+  for (const Case& k :
+       {Case{"runs", Runs(60, 300, 17)}, Case{"random", Random(40, 200, 0.5f, 19)}}) {
+    SCOPED_TRACE(k.name);
+    const CompressedVisibility v = CompressedVisibility::Compress(k.m);
+    std::vector<uint8_t> bytes;
+    v.Serialize(bytes);
+    const Layout l = LayoutOf(bytes);
+    ASSERT_EQ(l.wordIndexBits, v.wordIndexBits());
+    ASSERT_GT(l.wordIndexBits, 0u);
+    std::vector<uint64_t> starts(l.stride + 1);
+    std::memcpy(starts.data(), bytes.data() + l.dictStart, starts.size() * 8);
+    auto bit = [&](size_t at, uint64_t i) { return (bytes[at + i / 8] >> (i % 8)) & 1; };
+    uint64_t n = 0;
+    int tried = 0;
+    for (uint32_t b = 0; b < l.bases; ++b)
+      for (uint32_t w = 0; w < l.stride; ++w) {
+        if (!bit(l.dictBits, uint64_t{b} * l.stride + w)) continue;
+        const uint64_t size = starts[w + 1] - starts[w], pos = n++ * l.wordIndexBits;
+        if (size >= (uint64_t{1} << l.wordIndexBits)) continue;
+        std::vector<uint8_t> bad = bytes;
+        for (uint32_t j = 0; j < l.wordIndexBits; ++j) {
+          const uint64_t i = pos + j;
+          bad[l.indices + i / 8] = static_cast<uint8_t>(
+              (bad[l.indices + i / 8] & ~(1u << (i % 8))) | (((size >> j) & 1) << (i % 8)));
+        }
+        ++tried;
+        try {
+          (void)CompressedVisibility::Deserialize(bad, "test");
+          ADD_FAILURE() << "base " << b << " word " << w << ": index " << size << " accepted";
+        } catch (const Error& e) {
+          const std::string want = "test: base " + std::to_string(b) + " word " +
+                                   std::to_string(w) + ": dictionary index " +
+                                   std::to_string(size) + " is past its";
+          EXPECT_EQ(std::string(e.what()).rfind(want, 0), 0u) << e.what();
+        }
       }
-      ++flipped;
-    }
-  }
-  EXPECT_GT(flipped, 0);
-  // The same matrix without carries is smaller and decodes to the same bits.
-  const CompressedVisibility off = [&] {
-    CompressionOptions p = o;
-    p.carries = CarryBits::kOff;
-    return CompressedVisibility::Compress(Runs(20, 300, 17), p);
-  }();
-  EXPECT_FALSE(off.baseCarries());
-  EXPECT_LT(off.SizeInBytes(), v.SizeInBytes());
-  EXPECT_TRUE(off.Decode() == v.Decode());
-}
-
-/// Carries chosen automatically only when they add at most 1/16 to the size.
-TEST(VisibilityCompression, AutomaticCarriesCostAtMostASixteenth) {
-  for (const Case& c : Cases()) {
-    SCOPED_TRACE(c.name);
-    CompressionOptions off, on;
-    off.carries = CarryBits::kOff;
-    on.carries = CarryBits::kOn;
-    const uint64_t without = CompressedVisibility::Compress(c.m, off).SizeInBytes();
-    const uint64_t with = CompressedVisibility::Compress(c.m, on).SizeInBytes();
-    const CompressedVisibility a = CompressedVisibility::Compress(c.m);
-    EXPECT_EQ(a.baseCarries(), with <= without + without / 16);
-    EXPECT_EQ(a.SizeInBytes(), a.baseCarries() ? with : without);
+    EXPECT_EQ(n, v.dictionaryBaseWords());
+    EXPECT_GT(tried, 0);
   }
 }
 
