@@ -91,10 +91,41 @@ inline bool BuildLanes(Vec3 x, Vec3 n, Vec3 o, const VplArrays& v, uint32_t c0, 
   return active != 0;
 }
 
-/// Row of point p with 16-ray packets; returns {rays, visible}.
+/// Sets the row bits of the rays of buffer[0, count) that reached their VPL (ray id = column);
+/// returns how many did.
+uint64_t TraceStream(const RayTracer& tracer, std::vector<Ray>& buffer, size_t count,
+                     uint64_t* row) {
+  tracer.OccludedStream(std::span(buffer.data(), count));
+  uint64_t visible = 0;
+  for (size_t i = 0; i < count; ++i)
+    if (buffer[i].tfar >= 0)
+      row[buffer[i].id >> 6] |= uint64_t{1} << (buffer[i].id & 63), ++visible;
+  return visible;
+}
+
+/// Appends the facing rays of lanes (columns c0 + k) to buffer at count (branchless).
+void Compact(const Lanes& lanes, Vec3 o, uint32_t c0, std::vector<Ray>& buffer, size_t& count) {
+  Ray r;
+  r.org = o;
+  r.tnear = 0;
+  for (uint32_t k = 0; k < 16; ++k) {
+    r.dir = {lanes.dirX[k], lanes.dirY[k], lanes.dirZ[k]};
+    r.tfar = lanes.tfar[k];
+    r.id = c0 + k;
+    buffer[count] = r;
+    count += static_cast<size_t>(lanes.valid[k] & 1);
+  }
+}
+
+/// Row of point p with 16-ray packets; a chunk of 16 VPLs with fewer than kDenseLanes facing
+/// lanes goes into one compacted ray stream instead (a sparse packet wastes most of its
+/// lanes). Returns {rays, visible}.
+constexpr int kDenseLanes = 16;
 std::pair<uint64_t, uint64_t> RowPackets(const RayTracer& tracer, const SurfacePoint& p,
                                          const VplArrays& v, uint32_t cols, float eps,
-                                         uint64_t* row) {
+                                         uint64_t* row, std::vector<Ray>& buffer) {
+  buffer.resize(cols + 16);
+  size_t sparse = 0;
   alignas(64) RayHit16 packet;
   Lanes lanes;
   for (int k = 0; k < 16; ++k) packet.Set(k, Ray{});
@@ -104,6 +135,12 @@ std::pair<uint64_t, uint64_t> RowPackets(const RayTracer& tracer, const SurfaceP
   uint64_t rays = 0, visible = 0;
   for (uint32_t c0 = 0; c0 < cols; c0 += 16) {
     if (!BuildLanes(x, n, o, v, c0, lanes)) continue;
+    int facing = 0;
+    for (int k = 0; k < 16; ++k) facing += lanes.valid[k] & 1;
+    if (facing < kDenseLanes) {
+      Compact(lanes, o, c0, buffer, sparse);
+      continue;
+    }
     for (int k = 0; k < 16; ++k) {
       packet.dirX[k] = lanes.dirX[k], packet.dirY[k] = lanes.dirY[k];
       packet.dirZ[k] = lanes.dirZ[k], packet.tfar[k] = lanes.tfar[k];
@@ -119,7 +156,8 @@ std::pair<uint64_t, uint64_t> RowPackets(const RayTracer& tracer, const SurfaceP
     visible += static_cast<uint64_t>(std::popcount(bits));
     row[c0 >> 6] |= bits << (c0 & 63);
   }
-  return {rays, visible};
+  if (sparse > 0) visible += TraceStream(tracer, buffer, sparse, row);
+  return {rays + sparse, visible};
 }
 
 /// Row of point p with one ray stream (the facing rays, compacted); returns {rays, visible}.
@@ -130,27 +168,10 @@ std::pair<uint64_t, uint64_t> RowStream(const RayTracer& tracer, const SurfacePo
   Lanes lanes;
   const Vec3 x = p.position, n = p.normal;
   const Vec3 o = x + n * eps;
-  Ray r;
-  r.org = o;
-  r.tnear = 0;
   size_t count = 0;
-  for (uint32_t c0 = 0; c0 < cols; c0 += 16) {
-    if (!BuildLanes(x, n, o, v, c0, lanes)) continue;
-    for (uint32_t k = 0; k < 16; ++k) {  // branchless compaction
-      r.dir = {lanes.dirX[k], lanes.dirY[k], lanes.dirZ[k]};
-      r.tfar = lanes.tfar[k];
-      r.id = c0 + k;
-      buffer[count] = r;
-      count += static_cast<size_t>(lanes.valid[k] & 1);
-    }
-  }
-  static const bool skip = std::getenv("LCGI_NOTRACE") != nullptr;
-  if (!skip) tracer.OccludedStream(std::span(buffer.data(), count));
-  uint64_t visible = 0;
-  for (size_t i = 0; i < count; ++i)
-    if (buffer[i].tfar >= 0)
-      row[buffer[i].id >> 6] |= uint64_t{1} << (buffer[i].id & 63), ++visible;
-  return {count, visible};
+  for (uint32_t c0 = 0; c0 < cols; c0 += 16)
+    if (BuildLanes(x, n, o, v, c0, lanes)) Compact(lanes, o, c0, buffer, count);
+  return {count, TraceStream(tracer, buffer, count, row)};
 }
 
 }  // namespace
@@ -173,7 +194,7 @@ BitMatrix ComputeVisibility(const RayTracer& tracer, std::span<const SurfacePoin
     for (uint32_t r = range.begin(); r < range.end(); ++r) {
       const auto [nr, nv] = options.method == VisibilityMethod::kPackets
                                 ? RowPackets(tracer, points[r], arrays, cols, eps,
-                                             m.words().data() + size_t{r} * m.stride())
+                                             m.words().data() + size_t{r} * m.stride(), buffer)
                                 : RowStream(tracer, points[r], arrays, cols, eps,
                                             m.words().data() + size_t{r} * m.stride(), buffer);
       localRays += nr;

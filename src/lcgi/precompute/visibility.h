@@ -43,8 +43,10 @@ inline constexpr float kMinFacingCos = 1e-4f;
 
 /// How the shadow rays are traced.
 enum class VisibilityMethod : uint8_t {
-  kPackets,  ///< 16 rays from one point to 16 consecutive (leaf-ordered, nearby) VPLs
-  kStream,   ///< one ray stream per point (Embree's rtcOccluded1M)
+  /// 16 rays from one point to 16 consecutive (leaf-ordered, nearby) VPLs when all 16 face it,
+  /// the point's other facing rays in one compacted stream
+  kPackets,
+  kStream,  ///< one ray stream per point (Embree's rtcOccluded1M)
 };
 
 struct VisibilityOptions {
