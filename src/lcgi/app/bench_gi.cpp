@@ -140,8 +140,8 @@ int Run(const BenchGiArgs& args) {
       BruteForceOptions so;
       so.vectorised = false;
       scalarMs = TimeMs([&] {
-        BruteForceIrradiance(brute.vpls(), VplIntensities(brute.vpls(), brute.vplPower()),
-                             pre.points, pre.visibility, out, so);
+        BruteForceIrradiance(brute.vpls(), brute.vplIntensity(), pre.points, pre.visibility, out,
+                             so);
       });
     }
     for (const std::string& b : bounds)

@@ -81,7 +81,8 @@ const std::vector<Rgb>& GiPipeline::Update(std::span<const Light> lights, GiFram
 }
 
 void GiPipeline::UpdateLighting(std::span<const Light> lights, GiFrameStats* stats) {
-  GiFrameStats s;
+  GiFrameStats local;
+  GiFrameStats& s = stats ? *stats : local;  // only the vpl and tree fields are written
   const StageTimer vpl;
   power_ = ComputeVplPower(tracer_, *in_.vpls, lights, options_.energy);
   intensity_ = VplIntensities(*in_.vpls, power_);
@@ -90,17 +91,16 @@ void GiPipeline::UpdateLighting(std::span<const Light> lights, GiFrameStats* sta
   const StageTimer tree;
   if (!brute_) RefreshTree(*in_.tree, *in_.vpls, intensity_, lighting_);
   tree.Stop(s.treeMs, s.treeCpuMs);
-  if (stats) {
-    stats->vplMs = s.vplMs, stats->vplCpuMs = s.vplCpuMs;
-    stats->treeMs = s.treeMs, stats->treeCpuMs = s.treeCpuMs;
-  }
 }
 
 const std::vector<Rgb>& GiPipeline::ComputeIrradiance(GiFrameStats* stats) {
   if (intensity_.size() != in_.vpls->size())
     throw Error("GiPipeline::ComputeIrradiance: no lighting yet (UpdateLighting first)");
-  GiFrameStats s;
+  GiFrameStats local;
+  GiFrameStats& s = stats ? *stats : local;  // only the cut fields are written
   s.bruteForce = brute_;
+  s.meanCut = 0;
+  s.cuts = CutStats{};
   const StageTimer cuts;
   if (brute_) {
     BruteForceOptions brute;
@@ -112,10 +112,6 @@ const std::vector<Rgb>& GiPipeline::ComputeIrradiance(GiFrameStats* stats) {
     s.meanCut = s.cuts.MeanCutSize();
   }
   cuts.Stop(s.cutsMs, s.cutsCpuMs);
-  if (stats) {
-    stats->cutsMs = s.cutsMs, stats->cutsCpuMs = s.cutsCpuMs;
-    stats->meanCut = s.meanCut, stats->bruteForce = s.bruteForce, stats->cuts = s.cuts;
-  }
   return irradiance_;
 }
 
