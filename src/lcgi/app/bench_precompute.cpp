@@ -192,10 +192,12 @@ int Run(const Args& args) {
   j = base;
   j["measure"] = "visibility";
   j["method"] =
-      args.options.visibility.method == VisibilityMethod::kPackets ? "packets16" : "stream";
+      args.options.visibility.method == VisibilityMethod::kAdaptive ? "adaptive" : "stream";
   j["sample_points"] = sample.points.size();
   j["rays"] = sample.rays.size();
   j["rays_agree"] = vs.rays == sample.rays.size();
+  j["packet_ray_fraction"] =
+      static_cast<double>(vs.packetRays) / static_cast<double>(std::max<uint64_t>(1, vs.rays));
   j["rays_per_cpu_second"] = rays / oursCpu;
   j["raw_occluded1m_rays_per_cpu_second"] = rays / rawCpu;
   j["rays_per_second"] = rays / oursWall;
@@ -357,7 +359,7 @@ const BenchRegistrar kRegistrar{
            ->check(CLI::Range(1000u, 100000000u));
        app.add_flag_function(
            "--stream", [&o](int64_t) { o.visibility.method = VisibilityMethod::kStream; },
-           "visibility with ray streams instead of 16-ray packets");
+           "visibility with one ray stream per point instead of the adaptive packets and stream");
        return [args] { return Run(*args); };
      }}};
 

@@ -1,6 +1,10 @@
 // The visibility calculator (thesis §3.5). The thesis traces the shadow rays in packets
 // ("Packet Traversal"): the rays from one point to consecutive VPLs of the leaf order share their
-// origin and have nearby ends, so 16 of them traverse the BVH together well.
+// origin and have nearby ends, so 16 of them traverse the BVH together well. They do in coarse
+// geometry (walls, boxes), where a packet traces about twice as fast as the same rays in Embree's
+// ray stream; near finely tessellated meshes the rays of a packet part deep in the BVH and the
+// stream wins (by 1.2-1.6x on the dragon and the Buddha). kAdaptive picks per 16-VPL chunk from
+// the geometry alone (FineCells), so the work is the same in every run.
 #include "lcgi/precompute/visibility.h"
 
 #include <tbb/parallel_for.h>
@@ -11,6 +15,8 @@
 #include <cstdlib>
 #include <mutex>
 #include <vector>
+
+#include "lcgi/precompute/finecells.h"
 
 namespace lcgi {
 
@@ -45,15 +51,18 @@ struct VplArrays {
   std::vector<float> x, y, z;     ///< positions
   std::vector<float> nx, ny, nz;  ///< normals
   std::vector<float> ex, ey, ez;  ///< shadow ray ends: position + eps normal
+  std::vector<Bounds3> ends;      ///< per chunk of 16: bounds of its (real) VPLs' ray ends
   explicit VplArrays(std::span<const Vpl> vpls, float eps) {
     const size_t n = (vpls.size() + 15) / 16 * 16;
     for (auto* a : {&x, &y, &z, &nx, &ny, &nz, &ex, &ey, &ez}) a->assign(n, 0.0f);
+    ends.assign(n / 16, Bounds3{});
     for (size_t i = 0; i < vpls.size(); ++i) {
       const Vpl& v = vpls[i];
       const Vec3 e = v.position + v.normal * eps;  // as in ShadowRay
       x[i] = v.position.x, y[i] = v.position.y, z[i] = v.position.z;
       nx[i] = v.normal.x, ny[i] = v.normal.y, nz[i] = v.normal.z;
       ex[i] = e.x, ey[i] = e.y, ez[i] = e.z;
+      ends[i / 16].Extend(e);
     }
   }
 };
@@ -117,28 +126,52 @@ void Compact(const Lanes& lanes, Vec3 o, uint32_t c0, std::vector<Ray>& buffer, 
   }
 }
 
-/// Row of point p with 16-ray packets; a chunk of 16 VPLs with fewer than kDenseLanes facing
-/// lanes goes into one compacted ray stream instead (a sparse packet wastes most of its
-/// lanes). Returns {rays, visible}.
-constexpr int kDenseLanes = 16;
-std::pair<uint64_t, uint64_t> RowPackets(const RayTracer& tracer, const SurfacePoint& p,
-                                         const VplArrays& v, uint32_t cols, float eps,
-                                         uint64_t* row, std::vector<Ray>& buffer) {
+/// Whether the rays from o to the ray ends inside box e may pass near fine geometry: the box
+/// around o and e first; when it touches a fine cell, the bundle's kPieces pieces one by one
+/// (piece i: the rays' stretch from i / kPieces to (i + 1) / kPieces of the way, in its box),
+/// which follow the narrow cone of the rays better than one box. Measured with a throwaway
+/// program (16-ray packets against the stream on the same chunks' rays): 4 pieces classify
+/// 29% (colourful) and 28% (Buddha) more rays as away from fine geometry than one box, traced
+/// as packets at the same 0.5x of the stream's time; 8 pieces add 4-6% more.
+constexpr int kPieces = 4;
+bool NearFine(const FineCells& fine, Vec3 o, const Bounds3& e) {
+  if (!fine.Touches(Min(o, e.lower), Max(o, e.upper))) return false;
+  const Vec3 dl = e.lower - o, du = e.upper - o;
+  for (int i = kPieces - 1; i >= 0; --i) {  // from the VPLs' end, where fine meshes hold VPLs
+    const float a = static_cast<float>(i) / kPieces, b = static_cast<float>(i + 1) / kPieces;
+    if (fine.Touches(Min(o + dl * a, o + dl * b), Max(o + du * a, o + du * b))) return true;
+  }
+  return false;
+}
+
+/// What one row's tracing did.
+struct RowCounts {
+  uint64_t rays = 0;        ///< shadow rays traced
+  uint64_t visible = 0;     ///< of them, those that reached their VPL
+  uint64_t packetRays = 0;  ///< of them, those traced in 16-ray packets
+};
+
+/// Row of point p, adaptive: a chunk of 16 VPLs is traced as one 16-ray packet when at least
+/// packetLanes of its lanes face p and its rays stay away from fine cells (NearFine); the
+/// row's other facing rays go into one compacted ray stream.
+RowCounts RowAdaptive(const RayTracer& tracer, const SurfacePoint& p, const VplArrays& v,
+                      uint32_t cols, float eps, const FineCells& fine, int packetLanes,
+                      uint64_t* row, std::vector<Ray>& buffer) {
   buffer.resize(cols + 16);
-  size_t sparse = 0;
+  size_t streamed = 0;
   alignas(64) RayHit16 packet;
   Lanes lanes;
   for (int k = 0; k < 16; ++k) packet.Set(k, Ray{});
   const Vec3 x = p.position, n = p.normal;
   const Vec3 o = x + n * eps;
   for (int k = 0; k < 16; ++k) packet.orgX[k] = o.x, packet.orgY[k] = o.y, packet.orgZ[k] = o.z;
-  uint64_t rays = 0, visible = 0;
+  RowCounts counts;
   for (uint32_t c0 = 0; c0 < cols; c0 += 16) {
     if (!BuildLanes(x, n, o, v, c0, lanes)) continue;
     int facing = 0;
     for (int k = 0; k < 16; ++k) facing += lanes.valid[k] & 1;
-    if (facing < kDenseLanes) {
-      Compact(lanes, o, c0, buffer, sparse);
+    if (facing < packetLanes || NearFine(fine, o, v.ends[c0 / 16])) {
+      Compact(lanes, o, c0, buffer, streamed);
       continue;
     }
     for (int k = 0; k < 16; ++k) {
@@ -147,23 +180,20 @@ std::pair<uint64_t, uint64_t> RowPackets(const RayTracer& tracer, const SurfaceP
     }
     tracer.Occluded16(lanes.valid, packet);
     uint64_t bits = 0;
-    int traced = 0;
-    for (uint32_t k = 0; k < 16; ++k) {
-      traced += lanes.valid[k] != 0;
+    for (uint32_t k = 0; k < 16; ++k)
       bits |= uint64_t{lanes.valid[k] != 0 && packet.tfar[k] >= 0} << k;
-    }
-    rays += static_cast<uint64_t>(traced);
-    visible += static_cast<uint64_t>(std::popcount(bits));
+    counts.packetRays += static_cast<uint64_t>(facing);
+    counts.visible += static_cast<uint64_t>(std::popcount(bits));
     row[c0 >> 6] |= bits << (c0 & 63);
   }
-  if (sparse > 0) visible += TraceStream(tracer, buffer, sparse, row);
-  return {rays + sparse, visible};
+  if (streamed > 0) counts.visible += TraceStream(tracer, buffer, streamed, row);
+  counts.rays = counts.packetRays + streamed;
+  return counts;
 }
 
-/// Row of point p with one ray stream (the facing rays, compacted); returns {rays, visible}.
-std::pair<uint64_t, uint64_t> RowStream(const RayTracer& tracer, const SurfacePoint& p,
-                                        const VplArrays& v, uint32_t cols, float eps, uint64_t* row,
-                                        std::vector<Ray>& buffer) {
+/// Row of point p with one ray stream (the facing rays, compacted).
+RowCounts RowStream(const RayTracer& tracer, const SurfacePoint& p, const VplArrays& v,
+                    uint32_t cols, float eps, uint64_t* row, std::vector<Ray>& buffer) {
   buffer.resize(cols + 16);
   Lanes lanes;
   const Vec3 x = p.position, n = p.normal;
@@ -171,7 +201,7 @@ std::pair<uint64_t, uint64_t> RowStream(const RayTracer& tracer, const SurfacePo
   size_t count = 0;
   for (uint32_t c0 = 0; c0 < cols; c0 += 16)
     if (BuildLanes(x, n, o, v, c0, lanes)) Compact(lanes, o, c0, buffer, count);
-  return {count, TraceStream(tracer, buffer, count, row)};
+  return {count, TraceStream(tracer, buffer, count, row), 0};
 }
 
 }  // namespace
@@ -183,31 +213,34 @@ BitMatrix ComputeVisibility(const RayTracer& tracer, std::span<const SurfacePoin
   const auto rows = static_cast<uint32_t>(points.size());
   BitMatrix m(rows, static_cast<uint32_t>(vpls.size()));
   const float eps = RayEpsilon(tracer.scene());
-  std::atomic<uint64_t> rays{0}, visible{0};
+  std::atomic<uint64_t> rays{0}, visible{0}, packetRays{0};
   ProgressReporter reporter(progress, rows);
   const uint32_t grain = std::max(1u, options.rowsPerTask);
   const VplArrays arrays(vpls, eps);
   const auto cols = static_cast<uint32_t>(vpls.size());
+  const bool adaptive = options.method == VisibilityMethod::kAdaptive;
+  const FineCells fine = adaptive ? FineCells(tracer.scene(), options.fineCells) : FineCells();
+  const int packetLanes = static_cast<int>(std::clamp(options.packetLanes, 1u, 16u));
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, rows, grain), [&](const auto& range) {
-    uint64_t localRays = 0, localVisible = 0;
+    RowCounts local;
     std::vector<Ray> buffer;
     for (uint32_t r = range.begin(); r < range.end(); ++r) {
-      const auto [nr, nv] = options.method == VisibilityMethod::kPackets
-                                ? RowPackets(tracer, points[r], arrays, cols, eps,
-                                             m.words().data() + size_t{r} * m.stride(), buffer)
-                                : RowStream(tracer, points[r], arrays, cols, eps,
-                                            m.words().data() + size_t{r} * m.stride(), buffer);
-      localRays += nr;
-      localVisible += nv;
+      uint64_t* row = m.words().data() + size_t{r} * m.stride();
+      const RowCounts c = adaptive ? RowAdaptive(tracer, points[r], arrays, cols, eps, fine,
+                                                 packetLanes, row, buffer)
+                                   : RowStream(tracer, points[r], arrays, cols, eps, row, buffer);
+      local.rays += c.rays, local.visible += c.visible, local.packetRays += c.packetRays;
     }
-    rays += localRays;
-    visible += localVisible;
+    rays += local.rays;
+    visible += local.visible;
+    packetRays += local.packetRays;
     reporter.Add(range.size());
   });
   if (stats) {
     stats->pairs = uint64_t{rows} * vpls.size();
     stats->rays = rays;
     stats->visible = visible;
+    stats->packetRays = packetRays;
     stats->seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }

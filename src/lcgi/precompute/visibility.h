@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <span>
 
+#include "lcgi/precompute/finecells.h"
 #include "lcgi/precompute/progress.h"
 #include "lcgi/precompute/surfacepoint.h"
 #include "lcgi/rt/raytracer.h"
@@ -43,23 +44,30 @@ inline constexpr float kMinFacingCos = 1e-4f;
 
 /// How the shadow rays are traced.
 enum class VisibilityMethod : uint8_t {
-  /// 16 rays from one point to 16 consecutive (leaf-ordered, nearby) VPLs when all 16 face it,
-  /// the point's other facing rays in one compacted stream
-  kPackets,
+  /// Per chunk of 16 consecutive (leaf-ordered, nearby) VPLs: one 16-ray packet from the point
+  /// when at least packetLanes of them face it and the chunk's rays stay away from fine
+  /// geometry (no FineCells cell with many triangles in the boxes around four stretches of
+  /// the rays); the point's other facing rays in one compacted stream. Packets trace coarse
+  /// geometry about twice as fast as the stream, and fine meshes slower. Decided from the
+  /// geometry alone: the same rays go the same way in every run.
+  kAdaptive,
   kStream,  ///< one ray stream per point (Embree's rtcOccluded1M)
 };
 
 struct VisibilityOptions {
-  VisibilityMethod method = VisibilityMethod::kPackets;
-  uint32_t rowsPerTask = 4;  ///< points per parallel task
+  VisibilityMethod method = VisibilityMethod::kAdaptive;
+  uint32_t rowsPerTask = 4;    ///< points per parallel task
+  uint32_t packetLanes = 8;    ///< kAdaptive: fewest facing lanes (1-16) of a packet
+  FineCellsOptions fineCells;  ///< kAdaptive: where packets are not used
 };
 
 /// What the calculator did.
 struct VisibilityStats {
-  uint64_t pairs = 0;    ///< point-VPL pairs
-  uint64_t rays = 0;     ///< shadow rays traced (facing pairs)
-  uint64_t visible = 0;  ///< bits set
-  double seconds = 0;    ///< wall-clock time
+  uint64_t pairs = 0;       ///< point-VPL pairs
+  uint64_t rays = 0;        ///< shadow rays traced (facing pairs)
+  uint64_t visible = 0;     ///< bits set
+  uint64_t packetRays = 0;  ///< of the rays, those traced in 16-ray packets
+  double seconds = 0;       ///< wall-clock time
 };
 
 /// Rows = points, columns = VPLs in the order given (the light tree's leaf order, so that a

@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "lcgi/precompute/dartthrower.h"
+#include "lcgi/precompute/lighttree.h"
 #include "lcgi/precompute/testscenes.h"
 #include "lcgi/util/rng.h"
 
@@ -93,16 +94,52 @@ TEST(Visibility, AWallBetweenTwoRoomsBlocks) {
   EXPECT_GT(visible, 0u);
 }
 
-TEST(Visibility, BitsAgreeWithSingleEmbreeRays) {
-  const Scene scene = testscenes::RoomWithBox();
+// The room with its box and a finely tessellated ball (5120 triangles): FineCells marks the
+// ball's cells, so that the adaptive method traces some chunks as packets and streams others.
+Scene RoomWithBall() {
+  Scene s = testscenes::RoomWithBox();
+  testscenes::AddMesh(s, MakeSphere(Vec3{1, 1.5f, 3}, 0.6f, 4), Rgb(0.5f), "ball");
+  return s;
+}
+
+// Every method, and the adaptive one with a packet for any facing lane, for half-filled chunks
+// and for full chunks only, gives the bits of single Embree rays built here.
+void ExpectBitsOfSingleRays(const Scene& scene, bool fine) {
   const RayTracer tracer(scene);
   const std::vector<SurfacePoint> points = Darts(tracer, 0.15f, 11);
-  const std::vector<SurfacePoint> vpls = Darts(tracer, 0.35f, 12);
-  const BitMatrix packets = ComputeVisibility(tracer, points, vpls);
+  // The VPLs in the light tree's leaf order, as the pre-process gives them: chunks of 16
+  // neighbours, some of them away from the ball.
+  const std::vector<SurfacePoint> darts = Darts(tracer, 0.35f, 12);
+  std::vector<SurfacePoint> vpls;
+  for (const uint32_t i : BuildLightTree(darts, TreeMetric::kSphere).order)
+    vpls.push_back(darts[i]);
+  VisibilityStats adaptiveStats;
+  const BitMatrix adaptive = ComputeVisibility(tracer, points, vpls, {}, {}, &adaptiveStats);
   VisibilityOptions streamOptions;
   streamOptions.method = VisibilityMethod::kStream;
-  const BitMatrix stream = ComputeVisibility(tracer, points, vpls, streamOptions);
-  EXPECT_TRUE(packets == stream);
+  VisibilityStats streamStats;
+  const BitMatrix stream = ComputeVisibility(tracer, points, vpls, streamOptions, {}, &streamStats);
+  EXPECT_TRUE(adaptive == stream);
+  EXPECT_EQ(streamStats.packetRays, 0u);
+  EXPECT_EQ(adaptiveStats.rays, streamStats.rays);
+  EXPECT_EQ(adaptiveStats.visible, streamStats.visible);
+  // Both branches: chunks traced as packets and rays traced in the stream.
+  EXPECT_GT(adaptiveStats.packetRays, adaptiveStats.rays / 4);
+  EXPECT_LT(adaptiveStats.packetRays, adaptiveStats.rays);
+  for (const uint32_t lanes : {1u, 16u}) {
+    VisibilityOptions o;
+    o.packetLanes = lanes;
+    VisibilityStats st;
+    EXPECT_TRUE(ComputeVisibility(tracer, points, vpls, o, {}, &st) == stream) << lanes;
+    EXPECT_EQ(st.rays, streamStats.rays);
+    if (lanes == 1) {
+      // Every chunk with a facing lane is a packet unless its rays pass near the ball.
+      if (fine)
+        EXPECT_LT(st.packetRays, st.rays);
+      else
+        EXPECT_EQ(st.packetRays, st.rays);
+    }
+  }
   const float eps = RayEpsilon(scene);
   Rng rng(17);
   int occluded = 0, visible = 0;
@@ -123,11 +160,21 @@ TEST(Visibility, BitsAgreeWithSingleEmbreeRays) {
       expected = !tracer.Occluded(ray);
       (expected ? visible : occluded)++;
     }
-    ASSERT_EQ(packets.Test(r, c), expected) << "point " << r << ", VPL " << c;
+    ASSERT_EQ(adaptive.Test(r, c), expected) << "point " << r << ", VPL " << c;
   }
   // The box makes shadows: both outcomes occur.
   EXPECT_GT(occluded, 500);
   EXPECT_GT(visible, 500);
+}
+
+TEST(Visibility, BitsAgreeWithSingleEmbreeRays) {
+  ExpectBitsOfSingleRays(testscenes::RoomWithBox(), false);
+}
+
+TEST(Visibility, BitsAgreeWithSingleEmbreeRaysNearFineGeometry) {
+  const Scene scene = RoomWithBall();
+  ASSERT_GT(FineCells(scene).fine(), 0u);
+  ExpectBitsOfSingleRays(scene, true);
 }
 
 TEST(Visibility, SameBitsWithOneOrTwoThreads) {
