@@ -50,19 +50,34 @@ static_assert(sizeof(ClusterGeometry) == 64);
 
 namespace bounds {
 
-/// Exact plane tests: true when no light of the cluster can reach the receiver.
+/// The receiver's distances from the planes that bound the cluster: how far the cluster's box
+/// reaches in front of the receiver's tangent plane (max over the box of dot(n, y - x)), and
+/// how far the receiver lies in front of the lights when they all share one normal m (max over
+/// the box of dot(m, x - y); +infinity when the normals differ), m.
 template <class F>
-auto PlaneReject(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
+struct PlaneReach {
+  F front;   ///< max over the box of dot(n, y - x)
+  F behind;  ///< max over the box of dot(m, x - y), +infinity without one shared normal
+};
+template <class F>
+PlaneReach<F> PlaneDistances(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   using lanes::Max;
-  // max over the box of dot(n, y) <= dot(n, x): the box is behind the tangent plane.
   const F maxN = Max(nx * g.upper.x, nx * g.lower.x) + Max(ny * g.upper.y, ny * g.lower.y) +
                  Max(nz * g.upper.z, nz * g.lower.z);
   const F nDotX = nx * px + ny * py + nz * pz;
-  // dot(m, x) <= min over the box of dot(m, y): x is behind lights that all face along m.
   const F mDotX = px * g.axis.x + py * g.axis.y + pz * g.axis.z;
-  return (maxN <= nDotX) | (mDotX <= F(g.behindOffset));
+  return {maxN - nDotX, mDotX - F(g.behindOffset)};
 }
-
+/// Exact plane tests: true when no light of the cluster can reach the receiver (the box is
+/// behind the tangent plane, or the receiver is behind lights that all face along m).
+template <class F>
+auto PlaneReject(const PlaneReach<F>& p) {
+  return (p.front <= F(0.0f)) | (p.behind <= F(0.0f));
+}
+template <class F>
+auto PlaneReject(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
+  return PlaneReject(PlaneDistances(g, px, py, pz, nx, ny, nz));
+}
 /// cos(max(0, phi0 - beta)) clamped at 0, with phi0 given by its cosine (and beta by cos, sin).
 template <class F>
 F ConeCos(F cosPhi0, float cosBeta, float sinBeta) {
@@ -101,8 +116,14 @@ F Sphere(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   const F sinG = sinA * g.cosHalfAngle + cosA * g.sinHalfAngle;
   const F gnum = Select((sinG < zero) | (cm >= cosG), one, Max(zero, cm * cosG + sm * sinG));
   const F gap = (d2 - r * r) * lanes::Rcp(d + r);  // D - r without cancellation
-  const F bound = Select(inside, F(kInfinity), m * gnum * lanes::Rcp(gap * gap));
-  return Select(PlaneReject(g, px, py, pz, nx, ny, nz), zero, bound);
+  // Every light y lies at least D - r from x, so cos(theta) = n.(y - x) / |y - x| is at most
+  // front / (D - r), and with one shared normal cos(phi) = m.(x - y) / |y - x| at most
+  // behind / (D - r): tighter than the angles where x is near those planes.
+  const PlaneReach<F> p = PlaneDistances(g, px, py, pz, nx, ny, nz);
+  const F invGap = lanes::Rcp(gap);
+  const F mt = Min(m, p.front * invGap), gt = Min(gnum, p.behind * invGap);
+  const F bound = Select(inside, F(kInfinity), mt * gt * invGap * invGap);
+  return Select(PlaneReject(p), zero, bound);
 }
 
 /// Upper bound of cos(angle(z, v)) over v in the box centred at (lx, ly, lz) with half extents

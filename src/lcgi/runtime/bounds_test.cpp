@@ -192,6 +192,42 @@ TEST(Bounds, PlaneTestsGiveZero) {
   EXPECT_GT(BoxBound(g, {1, 1, 1}, {0, 0, -1}), 0.0f);
 }
 
+// A flat square cluster with one shared normal (lights on a wall) and a receiver near one of
+// the planes that bound it: the sphere bound takes cos(theta) <= front / (D - r) and cos(phi)
+// <= behind / (D - r) (bounds.h), where the angles alone give some 70 and 140 times the truth.
+TEST(Bounds, SphereBoundIsTightNearTheClusterPlanes) {
+  struct Setup {
+    Vec3 lower, upper, axis, x, n;
+    double atMost;  // bound / sampled maximum
+  };
+  const Setup setups[] = {
+      // Square on the floor z = 0 facing up, receiver just above the floor plane, facing it.
+      {{-0.5f, -0.5f, 0}, {0.5f, 0.5f, 0}, {0, 0, 1}, {2, 0, 0.01f}, {-1, 0, 0}, 2.0},
+      // Square on the wall x = 0 facing +x, receiver facing up just below its top edge.
+      {{0, -0.5f, 0}, {0, 0.5f, 1}, {1, 0, 0}, {1, 0, 0.99f}, {0, 0, 1}, 20.0},
+  };
+  Rng rng(41);
+  for (const Setup& s : setups) {
+    TreeNode node;
+    node.box.lower = s.lower;
+    node.box.upper = s.upper;
+    node.centre = (s.lower + s.upper) * 0.5f;
+    node.radius = Length(s.upper - node.centre);
+    node.axis = s.axis;
+    node.cosHalfAngle = 1;
+    Case c;
+    c.g = MakeClusterGeometry(node);
+    c.x = s.x;
+    c.n = s.n;
+    c.beta = 0;
+    const double truth = SampledMax(c, /*sphereVolume=*/false, rng, 200000);
+    const float bound = SphereBound(c.g, c.x, c.n);
+    ASSERT_GT(truth, 0);
+    EXPECT_GE(bound * (1 + 1e-4), truth);
+    EXPECT_LE(bound, s.atMost * truth) << "bound " << bound << ", sampled maximum " << truth;
+  }
+}
+
 #if defined(__AVX512F__)
 TEST(Bounds, SixteenLanesMatchScalar) {
   Rng rng(99);
