@@ -34,17 +34,9 @@ class CutHeap {
     size_ = 0;
   }
   void Push(float key, uint32_t node) {
-    uint32_t i = size_++;
+    const uint32_t i = size_++;
     key_[size_] = -kInfinity;
-    while (i > 0) {
-      const uint32_t p = (i - 1) >> 1;
-      if (key_[p] >= key) break;
-      key_[i] = key_[p];
-      node_[i] = node_[p];
-      i = p;
-    }
-    key_[i] = key;
-    node_[i] = node;
+    SiftUp(i, key, node);
   }
   // Floyd's pop: move the larger child up all the way to the bottom (a branch-free choice per
   // level), then sift the last entry up from that hole (usually a step or two).
@@ -60,7 +52,12 @@ class CutHeap {
       node_[i] = node_[c];
       i = c;
     }
-    if (n == 0) return;
+    if (n > 0) SiftUp(i, key, node);
+  }
+
+ private:
+  // Puts (key, node) into the hole at i, moving the smaller parents down.
+  void SiftUp(uint32_t i, float key, uint32_t node) {
     while (i > 0) {
       const uint32_t p = (i - 1) >> 1;
       if (key_[p] >= key) break;
@@ -72,7 +69,6 @@ class CutHeap {
     node_[i] = node;
   }
 
- private:
   std::vector<float> key_;
   std::vector<uint32_t> node_;
   uint32_t size_ = 0;
