@@ -75,18 +75,21 @@ struct Lanes {
   alignas(64) int32_t valid[16];  ///< -1: facing (trace it), 0: not
 };
 
-/// Fills lanes; returns whether any lane faces.
+/// Fills lanes; returns whether any lane faces. The arrays are read through local pointers so
+/// that the compiler knows the stores to lanes leave them alone and vectorises the loop.
 inline bool BuildLanes(Vec3 x, Vec3 n, Vec3 o, const VplArrays& v, uint32_t c0, Lanes& l) {
   constexpr float m2 = kMinFacingCos * kMinFacingCos;
+  const float *vx = v.x.data() + c0, *vy = v.y.data() + c0, *vz = v.z.data() + c0;
+  const float *vnx = v.nx.data() + c0, *vny = v.ny.data() + c0, *vnz = v.nz.data() + c0;
+  const float *vex = v.ex.data() + c0, *vey = v.ey.data() + c0, *vez = v.ez.data() + c0;
   int32_t active = 0;
   for (uint32_t k = 0; k < 16; ++k) {
-    const uint32_t c = c0 + k;
-    const float dx = v.x[c] - x.x, dy = v.y[c] - x.y, dz = v.z[c] - x.z;
+    const float dx = vx[k] - x.x, dy = vy[k] - x.y, dz = vz[k] - x.z;
     const float cx = n.x * dx + n.y * dy + n.z * dz;
-    const float cy = -(v.nx[c] * dx + v.ny[c] * dy + v.nz[c] * dz);
+    const float cy = -(vnx[k] * dx + vny[k] * dy + vnz[k] * dz);
     const float l2 = m2 * (dx * dx + dy * dy + dz * dz);
     const bool facing = (cx > 0) & (cy > 0) & (cx * cx > l2) & (cy * cy > l2);
-    const float rx = v.ex[c] - o.x, ry = v.ey[c] - o.y, rz = v.ez[c] - o.z;
+    const float rx = vex[k] - o.x, ry = vey[k] - o.y, rz = vez[k] - o.z;
     const float len = std::sqrt(rx * rx + ry * ry + rz * rz);
     const float inv = 1.0f / len;
     const bool ok = len > 0;
