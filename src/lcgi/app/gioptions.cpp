@@ -140,7 +140,11 @@ GiSession::GiSession(const Scene& scene, const RayTracer& tracer, const GiArgs& 
 
 void GiSession::Update(std::span<const Light> lights, GiFrameStats* stats) {
   const std::vector<Rgb>& e = pipeline_->Update(lights, stats);
-  light_ = std::make_unique<PointSetLight>(*points_, e, lookup_);
+  if (light_) {
+    light_->SetIrradiance(e);
+  } else {
+    light_ = std::make_unique<PointSetLight>(*points_, e, lookup_);
+  }
 }
 
 }  // namespace lcgi::app

@@ -170,7 +170,11 @@ class LiveGi {
       session_.Update(lights, &stats_);
     else
       own_->Update(lights, &stats_);
-    light_ = std::make_unique<PointSetLight>(session_.pointSet(), Active().irradiance(), lookup_);
+    if (light_) {
+      light_->SetIrradiance(Active().irradiance());
+    } else {
+      light_ = std::make_unique<PointSetLight>(session_.pointSet(), Active().irradiance(), lookup_);
+    }
   }
 
   /// The next bound of sphere -> box -> brute -> sphere.

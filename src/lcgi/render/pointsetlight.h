@@ -17,14 +17,22 @@ enum class Lookup : uint8_t {
 
 /// IndirectLight over a point set and its per-point irradiance (W/m^2, RGB, indexed like the
 /// points the PointSet was built from). The values must stay alive and unchanged while the
-/// renderer runs.
+/// light is used (it lays them out for the interpolation when it is made: one per frame).
 class PointSetLight final : public IndirectLight {
  public:
   PointSetLight(const PointSet& points, std::span<const Rgb> irradiance, Lookup lookup)
-      : points_(points), irradiance_(irradiance), lookup_(lookup) {}
+      : points_(points), irradiance_(irradiance), lookup_(lookup) {
+    if (lookup == Lookup::kInterpolate) laidOut_ = points.Layout(irradiance);
+  }
+
+  /// The next frame's irradiance (the same rules), reusing the layout's memory.
+  void SetIrradiance(std::span<const Rgb> irradiance) {
+    irradiance_ = irradiance;
+    if (lookup_ == Lookup::kInterpolate) points_.Layout(irradiance, laidOut_);
+  }
 
   [[nodiscard]] Rgb Irradiance(Vec3 p, Vec3 n) const override {
-    if (lookup_ == Lookup::kInterpolate) return points_.Interpolate(p, n, irradiance_);
+    if (lookup_ == Lookup::kInterpolate) return points_.Interpolate(p, n, laidOut_);
     const int j = points_.Nearest(p, n);
     return j < 0 ? Rgb{} : irradiance_[j];
   }
@@ -33,6 +41,7 @@ class PointSetLight final : public IndirectLight {
   const PointSet& points_;
   std::span<const Rgb> irradiance_;
   Lookup lookup_;
+  PointSet::GridValues laidOut_;  // for Lookup::kInterpolate
 };
 
 }  // namespace lcgi

@@ -5,7 +5,10 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+
+#include "lcgi/runtime/lanes.h"
 
 namespace lcgi {
 
@@ -242,7 +245,12 @@ Rgb PointSet::InterpolateWith(Vec3 p, Vec3 n, ValueOf&& valueOf) const {
     }
     if (sumW > 0) return sum / sumW;
   }
-  // Fallback: the nearest point with an agreeing normal, within fallbackScale * R_max.
+  return Fallback(p, n, valueOf);
+}
+
+template <typename ValueOf>
+Rgb PointSet::Fallback(Vec3 p, Vec3 n, ValueOf&& valueOf) const {
+  // The nearest point with an agreeing normal, within fallbackScale * R_max.
   const float minDot = options_.minNormalDot;
   const int j = nearest_.Nearest(
       p, [&](uint32_t i) { return Dot(normal_[i], n) > minDot; },
@@ -254,15 +262,81 @@ Rgb PointSet::Interpolate(Vec3 p, Vec3 n, std::span<const Rgb> values) const {
   return InterpolateWith(p, n, [&](uint32_t record) { return values[buildIndex_[record]]; });
 }
 
-void PointSet::SetValues(std::span<const Rgb> values) {
-  values_.assign(buildIndex_.size(), Rgb{});
-  for (size_t k = 0; k < buildIndex_.size(); ++k)
-    if (buildIndex_[k] < values.size()) values_[k] = values[buildIndex_[k]];
+PointSet::GridValues PointSet::Layout(std::span<const Rgb> values) const {
+  GridValues out;
+  Layout(values, out);
+  return out;
 }
 
-Rgb PointSet::Interpolate(Vec3 p, Vec3 n) const {
-  if (values_.size() != buildIndex_.size()) return {};
-  return InterpolateWith(p, n, [&](uint32_t record) { return values_[record]; });
+void PointSet::Layout(std::span<const Rgb> values, GridValues& out) const {
+  out.values = values;
+  const size_t n = entries_.record.size();
+  out.r.resize(n), out.g.resize(n), out.b.resize(n);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 16384), [&](const auto& range) {
+    for (size_t e = range.begin(); e < range.end(); ++e) {
+      const uint32_t j = buildIndex_[entries_.record[e]];
+      const Rgb v = j < values.size() ? values[j] : Rgb{};
+      out.r[e] = v.r, out.g[e] = v.g, out.b[e] = v.b;
+    }
+  });
+}
+
+Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
+  if (v.r.size() != entries_.record.size() || v.g.size() != v.r.size() || v.b.size() != v.r.size())
+    return {};
+#if defined(__AVX512F__)
+  const std::span<const Rgb> values = v.values;
+  auto valueOf = [&](uint32_t record) {
+    const uint32_t j = buildIndex_[record];
+    return j < values.size() ? values[j] : Rgb{};
+  };
+  const int64_t cell = entries_.record.empty() ? -1 : CellAt(p);
+  if (cell >= 0 && options_.normalExponent == 2) {
+    using lanes::F16;
+    using lanes::M16;
+    const uint32_t begin = start_[cell], end = start_[cell + 1];
+    const F16 px(p.x), py(p.y), pz(p.z), nx(n.x), ny(n.y), nz(n.z);
+    const F16 minDot(options_.minNormalDot), slope(options_.planeSlope), zero(0.0f);
+    F16 sw(0.0f), sr(0.0f), sg(0.0f), sb(0.0f);
+    const Entries& E = entries_;
+    for (uint32_t e = begin; e < end; e += 16) {
+      const __mmask16 m = end - e >= 16 ? 0xffff : static_cast<__mmask16>((1u << (end - e)) - 1);
+      auto load = [&](const std::vector<float>& a) {
+        return F16(_mm512_maskz_loadu_ps(m, a.data() + e));
+      };
+      const F16 dx = load(E.x) - px, dy = load(E.y) - py, dz = load(E.z) - pz;
+      const F16 r = load(E.radius), enx = load(E.nx), eny = load(E.ny), enz = load(E.nz);
+      const F16 d2 = dx * dx + dy * dy + dz * dz;
+      const F16 agree = enx * nx + eny * ny + enz * nz;
+      const F16 dist = lanes::Sqrt(lanes::Max(d2, F16(1e-30f)));
+      const F16 front = nx * dx + ny * dy + nz * dz;    // dot(n, p_j - p)
+      const F16 back = enx * dx + eny * dy + enz * dz;  // dot(n_j, p_j - p)
+      const M16 agrees{static_cast<__mmask16>((agree > minDot).k & m)};
+      // At a point itself: its value, exactly (the first such entry, as the other form).
+      const __mmask16 exact = (d2 <= F16(1e-12f) * r * r).k & agrees.k;
+      if (exact) return valueOf(E.record[e + static_cast<uint32_t>(std::countr_zero(exact))]);
+      // Thin walls: neither may lie behind the other's tangent plane (slope tolerance).
+      const __mmask16 ok =
+          (d2 < r * r).k & agrees.k & (front >= -(slope * dist)).k & (back <= slope * dist).k;
+      const F16 s = (r - dist) / (r * dist);
+      const F16 w = lanes::Select(M16{ok}, s * s * agree * agree, zero);
+      sw = sw + w;
+      sr = sr + w * load(v.r), sg = sg + w * load(v.g), sb = sb + w * load(v.b);
+    }
+    // Horizontal sums (GCC 12's _mm512_reduce_add_ps trips -Wmaybe-uninitialized).
+    alignas(64) float t[4][16];
+    sw.Store(t[0]), sr.Store(t[1]), sg.Store(t[2]), sb.Store(t[3]);
+    float h[4];
+    for (int c = 0; c < 4; ++c) {
+      for (int w = 8; w > 0; w /= 2)
+        for (int k = 0; k < w; ++k) t[c][k] += t[c][k + w];
+      h[c] = t[c][0];
+    }
+    if (h[0] > 0) return Rgb(h[1], h[2], h[3]) / h[0];
+    return Fallback(p, n, valueOf);
+  }
+#endif
+  return Interpolate(p, n, v.values);
 }
 
 }  // namespace lcgi

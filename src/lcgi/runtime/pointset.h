@@ -55,11 +55,20 @@ class PointSet {
   /// agreeing normal).
   [[nodiscard]] Rgb Interpolate(Vec3 p, Vec3 n, std::span<const Rgb> values) const;
 
-  /// Stores a copy of the per-point values (indexed like the build points) in the grid's order,
-  /// for the faster Interpolate(p, n). Call once per frame, not concurrently with queries.
-  void SetValues(std::span<const Rgb> values);
-  /// Interpolate(p, n, values) with the values last given to SetValues (black before).
-  [[nodiscard]] Rgb Interpolate(Vec3 p, Vec3 n) const;
+  /// Per-point values laid out as the interpolation grid reads them (one copy per grid entry,
+  /// in the order of the cells' lists): made by Layout, once per frame.
+  struct GridValues {
+    std::vector<float> r, g, b;   ///< per grid entry
+    std::span<const Rgb> values;  ///< the values as given, indexed like the build points
+  };
+  /// Lays out per-point values (indexed like the build points; they must outlive the result).
+  [[nodiscard]] GridValues Layout(std::span<const Rgb> values) const;
+  /// The same into out, reusing its memory (a frame loop: no fresh pages to fault in).
+  void Layout(std::span<const Rgb> values, GridValues& out) const;
+  /// Interpolate(p, n, values.values), faster: the candidates' values are read in order, and
+  /// with AVX-512 the candidates are weighed and summed 16 at a time (the sums' rounding differs
+  /// from the other form's). Black for values laid out by another PointSet.
+  [[nodiscard]] Rgb Interpolate(Vec3 p, Vec3 n, const GridValues& values) const;
 
   /// Number of points.
   [[nodiscard]] size_t size() const { return buildIndex_.size(); }
@@ -83,6 +92,9 @@ class PointSet {
 
   template <typename ValueOf>
   Rgb InterpolateWith(Vec3 p, Vec3 n, ValueOf&& valueOf) const;
+  // No point has a positive weight: the nearest with an agreeing normal (see the file comment).
+  template <typename ValueOf>
+  Rgb Fallback(Vec3 p, Vec3 n, ValueOf&& valueOf) const;
   // The cell of the interpolation grid holding p, or -1 outside the grid.
   [[nodiscard]] int64_t CellAt(Vec3 p) const;
 
@@ -91,7 +103,6 @@ class PointSet {
   std::vector<uint32_t> recordOf_;    // per build index: record number (~0u if left out)
   std::vector<float> radius_;         // per build index
   std::vector<Vec3> normal_;          // per build index
-  std::vector<Rgb> values_;           // per record number (SetValues)
   PointGrid nearest_;                 // every point once, for Nearest
   // Interpolation grid: every point is listed in every cell its ball of radius R overlaps, so a
   // query reads one cell.

@@ -103,16 +103,25 @@ TEST(PointSet, ExactValueAtEveryPoint) {
     points[i].radius = 0.05f;
     values[i] = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
   }
-  PointSet set(points);
-  set.SetValues(values);
+  const PointSet set(points);
+  const PointSet::GridValues laidOut = set.Layout(values);
+  int interpolated = 0;
   for (size_t i = 0; i < points.size(); ++i) {
     const Rgb v = set.Interpolate(points[i].position, points[i].normal, values);
     EXPECT_EQ(v, values[i]) << i;
-    EXPECT_EQ(set.Interpolate(points[i].position, points[i].normal), values[i]) << i;
-    // Elsewhere too, both ways of passing the values agree.
+    EXPECT_EQ(set.Interpolate(points[i].position, points[i].normal, laidOut), values[i]) << i;
+    // Elsewhere too, both ways of passing the values agree (to the rounding of the sums).
     const Vec3 q = points[i].position + RandomUnit(rng) * 0.03f;
-    EXPECT_EQ(set.Interpolate(q, points[i].normal, values), set.Interpolate(q, points[i].normal));
+    const Rgb a = set.Interpolate(q, points[i].normal, values);
+    const Rgb b = set.Interpolate(q, points[i].normal, laidOut);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(a[c], b[c], 1e-5f * std::max(1.0f, a[c])) << i;
+    interpolated += a != values[i];
   }
+  EXPECT_GT(interpolated, 1000);  // most of the off-point queries mix several points
+  // Values laid out by another point set are refused (black), not misread.
+  const PointSet other(std::span<const SurfacePoint>(points).first(100));
+  EXPECT_TRUE(
+      set.Interpolate(points[0].position, points[0].normal, other.Layout(values)).IsBlack());
 }
 
 TEST(PointSet, LinearFieldOnAPlaneIsReproduced) {
@@ -182,7 +191,8 @@ TEST(PointSet, ThinWallNeverLeaks) {
 TEST(PointSet, FallbackAndEdgeCases) {
   const PointSet empty(std::span<const SurfacePoint>{});
   EXPECT_EQ(empty.Nearest({0, 0, 0}, {0, 0, 1}), -1);
-  EXPECT_TRUE(empty.Interpolate({0, 0, 0}, {0, 0, 1}, {}).IsBlack());
+  EXPECT_TRUE(empty.Interpolate({0, 0, 0}, {0, 0, 1}, std::span<const Rgb>{}).IsBlack());
+  EXPECT_TRUE(empty.Interpolate({0, 0, 0}, {0, 0, 1}, empty.Layout({})).IsBlack());
   // Two points without a Poisson radius: R = radiusScale x their distance (1 m).
   std::vector<SurfacePoint> points(3);
   points[0].position = {0, 0, 0};
@@ -246,8 +256,7 @@ TEST(PointSetBench, DISABLED_QueryTimes) {
           ip.push_back(w.origin + w.e1 * ((i + 0.5f) / 408) + w.e2 * ((j + 0.5f) / 408));
           in.push_back(w.normal);
         }
-    PointSet ordered(points, options);
-    ordered.SetValues(values);
+    const PointSet::GridValues laidOut = set.Layout(values);
     // Thread CPU time: less disturbed by other processes on a shared machine than wall time.
     auto cpuNow = [] {
       timespec ts;
@@ -258,7 +267,7 @@ TEST(PointSetBench, DISABLED_QueryTimes) {
       const double t = cpuNow();
       for (size_t q = 0; q < p.size(); ++q)
         sink += mode == 0   ? set.Interpolate(p[q], n[q], values).g
-                : mode == 1 ? ordered.Interpolate(p[q], n[q]).g
+                : mode == 1 ? set.Interpolate(p[q], n[q], laidOut).g
                             : static_cast<float>(set.Nearest(p[q], n[q]));
       return (cpuNow() - t) / static_cast<double>(p.size());
     };
@@ -268,7 +277,7 @@ TEST(PointSetBench, DISABLED_QueryTimes) {
       const double nearestNs = coherent ? timeNs(ip, in, 2) : timeNs(qp, qn, 2);
       std::printf(
           "{\"bench\": \"pointset\", \"points\": %zu, \"order\": \"%s\", \"build_ms\": %.1f, "
-          "\"interpolate_ns\": %.1f, \"interpolate_setvalues_ns\": %.1f, \"nearest_ns\": %.1f, "
+          "\"interpolate_ns\": %.1f, \"interpolate_laidout_ns\": %.1f, \"nearest_ns\": %.1f, "
           "\"cell_m\": %.3f, \"grid_entries\": %zu, \"threads\": 1}\n",
           points.size(), coherent ? "image" : "random", buildMs, interpNs, orderedNs, nearestNs,
           set.cellSize(), set.GridEntries());
