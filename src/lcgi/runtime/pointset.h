@@ -67,7 +67,9 @@ class PointSet {
   void Layout(std::span<const Rgb> values, GridValues& out) const;
   /// Interpolate(p, n, values.values), faster: the candidates' values are read in order, and
   /// with AVX-512 the candidates are weighed and summed 16 at a time (the sums' rounding differs
-  /// from the other form's). Black for values laid out by another PointSet.
+  /// from the other form's). Black when values has another number of entries (laid out by a
+  /// point set of another size); a layout from another point set of the same size is not
+  /// detected.
   [[nodiscard]] Rgb Interpolate(Vec3 p, Vec3 n, const GridValues& values) const;
 
   /// Number of points.
