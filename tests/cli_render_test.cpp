@@ -210,6 +210,16 @@ TEST(CliRender, BenchGiPrintsJsonLinesWithTheCutSwitches) {
   const Result bad = Lcgi(dir, "bench gi cornell --no-cut-reuse=maybe");
   EXPECT_NE(bad.code, 0);
   EXPECT_EQ(Lines(bad.err), 1) << bad.err;
+  // Bad list entries are refused by name, before any pre-process ("-5" once wrapped around to
+  // 4294967291 VPLs and ran for ever).
+  for (const std::string list : {"--vpls -5", "--vpls 0", "--vpls 1.5", "--vpls 300,,617",
+                                 "--vpls 20000000", "--tau -0.1", "--tau x"}) {
+    const Result r = Lcgi(dir, "bench gi cornell " + list);
+    EXPECT_EQ(r.code, 1) << list << ": " << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(list.substr(0, list.find(' '))), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
 }
 
 }  // namespace

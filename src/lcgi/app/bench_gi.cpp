@@ -15,9 +15,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "lcgi/app/bench.h"
@@ -46,16 +48,25 @@ struct BenchGiArgs {
   bool visibilityBound = true;  ///< CutOptions::visibilityBound
 };
 
+// A comma-separated list of numbers in [lo, hi] (whole numbers for an integral T). Read as
+// double first: an unsigned extraction would wrap "-5" around to 4294967291.
 template <class T>
-std::vector<T> ParseList(const std::string& text, const std::string& option) {
+std::vector<T> ParseList(const std::string& text, const std::string& option, double lo, double hi) {
   std::vector<T> out;
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {
     std::stringstream is(item);
-    T v{};
+    double v = 0;
     if (!(is >> v) || !is.eof()) throw Error(option + ": '" + item + "' is not a number");
-    out.push_back(v);
+    if (std::is_integral_v<T> && v != std::floor(v))
+      throw Error(option + ": '" + item + "' is not a whole number");
+    if (!(v >= lo && v <= hi)) {
+      char range[64];
+      std::snprintf(range, sizeof(range), "[%.9g, %.9g]", lo, hi);
+      throw Error(option + ": " + item + " is not in " + range);
+    }
+    out.push_back(static_cast<T>(v));
   }
   if (out.empty()) throw Error(option + ": empty list");
   return out;
@@ -95,8 +106,8 @@ std::pair<double, double> RelativeError(std::span<const Rgb> e, std::span<const 
 int Run(const BenchGiArgs& args) {
   const Scene scene = LoadSceneFromArgs(args.scene);
   const RayTracer tracer(scene);
-  const auto vplCounts = ParseList<uint32_t>(args.vpls, "--vpls");
-  const auto taus = ParseList<float>(args.tau, "--tau");
+  const auto vplCounts = ParseList<uint32_t>(args.vpls, "--vpls", 1, 1e7);
+  const auto taus = ParseList<float>(args.tau, "--tau", 0, 10);
   std::vector<std::string> bounds;
   {
     std::stringstream ss(args.bounds);

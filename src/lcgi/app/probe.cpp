@@ -4,9 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
-#include <sstream>
 #include <string>
-#include <vector>
 
 #include "lcgi/app/command.h"
 #include "lcgi/app/gioptions.h"
@@ -24,30 +22,9 @@ struct ProbeArgs {
   std::string normal;  ///< --normal X,Y,Z (normalised unless already of unit length)
 };
 
-Vec3 ParseVector(const std::string& text, const std::string& option) {
-  std::vector<float> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    size_t used = 0;
-    float x = 0;
-    try {
-      x = std::stof(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !std::isfinite(x))
-      throw Error(option + ": '" + text + "' is not a list of numbers X,Y,Z");
-    v.push_back(x);
-  }
-  if (v.size() != 3)
-    throw Error(option + ": expected 3 comma-separated numbers, got " + std::to_string(v.size()));
-  return {v[0], v[1], v[2]};
-}
-
 int Run(const ProbeArgs& a) {
-  const Vec3 p = ParseVector(a.at, "--at");
-  Vec3 n = ParseVector(a.normal, "--normal");
+  const Vec3 p = ParseVec3(a.at, "--at");
+  Vec3 n = ParseVec3(a.normal, "--normal");
   const float len = Length(n);
   if (!(len > 0)) throw Error("--normal: the normal must not be zero");
   // A normal printed from a unit vector is kept as it is, so the lookup sees the same floats.

@@ -9,9 +9,6 @@
 
 namespace lcgi::app {
 
-namespace {
-
-/// Parses "X,Y,Z" into three finite floats, or throws naming the option.
 Vec3 ParseVec3(const std::string& text, const std::string& option) {
   std::vector<float> values;
   std::stringstream ss(text);
@@ -31,8 +28,6 @@ Vec3 ParseVec3(const std::string& text, const std::string& option) {
                 std::to_string(values.size()));
   return {values[0], values[1], values[2]};
 }
-
-}  // namespace
 
 void AddSceneOptions(CLI::App& app, SceneArgs& args) {
   app.add_option("scene", args.scene, "built-in scene name or JSON scene file")

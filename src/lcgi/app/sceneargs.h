@@ -22,6 +22,9 @@ struct SceneArgs {
 /// Adds the positional scene argument and the override options to a sub-command.
 void AddSceneOptions(CLI::App& app, SceneArgs& args);
 
+/// Parses "X,Y,Z" into three finite floats, or throws Error naming the option.
+[[nodiscard]] Vec3 ParseVec3(const std::string& text, const std::string& option);
+
 /// Loads the scene and applies the overrides; throws Error naming the option on a bad value.
 [[nodiscard]] Scene LoadSceneFromArgs(const SceneArgs& args);
 
