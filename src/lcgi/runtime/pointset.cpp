@@ -270,6 +270,7 @@ PointSet::GridValues PointSet::Layout(std::span<const Rgb> values) const {
 
 void PointSet::Layout(std::span<const Rgb> values, GridValues& out) const {
   out.values = values;
+  out.layout = this;
   const size_t n = entries_.record.size();
   out.r.resize(n), out.g.resize(n), out.b.resize(n);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 16384), [&](const auto& range) {
@@ -282,8 +283,7 @@ void PointSet::Layout(std::span<const Rgb> values, GridValues& out) const {
 }
 
 Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
-  if (v.r.size() != entries_.record.size() || v.g.size() != v.r.size() || v.b.size() != v.r.size())
-    return {};
+  if (v.layout != this || v.r.size() != entries_.record.size()) return {};
 #if defined(__AVX512F__)
   const std::span<const Rgb> values = v.values;
   auto valueOf = [&](uint32_t record) {

@@ -58,8 +58,9 @@ class PointSet {
   /// Per-point values laid out as the interpolation grid reads them (one copy per grid entry,
   /// in the order of the cells' lists): made by Layout, once per frame.
   struct GridValues {
-    std::vector<float> r, g, b;   ///< per grid entry
-    std::span<const Rgb> values;  ///< the values as given, indexed like the build points
+    std::vector<float> r, g, b;        ///< per grid entry
+    std::span<const Rgb> values;       ///< the values as given, indexed like the build points
+    const PointSet* layout = nullptr;  ///< the point set that laid them out
   };
   /// Lays out per-point values (indexed like the build points; they must outlive the result).
   [[nodiscard]] GridValues Layout(std::span<const Rgb> values) const;
@@ -67,9 +68,8 @@ class PointSet {
   void Layout(std::span<const Rgb> values, GridValues& out) const;
   /// Interpolate(p, n, values.values), faster: the candidates' values are read in order, and
   /// with AVX-512 the candidates are weighed and summed 16 at a time (the sums' rounding differs
-  /// from the other form's). Black when values has another number of entries (laid out by a
-  /// point set of another size); a layout from another point set of the same size is not
-  /// detected.
+  /// from the other form's). Black for values laid out by another PointSet (or by this one
+  /// before it was moved or copied).
   [[nodiscard]] Rgb Interpolate(Vec3 p, Vec3 n, const GridValues& values) const;
 
   /// Number of points.

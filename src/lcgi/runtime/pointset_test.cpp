@@ -122,6 +122,11 @@ TEST(PointSet, ExactValueAtEveryPoint) {
   const PointSet other(std::span<const SurfacePoint>(points).first(100));
   EXPECT_TRUE(
       set.Interpolate(points[0].position, points[0].normal, other.Layout(values)).IsBlack());
+  // Also one of the same points (same size, same grid).
+  const PointSet twin(points);
+  EXPECT_EQ(twin.GridEntries(), set.GridEntries());
+  EXPECT_TRUE(set.Interpolate(points[0].position, points[0].normal, twin.Layout(values)).IsBlack());
+  EXPECT_EQ(twin.Interpolate(points[0].position, points[0].normal, twin.Layout(values)), values[0]);
 }
 
 TEST(PointSet, LinearFieldOnAPlaneIsReproduced) {
