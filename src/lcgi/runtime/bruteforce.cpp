@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "lcgi/runtime/lanes.h"
 #include "lcgi/runtime/vplsoa.h"
 #include "lcgi/util/error.h"
 
@@ -65,7 +66,8 @@ void SimdPass(const SoaLights& s, std::span<const SurfacePoint> receivers, const
     if (any == 0) continue;  // no receiver of the pass sees these 16 VPLs
     AccumulateLights16(s, i, m, q, clamp);
   }
-  for (uint32_t k = 0; k < nr; ++k) out[j0 + k] = Rgb(Sum16(q.r[k]), Sum16(q.g[k]), Sum16(q.b[k]));
+  for (uint32_t k = 0; k < nr; ++k)
+    out[j0 + k] = Rgb(lanes::Sum16(q.r[k]), lanes::Sum16(q.g[k]), lanes::Sum16(q.b[k]));
 }
 #elif defined(__AVX2__)
 constexpr uint32_t kWidth = 8;  // SoaLights pads to 16, a multiple

@@ -109,6 +109,22 @@ inline F16 SignOf(F16 a) {
   const __m512i sign = _mm512_and_si512(_mm512_castps_si512(a.v), _mm512_set1_epi32(INT32_MIN));
   return _mm512_castsi512_ps(_mm512_or_si512(sign, _mm512_castps_si512(_mm512_set1_ps(1.0f))));
 }
+/// The sum of the sixteen lanes (GCC 12's _mm512_reduce_add_ps trips -Wmaybe-uninitialized).
+inline float Sum16(F16 v) {
+  __m512 m = _mm512_maskz_add_ps(kAll, v.v, _mm512_maskz_shuffle_f32x4(kAll, v.v, v.v, 0x4e));
+  m = _mm512_maskz_add_ps(kAll, m, _mm512_maskz_shuffle_f32x4(kAll, m, m, 0xb1));
+  m = _mm512_maskz_add_ps(kAll, m, _mm512_maskz_permute_ps(kAll, m, 0x4e));
+  m = _mm512_maskz_add_ps(kAll, m, _mm512_maskz_permute_ps(kAll, m, 0xb1));
+  return _mm512_cvtss_f32(m);
+}
+/// The largest of the sixteen lanes, in the same four steps.
+inline float Max16(F16 v) {
+  __m512 m = _mm512_maskz_max_ps(kAll, v.v, _mm512_mask_shuffle_f32x4(v.v, kAll, v.v, v.v, 0x4e));
+  m = _mm512_maskz_max_ps(kAll, m, _mm512_mask_shuffle_f32x4(m, kAll, m, m, 0xb1));
+  m = _mm512_maskz_max_ps(kAll, m, _mm512_mask_permute_ps(m, kAll, m, 0x4e));
+  m = _mm512_maskz_max_ps(kAll, m, _mm512_mask_permute_ps(m, kAll, m, 0xb1));
+  return _mm512_cvtss_f32(m);
+}
 #endif
 
 }  // namespace lcgi::lanes

@@ -245,16 +245,6 @@ using lanes::M16;
 // (2 was measured: more receivers refine alone, 3x slower at 6.5k VPLs).
 constexpr int kQuorum = 1;
 
-// The largest of 16 lanes: four shuffle-and-max steps.
-inline float HorizontalMax(F16 v) {
-  __m512 m = _mm512_maskz_max_ps(lanes::kAll, v.v,
-                                 _mm512_mask_shuffle_f32x4(v.v, lanes::kAll, v.v, v.v, 0x4e));
-  m = _mm512_maskz_max_ps(lanes::kAll, m, _mm512_mask_shuffle_f32x4(m, lanes::kAll, m, m, 0xb1));
-  m = _mm512_maskz_max_ps(lanes::kAll, m, _mm512_mask_permute_ps(m, lanes::kAll, m, 0x4e));
-  m = _mm512_maskz_max_ps(lanes::kAll, m, _mm512_mask_permute_ps(m, lanes::kAll, m, 0xb1));
-  return _mm512_cvtss_f32(m);
-}
-
 // The largest and second largest of 16 lanes.
 inline void TopTwo(F16 v, float* first, float* second) {
   alignas(64) float t[16];
@@ -439,7 +429,7 @@ class GroupCutter {
     const F16 rel = lanes::Select(bound > F16(0.0f), bound * lanes::Rcp(tl_), F16(0.0f));
     float top, key;
     if (kQuorum == 1) {
-      top = key = HorizontalMax(rel);
+      top = key = lanes::Max16(rel);
     } else {
       TopTwo(rel, &top, &key);
     }
@@ -515,7 +505,8 @@ class GroupCutter {
         }
       }
       for (uint32_t k = 0; k < 4; ++k)
-        er[p + k] = Sum16(q.r[k]), eg[p + k] = Sum16(q.g[k]), eb[p + k] = Sum16(q.b[k]);
+        er[p + k] = lanes::Sum16(q.r[k]), eg[p + k] = lanes::Sum16(q.g[k]),
+               eb[p + k] = lanes::Sum16(q.b[k]);
     }
     sr = sr + F16::Load(er), sg = sg + F16::Load(eg), sb = sb + F16::Load(eb);
   }

@@ -323,16 +323,8 @@ Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
       sw = sw + w;
       sr = sr + w * load(v.r), sg = sg + w * load(v.g), sb = sb + w * load(v.b);
     }
-    // Horizontal sums (GCC 12's _mm512_reduce_add_ps trips -Wmaybe-uninitialized).
-    alignas(64) float t[4][16];
-    sw.Store(t[0]), sr.Store(t[1]), sg.Store(t[2]), sb.Store(t[3]);
-    float h[4];
-    for (int c = 0; c < 4; ++c) {
-      for (int w = 8; w > 0; w /= 2)
-        for (int k = 0; k < w; ++k) t[c][k] += t[c][k + w];
-      h[c] = t[c][0];
-    }
-    if (h[0] > 0) return Rgb(h[1], h[2], h[3]) / h[0];
+    const float sumW = lanes::Sum16(sw);
+    if (sumW > 0) return Rgb(lanes::Sum16(sr), lanes::Sum16(sg), lanes::Sum16(sb)) / sumW;
     return Fallback(p, n, valueOf);
   }
 #endif

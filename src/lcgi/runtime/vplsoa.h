@@ -75,15 +75,6 @@ inline void AccumulateLights16(const SoaLights& s, uint32_t i, const __mmask16 m
   }
 }
 
-/// The sum of the sixteen lanes (GCC 12's _mm512_reduce_add_ps trips -Wmaybe-uninitialized).
-inline float Sum16(__m512 v) {
-  constexpr __mmask16 kAll = 0xffff;
-  __m512 m = _mm512_maskz_add_ps(kAll, v, _mm512_maskz_shuffle_f32x4(kAll, v, v, 0x4e));
-  m = _mm512_maskz_add_ps(kAll, m, _mm512_maskz_shuffle_f32x4(kAll, m, m, 0xb1));
-  m = _mm512_maskz_add_ps(kAll, m, _mm512_maskz_permute_ps(kAll, m, 0x4e));
-  m = _mm512_maskz_add_ps(kAll, m, _mm512_maskz_permute_ps(kAll, m, 0xb1));
-  return _mm512_cvtss_f32(m);
-}
 #endif
 
 }  // namespace lcgi
