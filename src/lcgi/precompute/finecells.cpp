@@ -38,10 +38,7 @@ FineCells::FineCells(const Scene& scene, const FineCellsOptions& options) {
 bool FineCells::IsFine(uint32_t x, uint32_t y, uint32_t z) const {
   if (x >= n_ || y >= n_ || z >= n_) return false;
   const int i = static_cast<int>(x), j = static_cast<int>(y), k = static_cast<int>(z);
-  return Sum(i + 1, j + 1, k + 1) - Sum(i, j + 1, k + 1) - Sum(i + 1, j, k + 1) -
-             Sum(i + 1, j + 1, k) + Sum(i, j, k + 1) + Sum(i, j + 1, k) + Sum(i + 1, j, k) -
-             Sum(i, j, k) !=
-         0;
+  return FineIn(i, j, k, i + 1, j + 1, k + 1) != 0;
 }
 
 }  // namespace lcgi

@@ -32,9 +32,7 @@ class FineCells {
     if (fine_ == 0) return false;
     const int x0 = Cell(lower.x, 0), y0 = Cell(lower.y, 1), z0 = Cell(lower.z, 2);
     const int x1 = Cell(upper.x, 0) + 1, y1 = Cell(upper.y, 1) + 1, z1 = Cell(upper.z, 2) + 1;
-    const uint32_t n = Sum(x1, y1, z1) - Sum(x0, y1, z1) - Sum(x1, y0, z1) - Sum(x1, y1, z0) +
-                       Sum(x0, y0, z1) + Sum(x0, y1, z0) + Sum(x1, y0, z0) - Sum(x0, y0, z0);
-    return n != 0;
+    return FineIn(x0, y0, z0, x1, y1, z1) != 0;
   }
 
   /// Cells per axis (0 for a scene without triangles).
@@ -50,6 +48,11 @@ class FineCells {
   }
 
  private:
+  /// Fine cells in [x0, x1) x [y0, y1) x [z0, z1) (inclusion-exclusion over the prefix sums).
+  [[nodiscard]] uint32_t FineIn(int x0, int y0, int z0, int x1, int y1, int z1) const {
+    return Sum(x1, y1, z1) - Sum(x0, y1, z1) - Sum(x1, y0, z1) - Sum(x1, y1, z0) + Sum(x0, y0, z1) +
+           Sum(x0, y1, z0) + Sum(x1, y0, z0) - Sum(x0, y0, z0);
+  }
   /// Fine cells in [0, x) x [0, y) x [0, z).
   [[nodiscard]] uint32_t Sum(int x, int y, int z) const {
     return sum_[(static_cast<size_t>(x) * (n_ + 1) + static_cast<size_t>(y)) * (n_ + 1) +
