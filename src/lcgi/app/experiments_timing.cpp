@@ -319,13 +319,14 @@ std::string BreakEven(const std::vector<std::pair<double, double>>& countSpeedup
 void RunVplCounts(Context& ctx) {
   const Plan& p = ctx.plan;
   ctx.Md("## §5.2.2 Time as a function of the number of VPLs (Figs 5.6-5.9)\n");
-  ctx.Md("Per scene one light pose is fixed (the frame of a " + Num(p.poseFrames) +
-         "-frame sweep whose cuts time is nearest the mean, as the thesis chose its pose); for "
-         "each VPL set the cuts run at each tau, the brute force (our vectorised AVX-512 sum, "
-         "and once the scalar loop) on the same points and VPL intensities; times are the best "
-         "CPU time of " +
-         Num(p.repeats) +
-         " runs. Errors are per point, relative, on luminance, against the brute force.\n");
+  ctx.Md(
+      "Per scene one light pose is fixed (the frame of a " + Num(p.poseFrames) +
+      "-frame sweep whose cuts time is nearest the mean, as the thesis chose its pose); for "
+      "each VPL set the cuts run at each tau, the brute force (our vectorised AVX-512 or AVX2 sum, "
+      "and once the scalar loop) on the same points and VPL intensities; times are the best "
+      "CPU time of " +
+      Num(p.repeats) +
+      " runs. Errors are per point, relative, on luminance, against the brute force.\n");
   CsvWriter csv(ctx.Csv("vplcount"),
                 {"scene", "vpls_requested", "vpls", "points", "pose_t_s", "tau", "cuts_cpu_ms",
                  "cuts_wall_ms", "brute_cpu_ms", "brute_wall_ms", "scalar_brute_cpu_ms", "speedup",

@@ -228,7 +228,7 @@ TEST(Bounds, SphereBoundIsTightNearTheClusterPlanes) {
   }
 }
 
-#if defined(__AVX512F__)
+#if defined(LCGI_LANES16)
 TEST(Bounds, SixteenLanesMatchScalar) {
   Rng rng(99);
   for (int i = 0; i < 20000; ++i) {

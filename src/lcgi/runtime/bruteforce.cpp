@@ -1,4 +1,4 @@
-// Brute-force VPL sum: a scalar baseline and a SIMD kernel (AVX-512 or AVX2).
+// Brute-force VPL sum: a scalar baseline and a SIMD kernel (AVX-512 or AVX2, vplsoa.h).
 #include "lcgi/runtime/bruteforce.h"
 
 #include <tbb/blocked_range.h>
@@ -11,10 +11,6 @@
 #include "lcgi/runtime/lanes.h"
 #include "lcgi/runtime/vplsoa.h"
 #include "lcgi/util/error.h"
-
-#if defined(__AVX512F__) || defined(__AVX2__)
-#include <immintrin.h>
-#endif
 
 namespace lcgi {
 namespace {
@@ -44,7 +40,7 @@ void ScalarRange(std::span<const Vpl> vpls, std::span<const Rgb> intensity,
   }
 }
 
-#if defined(__AVX512F__)
+#if defined(LCGI_LANES16)
 // Four receivers against 16 VPLs per step; the 16 visibility bits of each receiver are its mask.
 void SimdPass(const SoaLights& s, std::span<const SurfacePoint> receivers, const BitMatrix& vis,
               std::span<Rgb> out, uint32_t j0, uint32_t nr, float clamp) {
@@ -57,10 +53,10 @@ void SimdPass(const SoaLights& s, std::span<const SurfacePoint> receivers, const
   }
   for (uint32_t i = 0; i < s.padded; i += SoaLights::kWidth) {
     const uint32_t word = i >> 6, shift = i & 63;
-    __mmask16 m[kReceiversPerPass];
+    uint16_t m[kReceiversPerPass];
     uint32_t any = 0;
     for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
-      m[k] = static_cast<__mmask16>(rows[k][word] >> shift);
+      m[k] = static_cast<uint16_t>(rows[k][word] >> shift);
       any |= m[k];
     }
     if (any == 0) continue;  // no receiver of the pass sees these 16 VPLs
@@ -68,68 +64,6 @@ void SimdPass(const SoaLights& s, std::span<const SurfacePoint> receivers, const
   }
   for (uint32_t k = 0; k < nr; ++k)
     out[j0 + k] = Rgb(lanes::Sum16(q.r[k]), lanes::Sum16(q.g[k]), lanes::Sum16(q.b[k]));
-}
-#elif defined(__AVX2__)
-constexpr uint32_t kWidth = 8;  // SoaLights pads to 16, a multiple
-
-inline float Sum8(__m256 v) {
-  const __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
-  const __m128 t = _mm_add_ps(s, _mm_movehl_ps(s, s));
-  return _mm_cvtss_f32(_mm_add_ss(t, _mm_shuffle_ps(t, t, 1)));
-}
-
-void SimdPass(const SoaLights& s, std::span<const SurfacePoint> receivers, const BitMatrix& vis,
-              std::span<Rgb> out, uint32_t j0, uint32_t nr, float clamp) {
-  __m256 px[kReceiversPerPass], py[kReceiversPerPass], pz[kReceiversPerPass];
-  __m256 qx[kReceiversPerPass], qy[kReceiversPerPass], qz[kReceiversPerPass];
-  __m256 ar[kReceiversPerPass], ag[kReceiversPerPass], ab[kReceiversPerPass];
-  const uint64_t* rows[kReceiversPerPass];
-  for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
-    const uint32_t j = j0 + std::min(k, nr - 1);
-    px[k] = _mm256_set1_ps(receivers[j].position.x);
-    py[k] = _mm256_set1_ps(receivers[j].position.y);
-    pz[k] = _mm256_set1_ps(receivers[j].position.z);
-    qx[k] = _mm256_set1_ps(receivers[j].normal.x);
-    qy[k] = _mm256_set1_ps(receivers[j].normal.y);
-    qz[k] = _mm256_set1_ps(receivers[j].normal.z);
-    ar[k] = ag[k] = ab[k] = _mm256_setzero_ps();
-    rows[k] = vis.RowWords(j);
-  }
-  const __m256 zero = _mm256_setzero_ps();
-  const __m256 negClamp = _mm256_set1_ps(clamp > 0 ? -clamp : -kInfinity);  // -inf: off
-  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-  for (uint32_t i = 0; i < s.padded; i += kWidth) {
-    const uint32_t word = i >> 6, shift = i & 63;
-    uint32_t m[kReceiversPerPass], any = 0;
-    for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
-      m[k] = static_cast<uint32_t>(rows[k][word] >> shift) & 0xffu;
-      any |= m[k];
-    }
-    if (any == 0) continue;
-    const __m256 vx = _mm256_loadu_ps(&s.x[i]), vy = _mm256_loadu_ps(&s.y[i]),
-                 vz = _mm256_loadu_ps(&s.z[i]);
-    const __m256 mx = _mm256_loadu_ps(&s.nx[i]), my = _mm256_loadu_ps(&s.ny[i]),
-                 mz = _mm256_loadu_ps(&s.nz[i]);
-    const __m256 ir = _mm256_loadu_ps(&s.r[i]), ig = _mm256_loadu_ps(&s.g[i]),
-                 ib = _mm256_loadu_ps(&s.b[i]);
-    for (uint32_t k = 0; k < kReceiversPerPass; ++k) {
-      const __m256 mask = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
-          _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(m[k])), bit), bit));
-      const __m256 dx = _mm256_sub_ps(vx, px[k]), dy = _mm256_sub_ps(vy, py[k]),
-                   dz = _mm256_sub_ps(vz, pz[k]);
-      const __m256 d2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
-      __m256 ct = _mm256_fmadd_ps(qz[k], dz, _mm256_fmadd_ps(qy[k], dy, _mm256_mul_ps(qx[k], dx)));
-      __m256 cp = _mm256_fmadd_ps(mz, dz, _mm256_fmadd_ps(my, dy, _mm256_mul_ps(mx, dx)));
-      ct = _mm256_max_ps(ct, zero);
-      cp = _mm256_min_ps(cp, zero);
-      __m256 w = _mm256_mul_ps(_mm256_mul_ps(ct, cp), _mm256_rcp_ps(_mm256_mul_ps(d2, d2)));
-      w = _mm256_and_ps(_mm256_max_ps(w, negClamp), mask);
-      ar[k] = _mm256_fnmadd_ps(w, ir, ar[k]);
-      ag[k] = _mm256_fnmadd_ps(w, ig, ag[k]);
-      ab[k] = _mm256_fnmadd_ps(w, ib, ab[k]);
-    }
-  }
-  for (uint32_t k = 0; k < nr; ++k) out[j0 + k] = Rgb(Sum8(ar[k]), Sum8(ag[k]), Sum8(ab[k]));
 }
 #endif
 
@@ -151,7 +85,7 @@ void BruteForceIrradiance(std::span<const Vpl> vpls, std::span<const Rgb> intens
                 std::to_string(receivers.size()) + " receivers");
   const auto m = static_cast<uint32_t>(receivers.size());
   if (m == 0) return;
-#if defined(__AVX512F__) || defined(__AVX2__)
+#if defined(LCGI_LANES16)
   if (options.vectorised && !vpls.empty()) {
     SoaLights soa;
     soa.Assign(vpls, intensity);

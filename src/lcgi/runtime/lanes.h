@@ -1,12 +1,17 @@
 // One source for scalar and 16-wide maths: the cluster bounds and the light estimates are
 // written once as templates over a "lane" type, and instantiated with float (one receiver) and,
-// when the compiler targets AVX-512, with F16 (sixteen receivers at once).
+// when the compiler targets AVX-512 or AVX2 with FMA, with F16 (sixteen receivers at once: one
+// AVX-512 register, or two AVX2 registers). LCGI_LANES16 is defined when F16 exists.
 #pragma once
 
 #include <cmath>
 #include <cstdint>
 
 #if defined(__AVX512F__)
+#define LCGI_LANES16 1
+#include <immintrin.h>
+#elif defined(__AVX2__) && defined(__FMA__)
+#define LCGI_LANES16 1
 #include <immintrin.h>
 #endif
 
@@ -49,6 +54,9 @@ inline float SqrtFast(float a) {
 /// A mask of 16 lanes.
 struct M16 {
   __mmask16 k;
+  /// Bit l: lane l.
+  static M16 FromBits(uint32_t bits) { return {static_cast<__mmask16>(bits)}; }
+  [[nodiscard]] uint32_t Bits() const { return k; }
   friend M16 operator|(M16 a, M16 b) { return {static_cast<__mmask16>(a.k | b.k)}; }
   friend M16 operator&(M16 a, M16 b) { return {static_cast<__mmask16>(a.k & b.k)}; }
 };
@@ -60,6 +68,10 @@ struct F16 {
   F16(__m512 x) : v(x) {}                 // NOLINT: implicit on purpose
   F16(float s) : v(_mm512_set1_ps(s)) {}  // NOLINT: broadcasts, so templates can mix scalars
   static F16 Load(const float* p) { return _mm512_loadu_ps(p); }
+  /// The lanes of bits (bit l: lane l) from p, 0 in the others; reads only those lanes.
+  static F16 LoadMasked(const float* p, uint32_t bits) {
+    return _mm512_maskz_loadu_ps(static_cast<__mmask16>(bits), p);
+  }
   void Store(float* p) const { _mm512_storeu_ps(p, v); }
   friend F16 operator+(F16 a, F16 b) { return _mm512_add_ps(a.v, b.v); }
   friend F16 operator-(F16 a, F16 b) { return _mm512_sub_ps(a.v, b.v); }
@@ -124,6 +136,135 @@ inline float Max16(F16 v) {
   m = _mm512_maskz_max_ps(kAll, m, _mm512_mask_permute_ps(m, kAll, m, 0x4e));
   m = _mm512_maskz_max_ps(kAll, m, _mm512_mask_permute_ps(m, kAll, m, 0xb1));
   return _mm512_cvtss_f32(m);
+}
+#elif defined(LCGI_LANES16)
+// AVX2: sixteen lanes as two 8-lane registers, masks as two all-ones / zero lane vectors.
+
+/// A mask of 16 lanes.
+struct M16 {
+  __m256 lo, hi;
+  /// Bit l: lane l.
+  static M16 FromBits(uint32_t bits) {
+    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    auto half = [&](uint32_t b) {
+      const __m256i v = _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(b & 0xffu)), bit);
+      return _mm256_castsi256_ps(_mm256_cmpeq_epi32(v, bit));
+    };
+    return {half(bits), half(bits >> 8)};
+  }
+  [[nodiscard]] uint32_t Bits() const {
+    return static_cast<uint32_t>(_mm256_movemask_ps(lo)) |
+           static_cast<uint32_t>(_mm256_movemask_ps(hi)) << 8;
+  }
+  friend M16 operator|(M16 a, M16 b) {
+    return {_mm256_or_ps(a.lo, b.lo), _mm256_or_ps(a.hi, b.hi)};
+  }
+  friend M16 operator&(M16 a, M16 b) {
+    return {_mm256_and_ps(a.lo, b.lo), _mm256_and_ps(a.hi, b.hi)};
+  }
+};
+
+/// Sixteen floats, one per receiver.
+struct F16 {
+  __m256 lo, hi;
+  F16() = default;
+  F16(__m256 l, __m256 h) : lo(l), hi(h) {}
+  F16(float s) : lo(_mm256_set1_ps(s)), hi(lo) {}  // NOLINT: broadcasts, as the AVX-512 F16
+  static F16 Load(const float* p) { return {_mm256_loadu_ps(p), _mm256_loadu_ps(p + 8)}; }
+  /// The lanes of bits (bit l: lane l) from p, 0 in the others; reads only those lanes.
+  static F16 LoadMasked(const float* p, uint32_t bits) {
+    const M16 m = M16::FromBits(bits);
+    return {_mm256_maskload_ps(p, _mm256_castps_si256(m.lo)),
+            _mm256_maskload_ps(p + 8, _mm256_castps_si256(m.hi))};
+  }
+  void Store(float* p) const { _mm256_storeu_ps(p, lo), _mm256_storeu_ps(p + 8, hi); }
+  friend F16 operator+(F16 a, F16 b) {
+    return {_mm256_add_ps(a.lo, b.lo), _mm256_add_ps(a.hi, b.hi)};
+  }
+  friend F16 operator-(F16 a, F16 b) {
+    return {_mm256_sub_ps(a.lo, b.lo), _mm256_sub_ps(a.hi, b.hi)};
+  }
+  friend F16 operator*(F16 a, F16 b) {
+    return {_mm256_mul_ps(a.lo, b.lo), _mm256_mul_ps(a.hi, b.hi)};
+  }
+  friend F16 operator/(F16 a, F16 b) {
+    return {_mm256_div_ps(a.lo, b.lo), _mm256_div_ps(a.hi, b.hi)};
+  }
+  friend F16 operator-(F16 a) { return F16(0.0f) - a; }
+  friend M16 operator<(F16 a, F16 b) { return Cmp<_CMP_LT_OQ>(a, b); }
+  friend M16 operator<=(F16 a, F16 b) { return Cmp<_CMP_LE_OQ>(a, b); }
+  friend M16 operator>(F16 a, F16 b) { return Cmp<_CMP_GT_OQ>(a, b); }
+  friend M16 operator>=(F16 a, F16 b) { return Cmp<_CMP_GE_OQ>(a, b); }
+
+ private:
+  template <int kOp>
+  static M16 Cmp(F16 a, F16 b) {
+    return {_mm256_cmp_ps(a.lo, b.lo, kOp), _mm256_cmp_ps(a.hi, b.hi, kOp)};
+  }
+};
+inline F16 Sqrt(F16 a) {
+  return {_mm256_sqrt_ps(a.lo), _mm256_sqrt_ps(a.hi)};
+}
+inline F16 Max(F16 a, F16 b) {
+  return {_mm256_max_ps(a.lo, b.lo), _mm256_max_ps(a.hi, b.hi)};
+}
+inline F16 Min(F16 a, F16 b) {
+  return {_mm256_min_ps(a.lo, b.lo), _mm256_min_ps(a.hi, b.hi)};
+}
+inline F16 Abs(F16 a) {
+  const __m256 m = _mm256_castsi256_ps(_mm256_set1_epi32(INT32_MAX));
+  return {_mm256_and_ps(a.lo, m), _mm256_and_ps(a.hi, m)};
+}
+/// m ? a : b per lane.
+inline F16 Select(M16 m, F16 a, F16 b) {
+  return {_mm256_blendv_ps(b.lo, a.lo, m.lo), _mm256_blendv_ps(b.hi, a.hi, m.hi)};
+}
+namespace detail {
+// One Newton step x (2 - a x) on rcp's 12 bits; where it gives NaN (1/0, 1/inf) x stands.
+inline __m256 Rcp8(__m256 a) {
+  const __m256 x = _mm256_rcp_ps(a);
+  const __m256 e = _mm256_fnmadd_ps(a, x, _mm256_set1_ps(2.0f));
+  return _mm256_blendv_ps(x, _mm256_mul_ps(x, e), _mm256_cmp_ps(e, e, _CMP_ORD_Q));
+}
+// One Newton step x (1.5 - 0.5 a x^2) on rsqrt's 12 bits, likewise.
+inline __m256 Rsqrt8(__m256 a) {
+  const __m256 x = _mm256_rsqrt_ps(a);
+  const __m256 hx = _mm256_mul_ps(_mm256_set1_ps(0.5f), _mm256_mul_ps(a, x));
+  const __m256 e = _mm256_fnmadd_ps(hx, x, _mm256_set1_ps(1.5f));
+  return _mm256_blendv_ps(x, _mm256_mul_ps(x, e), _mm256_cmp_ps(e, e, _CMP_ORD_Q));
+}
+inline float Sum8(__m256 v) {
+  const __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  const __m128 t = _mm_add_ps(s, _mm_movehl_ps(s, s));
+  return _mm_cvtss_f32(_mm_add_ss(t, _mm_shuffle_ps(t, t, 1)));
+}
+}  // namespace detail
+/// 1 / a: rcp and one Newton step (relative error ~2e-7); 1/0 = inf and 1/inf = 0 kept exact.
+inline F16 Rcp(F16 a) {
+  return {detail::Rcp8(a.lo), detail::Rcp8(a.hi)};
+}
+/// 1 / sqrt(a), likewise; rsqrt(0) = inf, rsqrt(inf) = 0.
+inline F16 Rsqrt(F16 a) {
+  return {detail::Rsqrt8(a.lo), detail::Rsqrt8(a.hi)};
+}
+inline F16 SqrtFast(F16 a) {
+  return a * Rsqrt(Max(a, F16(1e-30f)));
+}
+inline F16 SignOf(F16 a) {
+  const __m256 sign = _mm256_castsi256_ps(_mm256_set1_epi32(INT32_MIN)), one = _mm256_set1_ps(1.0f);
+  return {_mm256_or_ps(_mm256_and_ps(a.lo, sign), one),
+          _mm256_or_ps(_mm256_and_ps(a.hi, sign), one)};
+}
+/// The sum of the sixteen lanes.
+inline float Sum16(F16 v) {
+  return detail::Sum8(_mm256_add_ps(v.lo, v.hi));
+}
+/// The largest of the sixteen lanes.
+inline float Max16(F16 v) {
+  const __m256 m = _mm256_max_ps(v.lo, v.hi);
+  __m128 s = _mm_max_ps(_mm256_castps256_ps128(m), _mm256_extractf128_ps(m, 1));
+  s = _mm_max_ps(s, _mm_movehl_ps(s, s));
+  return _mm_cvtss_f32(_mm_max_ss(s, _mm_shuffle_ps(s, s, 1)));
 }
 #endif
 

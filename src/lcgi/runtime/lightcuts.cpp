@@ -231,7 +231,7 @@ class CutBuilder {
   CutHeap heap_;
 };
 
-#if defined(__AVX512F__)
+#if defined(LCGI_LANES16)
 // CutOptions::exactLeaves, with 0 resolved for a tree of this many leaves.
 uint32_t ExactLeaves(const CutOptions& o, uint32_t leaves) {
   if (o.exactLeaves) return o.exactLeaves;
@@ -353,7 +353,7 @@ class GroupCutter {
     // 3. Per receiver: refine where the shared cut violates its own criterion.
     const F16 thr = (sr * 0.2126f + sg * 0.7152f + sb * 0.0722f) * o_.tau;
     uint32_t violating = 0;
-    for (const uint32_t slot : kept_) violating |= (F16::Load(SlotData(slot)) > thr).k;
+    for (const uint32_t slot : kept_) violating |= (F16::Load(SlotData(slot)) > thr).Bits();
     violating &= active_;
     for (uint32_t k = 0; k < count; ++k) {
       if (!(violating >> k & 1u)) {
@@ -388,9 +388,20 @@ class GroupCutter {
   // The lanes with a bit of mask set in word w.
   [[nodiscard]] uint32_t TestWords(uint32_t w, uint64_t mask) const {
     const ReceiverGroups::WordLine& line = lines_[w];
+#if defined(__AVX512F__)
     const __m512i m = _mm512_set1_epi64(static_cast<int64_t>(mask));
     return _mm512_test_epi64_mask(_mm512_load_si512(line.lane), m) |
            uint32_t{_mm512_test_epi64_mask(_mm512_load_si512(line.lane + 8), m)} << 8;
+#else
+    const __m256i m = _mm256_set1_epi64x(static_cast<int64_t>(mask)), zero = _mm256_setzero_si256();
+    uint32_t none = 0;  // bit k: lane k has no bit of mask
+    for (uint32_t q = 0; q < 4; ++q) {
+      const __m256i v = _mm256_load_si256(reinterpret_cast<const __m256i*>(line.lane + 4 * q));
+      const __m256i z = _mm256_cmpeq_epi64(_mm256_and_si256(v, m), zero);
+      none |= static_cast<uint32_t>(_mm256_movemask_pd(_mm256_castsi256_pd(z))) << (4 * q);
+    }
+    return ~none & 0xffffu;
+#endif
   }
   // Bit k: receiver k sees a light of node `node` (eq. 4.11 as word masks).
   [[nodiscard]] uint32_t VisibleLanes(uint32_t begin, uint32_t end) const {
@@ -411,7 +422,7 @@ class GroupCutter {
     evaluated += std::popcount(active_);
     ++groupEvaluations;
     ++cutSize;
-    const M16 rep{static_cast<__mmask16>(RepLanes(k))};
+    const M16 rep = M16::FromBits(RepLanes(k));
     F16 mg = bounds::LightMG<F16>(n.repPosition, n.repNormal, X, Y, Z, NX, NY, NZ);
     if (o_.clamp > 0) mg = lanes::Min(mg, F16(o_.clamp));
     mg = lanes::Select(rep, mg, F16(0.0f));
@@ -423,7 +434,7 @@ class GroupCutter {
     F16 bound = o_.bound == Bound::kSphere ? bounds::Sphere<F16>(n.geometry, X, Y, Z, NX, NY, NZ)
                                            : bounds::Box<F16>(n.geometry, X, Y, Z, NX, NY, NZ);
     if (o_.clamp > 0) bound = lanes::Min(bound, F16(o_.clamp));
-    bound = lanes::Select(M16{static_cast<__mmask16>(vis)}, bound * n.luminance, F16(0.0f));
+    bound = lanes::Select(M16::FromBits(vis), bound * n.luminance, F16(0.0f));
     // Key: the bound relative to each receiver's current estimate, its kQuorum-th largest over
     // the receivers, so that a node one receiver alone needs refined is left to that receiver.
     const F16 rel = lanes::Select(bound > F16(0.0f), bound * lanes::Rcp(tl_), F16(0.0f));
@@ -494,11 +505,11 @@ class GroupCutter {
           // The lights of the chunk inside [begin, end).
           const uint32_t lo = i < begin ? begin - i : 0, hi = std::min(16u, end - i);
           const uint32_t range = ((1u << hi) - 1) & ~((1u << lo) - 1);
-          __mmask16 m[4];
+          uint16_t m[4];
           uint32_t any = 0;
           for (uint32_t k = 0; k < 4; ++k) {
             const uint32_t bits = static_cast<uint32_t>(lines_[i >> 6].lane[p + k] >> (i & 63));
-            m[k] = static_cast<__mmask16>(bits & range & (0u - (lanes >> k & 1u)));
+            m[k] = static_cast<uint16_t>(bits & range & (0u - (lanes >> k & 1u)));
             any |= m[k];
           }
           if (any) AccumulateLights16(lights_, i, m, q, o_.clamp);
@@ -600,7 +611,7 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
     std::fill(out.begin(), out.end(), Rgb());
     return;
   }
-#if defined(__AVX512F__)
+#if defined(LCGI_LANES16)
   if (options.reuseCuts) {
     std::optional<ReceiverGroups> made;
     if (!groups) groups = &made.emplace(receivers, visibility);
@@ -662,7 +673,7 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
 }  // namespace
 
 bool ReadsInterleavedRows(const CutOptions& options) {
-#if defined(__AVX512F__)
+#if defined(LCGI_LANES16)
   return options.reuseCuts;
 #else
   (void)options;

@@ -57,7 +57,8 @@ struct CutStats {
 };
 
 /// Whether ComputeIrradiance reads the receiver groups' interleaved rows (ReceiverGroups::Lines):
-/// with cut reuse in a build with AVX-512. Otherwise it reads only their order.
+/// with cut reuse in a build with 16-wide lanes (AVX-512 or AVX2, lanes.h). Otherwise it reads
+/// only their order.
 [[nodiscard]] bool ReadsInterleavedRows(const CutOptions& options);
 
 /// out[j] = the Lightcuts estimate of the indirect irradiance at receivers[j], W/m^2, RGB

@@ -184,7 +184,7 @@ TEST(Lightcuts, PrebuiltReceiverGroupsGiveTheSameResult) {
 }
 
 // Without cut reuse the groups need only their order: groups made without rows give the result
-// of the plain call; with cut reuse (AVX-512 builds) such groups are refused.
+// of the plain call; with cut reuse (AVX-512 or AVX2 builds) such groups are refused.
 TEST(Lightcuts, OrderOnlyGroupsServeTheLoopWithoutCutReuse) {
   const Fixture& f = Room(TreeMetric::kSphere);
   const CutOptions plain{.tau = 0.02f, .reuseCuts = false};

@@ -284,7 +284,7 @@ void PointSet::Layout(std::span<const Rgb> values, GridValues& out) const {
 
 Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
   if (v.layout != this || v.r.size() != entries_.record.size()) return {};
-#if defined(__AVX512F__)
+#if defined(LCGI_LANES16)
   const std::span<const Rgb> values = v.values;
   auto valueOf = [&](uint32_t record) {
     const uint32_t j = buildIndex_[record];
@@ -300,10 +300,8 @@ Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
     F16 sw(0.0f), sr(0.0f), sg(0.0f), sb(0.0f);
     const Entries& E = entries_;
     for (uint32_t e = begin; e < end; e += 16) {
-      const __mmask16 m = end - e >= 16 ? 0xffff : static_cast<__mmask16>((1u << (end - e)) - 1);
-      auto load = [&](const std::vector<float>& a) {
-        return F16(_mm512_maskz_loadu_ps(m, a.data() + e));
-      };
+      const uint32_t m = end - e >= 16 ? 0xffffu : (1u << (end - e)) - 1;
+      auto load = [&](const std::vector<float>& a) { return F16::LoadMasked(a.data() + e, m); };
       const F16 dx = load(E.x) - px, dy = load(E.y) - py, dz = load(E.z) - pz;
       const F16 r = load(E.radius), enx = load(E.nx), eny = load(E.ny), enz = load(E.nz);
       const F16 d2 = dx * dx + dy * dy + dz * dz;
@@ -311,15 +309,14 @@ Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
       const F16 dist = lanes::Sqrt(lanes::Max(d2, F16(1e-30f)));
       const F16 front = nx * dx + ny * dy + nz * dz;    // dot(n, p_j - p)
       const F16 back = enx * dx + eny * dy + enz * dz;  // dot(n_j, p_j - p)
-      const M16 agrees{static_cast<__mmask16>((agree > minDot).k & m)};
+      const M16 agrees = (agree > minDot) & M16::FromBits(m);
       // At a point itself: its value, exactly (the first such entry, as the other form).
-      const __mmask16 exact = (d2 <= F16(1e-12f) * r * r).k & agrees.k;
+      const uint32_t exact = ((d2 <= F16(1e-12f) * r * r) & agrees).Bits();
       if (exact) return valueOf(E.record[e + static_cast<uint32_t>(std::countr_zero(exact))]);
       // Thin walls: neither may lie behind the other's tangent plane (slope tolerance).
-      const __mmask16 ok =
-          (d2 < r * r).k & agrees.k & (front >= -(slope * dist)).k & (back <= slope * dist).k;
+      const M16 ok = (d2 < r * r) & agrees & (front >= -(slope * dist)) & (back <= slope * dist);
       const F16 s = (r - dist) / (r * dist);
-      const F16 w = lanes::Select(M16{ok}, s * s * agree * agree, zero);
+      const F16 w = lanes::Select(ok, s * s * agree * agree, zero);
       sw = sw + w;
       sr = sr + w * load(v.r), sg = sg + w * load(v.g), sb = sb + w * load(v.b);
     }

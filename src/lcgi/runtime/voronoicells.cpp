@@ -301,13 +301,16 @@ bool ClipDiscCells(std::span<const Point2> points, double radius, std::vector<do
   if (n == 0) return true;
   std::vector<double> p(2 * n);
   for (size_t i = 0; i < n; ++i) p[2 * i] = points[i].x, p[2 * i + 1] = points[i].y;
-  // About two sites per cell over their bounding box.
+  // About 0.7 sites per cell over their bounding box: the ring search then visits the near
+  // sites about in order of distance. One thread, cells ms per frame with 0.7 / 2 sites per cell:
+  // colourful 65611 VPLs (26474 sites) 26.6 / 30.0, maze 30k (4499) 5.9 / 7.3; 20000 uniform
+  // random sites 17.6 / 18.5.
   double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf};
   for (size_t i = 0; i < n; ++i)
     for (int a = 0; a < 2; ++a)
       lo[a] = std::min(lo[a], p[2 * i + a]), hi[a] = std::max(hi[a], p[2 * i + a]);
   const double measure = std::max((hi[0] - lo[0]) * (hi[1] - lo[1]), 1e-12 * radius * radius);
-  const SiteGrid<2> grid(p, measure, 2.0, size_t{1} << 22);
+  const SiteGrid<2> grid(p, measure, 0.7, size_t{1} << 22);
   const double r2 = radius * radius;
   return ForEachCell(grid, needed, area, [&](size_t e, CellPolygon& poly, double& out) {
     const double sx = grid.pos[2 * e], sy = grid.pos[2 * e + 1];
@@ -363,8 +366,9 @@ bool ClipSphereCells(std::span<const double> unitXyz, std::vector<double>& area,
   const size_t n = unitXyz.size() / 3;
   area.assign(n, 0.0);
   if (n == 0) return true;
-  // About three sites per cell of the grid that the sphere crosses.
-  const SiteGrid<3> grid(unitXyz, 4 * 3.14159265358979323846, 3.0, size_t{1} << 22);
+  // About 1.5 sites per cell of the grid that the sphere crosses (one thread, cornell 65k VPLs,
+  // 47892 sites: 59 ms of cells per frame, 65 ms with 3 sites per cell, 61 ms with 0.75).
+  const SiteGrid<3> grid(unitXyz, 4 * 3.14159265358979323846, 1.5, size_t{1} << 22);
   constexpr double L = kGnomonicHalfSide;
   return ForEachCell(grid, needed, area, [&](size_t e, CellPolygon& poly, double& out) {
     const double* s = &grid.pos[3 * e];

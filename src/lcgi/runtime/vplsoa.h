@@ -9,9 +9,7 @@
 #include "lcgi/precompute/surfacepoint.h"
 #include "lcgi/util/math.h"
 
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#endif
+#include "lcgi/runtime/lanes.h"
 
 namespace lcgi {
 
@@ -43,7 +41,7 @@ struct FourReceivers {
 /// Adds I_i cos+(theta) cos+(phi) / d^2 of lights [i, i + 16) to receiver k's sums for the lights
 /// whose bit is set in mask[k] (bit l: light i + l). The reciprocal is rcp14 (relative error
 /// below 2^-14); clamp > 0 caps each light's M * G (CutOptions::clamp).
-inline void AccumulateLights16(const SoaLights& s, uint32_t i, const __mmask16 mask[4],
+inline void AccumulateLights16(const SoaLights& s, uint32_t i, const uint16_t mask[4],
                                FourReceivers& q, float clamp) {
   const __m512 zero = _mm512_setzero_ps();
   const __m512 vx = _mm512_loadu_ps(&s.x[i]), vy = _mm512_loadu_ps(&s.y[i]),
@@ -75,6 +73,65 @@ inline void AccumulateLights16(const SoaLights& s, uint32_t i, const __mmask16 m
   }
 }
 
+#elif defined(LCGI_LANES16)
+/// Four receivers as the kernel reads them, with sixteen partial sums per colour channel each
+/// (AVX2: two 8-lane halves).
+struct FourReceivers {
+  __m256 px[4], py[4], pz[4], qx[4], qy[4], qz[4];
+  lanes::F16 r[4], g[4], b[4];
+
+  /// Receiver k at x with normal n, its sums zero.
+  void Set(uint32_t k, Vec3 x, Vec3 n) {
+    px[k] = _mm256_set1_ps(x.x), py[k] = _mm256_set1_ps(x.y), pz[k] = _mm256_set1_ps(x.z);
+    qx[k] = _mm256_set1_ps(n.x), qy[k] = _mm256_set1_ps(n.y), qz[k] = _mm256_set1_ps(n.z);
+    r[k] = g[k] = b[k] = lanes::F16(0.0f);
+  }
+};
+
+/// The AVX-512 kernel's sum on two halves of eight lights (the same terms; the reciprocal is
+/// rcp with one Newton step). A half that no receiver's mask touches is skipped.
+inline void AccumulateLights16(const SoaLights& s, uint32_t i, const uint16_t mask[4],
+                               FourReceivers& q, float clamp) {
+  const __m256 zero = _mm256_setzero_ps(), two = _mm256_set1_ps(2.0f);
+  const __m256 tiny = _mm256_set1_ps(1.1e-19f);  // as in the AVX-512 kernel
+  const __m256 big = _mm256_set1_ps(3.4e38f);
+  const __m256 negClamp = _mm256_set1_ps(clamp > 0 ? -clamp : -kInfinity);  // -inf: off
+  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  for (uint32_t h = 0; h < 2; ++h) {
+    const uint32_t shift = 8 * h, l = i + shift;
+    if (((mask[0] | mask[1] | mask[2] | mask[3]) >> shift & 0xffu) == 0) continue;
+    const __m256 vx = _mm256_loadu_ps(&s.x[l]), vy = _mm256_loadu_ps(&s.y[l]),
+                 vz = _mm256_loadu_ps(&s.z[l]);
+    const __m256 mx = _mm256_loadu_ps(&s.nx[l]), my = _mm256_loadu_ps(&s.ny[l]),
+                 mz = _mm256_loadu_ps(&s.nz[l]);
+    const __m256 ir = _mm256_loadu_ps(&s.r[l]), ig = _mm256_loadu_ps(&s.g[l]),
+                 ib = _mm256_loadu_ps(&s.b[l]);
+    for (uint32_t k = 0; k < 4; ++k) {
+      const __m256i bits = _mm256_set1_epi32(static_cast<int>(mask[k] >> shift & 0xffu));
+      const __m256 m = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(bits, bit), bit));
+      const __m256 dx = _mm256_sub_ps(vx, q.px[k]), dy = _mm256_sub_ps(vy, q.py[k]),
+                   dz = _mm256_sub_ps(vz, q.pz[k]);
+      const __m256 d2 =
+          _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_fmadd_ps(dx, dx, tiny)));
+      __m256 ct =
+          _mm256_fmadd_ps(q.qz[k], dz, _mm256_fmadd_ps(q.qy[k], dy, _mm256_mul_ps(q.qx[k], dx)));
+      __m256 cp = _mm256_fmadd_ps(mz, dz, _mm256_fmadd_ps(my, dy, _mm256_mul_ps(mx, dx)));
+      ct = _mm256_max_ps(ct, zero);
+      cp = _mm256_min_ps(cp, zero);  // -cos(phi) |d|, clamped at 0
+      // d^4 at most the largest float, so that the Newton step gives 0, not NaN, far away.
+      const __m256 d4 = _mm256_min_ps(_mm256_mul_ps(d2, d2), big);
+      const __m256 x = _mm256_rcp_ps(d4);
+      const __m256 inv = _mm256_mul_ps(x, _mm256_fnmadd_ps(d4, x, two));
+      __m256 w = _mm256_mul_ps(_mm256_mul_ps(ct, cp), inv);  // negated
+      w = _mm256_and_ps(_mm256_max_ps(w, negClamp), m);
+      __m256* sum[3] = {h ? &q.r[k].hi : &q.r[k].lo, h ? &q.g[k].hi : &q.g[k].lo,
+                        h ? &q.b[k].hi : &q.b[k].lo};
+      *sum[0] = _mm256_fnmadd_ps(w, ir, *sum[0]);
+      *sum[1] = _mm256_fnmadd_ps(w, ig, *sum[1]);
+      *sum[2] = _mm256_fnmadd_ps(w, ib, *sum[2]);
+    }
+  }
+}
 #endif
 
 }  // namespace lcgi
