@@ -18,6 +18,8 @@
 #include "lcgi/render/image.h"
 #include "lcgi/render/renderer.h"
 #include "lcgi/rt/raytracer.h"
+#include "lcgi/runtime/lanes.h"
+#include "lcgi/runtime/lightcuts.h"
 #include "lcgi/scene/sceneloader.h"
 
 namespace lcgi {
@@ -200,11 +202,13 @@ TEST(CliRender, BenchGiPrintsJsonLinesWithTheCutSwitches) {
     const std::vector<nlohmann::json> objects = JsonLines(r.out);
     ASSERT_EQ(objects.size(), 2u) << r.out;
     for (const nlohmann::json& j : objects) {
-      EXPECT_EQ(j["cut_reuse"].get<bool>(), switches != " --no-cut-reuse") << j;
+      const bool reuse = switches != " --no-cut-reuse" && lcgi::CutReuseBuilt();
+      EXPECT_EQ(j["cut_reuse"].get<bool>(), reuse) << j;
+      EXPECT_EQ(j["simd"].get<std::string>(), lcgi::lanes::kIsa) << j;
       EXPECT_EQ(j["visibility_bound"].get<bool>(), switches != " --no-visibility-bound") << j;
       EXPECT_LE(j["err_mean"].get<double>(), 0.015) << j;
       EXPECT_GT(j["mean_cut"].get<double>(), 0) << j;
-      EXPECT_EQ(j["group_nodes"].get<double>() > 0, switches != " --no-cut-reuse") << j;
+      EXPECT_EQ(j["group_nodes"].get<double>() > 0, reuse) << j;
     }
   }
   const Result bad = Lcgi(dir, "bench gi cornell --no-cut-reuse=maybe");

@@ -29,6 +29,8 @@
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/runtime/bruteforce.h"
 #include "lcgi/runtime/gipipeline.h"
+#include "lcgi/runtime/lanes.h"
+#include "lcgi/runtime/lightcuts.h"
 #include "lcgi/runtime/receivergroups.h"
 #include "lcgi/util/error.h"
 
@@ -197,7 +199,8 @@ int Run(const BenchGiArgs& args) {
             {"vpls", pre.vpls.size()},
             {"tau", tau},
             {"bound", b},
-            {"cut_reuse", args.reuseCuts},
+            {"cut_reuse", args.reuseCuts && CutReuseBuilt()},
+            {"simd", lanes::kIsa},
             {"visibility_bound", args.visibilityBound},
             {"frames", poses.size()},
             {"threads", threads},

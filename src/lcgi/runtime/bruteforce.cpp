@@ -62,8 +62,7 @@ void SimdPass(const SoaLights& s, std::span<const SurfacePoint> receivers, const
     if (any == 0) continue;  // no receiver of the pass sees these 16 VPLs
     AccumulateLights16(s, i, m, q, clamp);
   }
-  for (uint32_t k = 0; k < nr; ++k)
-    out[j0 + k] = Rgb(lanes::Sum16(q.r[k]), lanes::Sum16(q.g[k]), lanes::Sum16(q.b[k]));
+  for (uint32_t k = 0; k < nr; ++k) out[j0 + k] = q.Sum(k);
 }
 #endif
 

@@ -17,6 +17,15 @@
 
 namespace lcgi::lanes {
 
+/// The instruction set of the 16-wide lanes, as the benchmarks report it.
+#if defined(__AVX512F__)
+inline constexpr const char* kIsa = "avx512";
+#elif defined(LCGI_LANES16)
+inline constexpr const char* kIsa = "avx2";
+#else
+inline constexpr const char* kIsa = "scalar";
+#endif
+
 // Scalar lane: plain floats and bools.
 inline float Sqrt(float a) {
   return std::sqrt(a);

@@ -515,9 +515,10 @@ class GroupCutter {
           if (any) AccumulateLights16(lights_, i, m, q, o_.clamp);
         }
       }
-      for (uint32_t k = 0; k < 4; ++k)
-        er[p + k] = lanes::Sum16(q.r[k]), eg[p + k] = lanes::Sum16(q.g[k]),
-               eb[p + k] = lanes::Sum16(q.b[k]);
+      for (uint32_t k = 0; k < 4; ++k) {
+        const Rgb e = q.Sum(k);
+        er[p + k] = e.r, eg[p + k] = e.g, eb[p + k] = e.b;
+      }
     }
     sr = sr + F16::Load(er), sg = sg + F16::Load(eg), sb = sb + F16::Load(eb);
   }
@@ -672,13 +673,16 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
 
 }  // namespace
 
-bool ReadsInterleavedRows(const CutOptions& options) {
+bool CutReuseBuilt() {
 #if defined(LCGI_LANES16)
-  return options.reuseCuts;
+  return true;
 #else
-  (void)options;
   return false;
 #endif
+}
+
+bool ReadsInterleavedRows(const CutOptions& options) {
+  return options.reuseCuts && CutReuseBuilt();
 }
 
 void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,

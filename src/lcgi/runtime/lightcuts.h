@@ -56,9 +56,12 @@ struct CutStats {
   }
 };
 
+/// Whether this build has cut reuse: 16-wide lanes (AVX-512 or AVX2, lanes.h). Without them
+/// CutOptions::reuseCuts and exactLeaves are ignored (every receiver cuts from the root).
+[[nodiscard]] bool CutReuseBuilt();
+
 /// Whether ComputeIrradiance reads the receiver groups' interleaved rows (ReceiverGroups::Lines):
-/// with cut reuse in a build with 16-wide lanes (AVX-512 or AVX2, lanes.h). Otherwise it reads
-/// only their order.
+/// with cut reuse in a build that has it. Otherwise it reads only their order.
 [[nodiscard]] bool ReadsInterleavedRows(const CutOptions& options);
 
 /// out[j] = the Lightcuts estimate of the indirect irradiance at receivers[j], W/m^2, RGB

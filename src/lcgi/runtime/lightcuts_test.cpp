@@ -148,6 +148,8 @@ TEST(Lightcuts, ExactSmallClustersStayWithinTauAndAllIsTheBruteForce) {
       EXPECT_LE(r.err.mean, 0.015) << exact;
       EXPECT_LE(r.err.p99, 0.05) << exact;
     }
+    // Exact sums belong to cut reuse: a build without it refines every cluster.
+    if (!CutReuseBuilt()) continue;
     const CutRun all = RunCuts(f, {.tau = 0.02f, .bound = b, .exactLeaves = 3000});
     EXPECT_LT(all.err.max, 1e-4);
   }

@@ -36,6 +36,10 @@ struct FourReceivers {
     qx[k] = _mm512_set1_ps(n.x), qy[k] = _mm512_set1_ps(n.y), qz[k] = _mm512_set1_ps(n.z);
     r[k] = g[k] = b[k] = _mm512_setzero_ps();
   }
+  /// Receiver k's sums.
+  [[nodiscard]] Rgb Sum(uint32_t k) const {
+    return Rgb(lanes::Sum16(r[k]), lanes::Sum16(g[k]), lanes::Sum16(b[k]));
+  }
 };
 
 /// Adds I_i cos+(theta) cos+(phi) / d^2 of lights [i, i + 16) to receiver k's sums for the lights
@@ -74,22 +78,30 @@ inline void AccumulateLights16(const SoaLights& s, uint32_t i, const uint16_t ma
 }
 
 #elif defined(LCGI_LANES16)
-/// Four receivers as the kernel reads them, with sixteen partial sums per colour channel each
-/// (AVX2: two 8-lane halves).
+/// Four receivers as the kernel reads them, with eight partial sums per colour channel each
+/// (AVX2: both halves of sixteen lights add into one register, so that the twelve sums stay in
+/// registers).
 struct FourReceivers {
   __m256 px[4], py[4], pz[4], qx[4], qy[4], qz[4];
-  lanes::F16 r[4], g[4], b[4];
+  __m256 r[4], g[4], b[4];
 
   /// Receiver k at x with normal n, its sums zero.
   void Set(uint32_t k, Vec3 x, Vec3 n) {
     px[k] = _mm256_set1_ps(x.x), py[k] = _mm256_set1_ps(x.y), pz[k] = _mm256_set1_ps(x.z);
     qx[k] = _mm256_set1_ps(n.x), qy[k] = _mm256_set1_ps(n.y), qz[k] = _mm256_set1_ps(n.z);
-    r[k] = g[k] = b[k] = lanes::F16(0.0f);
+    r[k] = g[k] = b[k] = _mm256_setzero_ps();
+  }
+  /// Receiver k's sums.
+  [[nodiscard]] Rgb Sum(uint32_t k) const {
+    return Rgb(lanes::detail::Sum8(r[k]), lanes::detail::Sum8(g[k]), lanes::detail::Sum8(b[k]));
   }
 };
 
 /// The AVX-512 kernel's sum on two halves of eight lights (the same terms; the reciprocal is
-/// rcp with one Newton step). A half that no receiver's mask touches is skipped.
+/// rcp and one Newton step, as accurate as rcp14: rcp alone, relative error up to 1.5 2^-12,
+/// was 10-15% faster on a Zen 1 EPYC, 1.78-2.13 against 2.24-2.44 ns per pair in
+/// `lcgi_bench_cuts quick 20000 1 6506 65000`, but not within 1e-4 of exact). A half that no
+/// receiver's mask touches is skipped.
 inline void AccumulateLights16(const SoaLights& s, uint32_t i, const uint16_t mask[4],
                                FourReceivers& q, float clamp) {
   const __m256 zero = _mm256_setzero_ps(), two = _mm256_set1_ps(2.0f);
@@ -97,9 +109,10 @@ inline void AccumulateLights16(const SoaLights& s, uint32_t i, const uint16_t ma
   const __m256 big = _mm256_set1_ps(3.4e38f);
   const __m256 negClamp = _mm256_set1_ps(clamp > 0 ? -clamp : -kInfinity);  // -inf: off
   const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-  for (uint32_t h = 0; h < 2; ++h) {
-    const uint32_t shift = 8 * h, l = i + shift;
-    if (((mask[0] | mask[1] | mask[2] | mask[3]) >> shift & 0xffu) == 0) continue;
+  const uint32_t any = mask[0] | mask[1] | mask[2] | mask[3];
+  for (uint32_t shift = 0; shift < 16; shift += 8) {
+    if ((any >> shift & 0xffu) == 0) continue;
+    const uint32_t l = i + shift;
     const __m256 vx = _mm256_loadu_ps(&s.x[l]), vy = _mm256_loadu_ps(&s.y[l]),
                  vz = _mm256_loadu_ps(&s.z[l]);
     const __m256 mx = _mm256_loadu_ps(&s.nx[l]), my = _mm256_loadu_ps(&s.ny[l]),
@@ -124,11 +137,9 @@ inline void AccumulateLights16(const SoaLights& s, uint32_t i, const uint16_t ma
       const __m256 inv = _mm256_mul_ps(x, _mm256_fnmadd_ps(d4, x, two));
       __m256 w = _mm256_mul_ps(_mm256_mul_ps(ct, cp), inv);  // negated
       w = _mm256_and_ps(_mm256_max_ps(w, negClamp), m);
-      __m256* sum[3] = {h ? &q.r[k].hi : &q.r[k].lo, h ? &q.g[k].hi : &q.g[k].lo,
-                        h ? &q.b[k].hi : &q.b[k].lo};
-      *sum[0] = _mm256_fnmadd_ps(w, ir, *sum[0]);
-      *sum[1] = _mm256_fnmadd_ps(w, ig, *sum[1]);
-      *sum[2] = _mm256_fnmadd_ps(w, ib, *sum[2]);
+      q.r[k] = _mm256_fnmadd_ps(w, ir, q.r[k]);
+      q.g[k] = _mm256_fnmadd_ps(w, ig, q.g[k]);
+      q.b[k] = _mm256_fnmadd_ps(w, ib, q.b[k]);
     }
   }
 }
