@@ -15,6 +15,7 @@
 #include "lcgi/render/image.h"
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/runtime/gipipeline.h"
+#include "lcgi/runtime/lanes.h"
 #include "lcgi/scene/sceneloader.h"
 #include "lcgi/util/error.h"
 
@@ -211,7 +212,8 @@ TEST(GiPipeline, AutoPicksByVplCount) {
   EXPECT_FALSE(at.usesBruteForce());
   EXPECT_EQ(at.options().cuts.bound, Bound::kSphere);
   EXPECT_EQ(at.Update(p.scene.lights), Irradiance(p, p.scene.lights, GiMethod::kLightcuts));
-  EXPECT_EQ(GiOptions{}.autoThreshold, 6000u);
+  // The documented defaults (docs/cli.md): 4000 VPLs with AVX2 lanes, else 6000.
+  EXPECT_EQ(GiOptions{}.autoThreshold, std::string(lanes::kIsa) == "avx2" ? 4000u : 6000u);
 }
 
 // The clamp reaches both methods: the brute force equals an independent clamped double sum,

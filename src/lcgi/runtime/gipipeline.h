@@ -30,10 +30,17 @@ struct GiOptions {
   VplEnergyOptions energy;  ///< the VPL intensity updater
   /// kAuto: below this many VPLs the vectorised brute force is as fast or faster. Measured on
   /// colourful, 20594 points, tau 0.02, sphere bounds, process CPU ms of brute force / Lightcuts
-  /// (`lcgi bench gi colourful --vpls 3546,4800,6506 --frames 3 --no-scalar --bound sphere`,
-  /// commit 783b151): 3558 VPLs 11.9 / 14.1, 4769 VPLs 16.3 / 18.3, 6513 VPLs 21.4 / 19.7 (and
-  /// 23.9 / 21.0, 24.3 / 23.3 in two more runs).
+  /// (`lcgi bench gi colourful --vpls 3546,4800,6506 --frames 3 --no-scalar --bound sphere`).
+  /// AVX-512 (Zen 4, commit 783b151): 3558 VPLs 11.9 / 14.1, 4769 VPLs 16.3 / 18.3, 6513 VPLs
+  /// 21.4 / 19.7 (and 23.9 / 21.0, 24.3 / 23.3 in two more runs). AVX2 (Zen 1, two runs):
+  /// 1913 VPLs 75.6 / 88.0 and 57.9 / 68.9, 3557 VPLs 126.7 / 138.0 and 134.4 / 136.8, 4769 VPLs
+  /// 164.2 / 138.3 and 145.9 / 136.9. A build without 16-wide lanes keeps AVX-512's value
+  /// (not measured there).
+#if defined(__AVX512F__) || !defined(LCGI_LANES16)
   uint32_t autoThreshold = 6000;
+#else
+  uint32_t autoThreshold = 4000;
+#endif
 };
 
 /// Where one frame's time went, ms, and what the cuts did.
