@@ -24,24 +24,48 @@ struct SoaLights {
   void Assign(std::span<const Vpl> vpls, std::span<const Rgb> intensity);
 };
 
+#if defined(LCGI_LANES16)
+namespace kernel {
 #if defined(__AVX512F__)
-/// Four receivers as the kernel reads them, with sixteen partial sums per colour channel each.
+using Reg = __m512;  // sixteen partial sums
+inline Reg Broadcast(float v) {
+  return _mm512_set1_ps(v);
+}
+inline float Total(Reg v) {
+  return lanes::Sum16(v);
+}
+#else
+using Reg = __m256;  // eight: both halves of sixteen lights add into one register (AVX2 has 16
+                     // registers; sixteen sums per channel, 24 accumulators, spilled)
+inline Reg Broadcast(float v) {
+  return _mm256_set1_ps(v);
+}
+inline float Total(Reg v) {
+  return lanes::detail::Sum8(v);
+}
+#endif
+}  // namespace kernel
+
+/// Four receivers as the kernel reads them, with partial sums per colour channel each.
 struct FourReceivers {
-  __m512 px[4], py[4], pz[4], qx[4], qy[4], qz[4];
-  __m512 r[4], g[4], b[4];
+  kernel::Reg px[4], py[4], pz[4], qx[4], qy[4], qz[4];
+  kernel::Reg r[4], g[4], b[4];
 
   /// Receiver k at x with normal n, its sums zero.
   void Set(uint32_t k, Vec3 x, Vec3 n) {
-    px[k] = _mm512_set1_ps(x.x), py[k] = _mm512_set1_ps(x.y), pz[k] = _mm512_set1_ps(x.z);
-    qx[k] = _mm512_set1_ps(n.x), qy[k] = _mm512_set1_ps(n.y), qz[k] = _mm512_set1_ps(n.z);
-    r[k] = g[k] = b[k] = _mm512_setzero_ps();
+    using kernel::Broadcast;
+    px[k] = Broadcast(x.x), py[k] = Broadcast(x.y), pz[k] = Broadcast(x.z);
+    qx[k] = Broadcast(n.x), qy[k] = Broadcast(n.y), qz[k] = Broadcast(n.z);
+    r[k] = g[k] = b[k] = Broadcast(0.0f);
   }
   /// Receiver k's sums.
   [[nodiscard]] Rgb Sum(uint32_t k) const {
-    return Rgb(lanes::Sum16(r[k]), lanes::Sum16(g[k]), lanes::Sum16(b[k]));
+    return Rgb(kernel::Total(r[k]), kernel::Total(g[k]), kernel::Total(b[k]));
   }
 };
+#endif
 
+#if defined(__AVX512F__)
 /// Adds I_i cos+(theta) cos+(phi) / d^2 of lights [i, i + 16) to receiver k's sums for the lights
 /// whose bit is set in mask[k] (bit l: light i + l). The reciprocal is rcp14 (relative error
 /// below 2^-14); clamp > 0 caps each light's M * G (CutOptions::clamp).
@@ -78,25 +102,6 @@ inline void AccumulateLights16(const SoaLights& s, uint32_t i, const uint16_t ma
 }
 
 #elif defined(LCGI_LANES16)
-/// Four receivers as the kernel reads them, with eight partial sums per colour channel each
-/// (AVX2: both halves of sixteen lights add into one register, so that the twelve sums stay in
-/// registers).
-struct FourReceivers {
-  __m256 px[4], py[4], pz[4], qx[4], qy[4], qz[4];
-  __m256 r[4], g[4], b[4];
-
-  /// Receiver k at x with normal n, its sums zero.
-  void Set(uint32_t k, Vec3 x, Vec3 n) {
-    px[k] = _mm256_set1_ps(x.x), py[k] = _mm256_set1_ps(x.y), pz[k] = _mm256_set1_ps(x.z);
-    qx[k] = _mm256_set1_ps(n.x), qy[k] = _mm256_set1_ps(n.y), qz[k] = _mm256_set1_ps(n.z);
-    r[k] = g[k] = b[k] = _mm256_setzero_ps();
-  }
-  /// Receiver k's sums.
-  [[nodiscard]] Rgb Sum(uint32_t k) const {
-    return Rgb(lanes::detail::Sum8(r[k]), lanes::detail::Sum8(g[k]), lanes::detail::Sum8(b[k]));
-  }
-};
-
 /// The AVX-512 kernel's sum on two halves of eight lights (the same terms; the reciprocal is
 /// rcp and one Newton step, as accurate as rcp14: rcp alone, relative error up to 1.5 2^-12,
 /// was 10-15% faster on a Zen 1 EPYC, 1.78-2.13 against 2.24-2.44 ns per pair in
