@@ -149,17 +149,21 @@ inline float Max16(F16 v) {
 #elif defined(LCGI_LANES16)
 // AVX2: sixteen lanes as two 8-lane registers, masks as two all-ones / zero lane vectors.
 
+namespace detail {
+/// Lane l all ones where bit l of bits (l < 8) is set, else zero.
+inline __m256 LaneMask8(uint32_t bits) {
+  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  const __m256i v = _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(bits & 0xffu)), bit);
+  return _mm256_castsi256_ps(_mm256_cmpeq_epi32(v, bit));
+}
+}  // namespace detail
+
 /// A mask of 16 lanes.
 struct M16 {
   __m256 lo, hi;
   /// Bit l: lane l.
   static M16 FromBits(uint32_t bits) {
-    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-    auto half = [&](uint32_t b) {
-      const __m256i v = _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(b & 0xffu)), bit);
-      return _mm256_castsi256_ps(_mm256_cmpeq_epi32(v, bit));
-    };
-    return {half(bits), half(bits >> 8)};
+    return {detail::LaneMask8(bits), detail::LaneMask8(bits >> 8)};
   }
   [[nodiscard]] uint32_t Bits() const {
     return static_cast<uint32_t>(_mm256_movemask_ps(lo)) |

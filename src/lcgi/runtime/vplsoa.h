@@ -113,7 +113,6 @@ inline void AccumulateLights16(const SoaLights& s, uint32_t i, const uint16_t ma
   const __m256 tiny = _mm256_set1_ps(1.1e-19f);  // as in the AVX-512 kernel
   const __m256 big = _mm256_set1_ps(3.4e38f);
   const __m256 negClamp = _mm256_set1_ps(clamp > 0 ? -clamp : -kInfinity);  // -inf: off
-  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
   const uint32_t any = mask[0] | mask[1] | mask[2] | mask[3];
   for (uint32_t shift = 0; shift < 16; shift += 8) {
     if ((any >> shift & 0xffu) == 0) continue;
@@ -125,8 +124,7 @@ inline void AccumulateLights16(const SoaLights& s, uint32_t i, const uint16_t ma
     const __m256 ir = _mm256_loadu_ps(&s.r[l]), ig = _mm256_loadu_ps(&s.g[l]),
                  ib = _mm256_loadu_ps(&s.b[l]);
     for (uint32_t k = 0; k < 4; ++k) {
-      const __m256i bits = _mm256_set1_epi32(static_cast<int>(mask[k] >> shift & 0xffu));
-      const __m256 m = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(bits, bit), bit));
+      const __m256 m = lanes::detail::LaneMask8(mask[k] >> shift);
       const __m256 dx = _mm256_sub_ps(vx, q.px[k]), dy = _mm256_sub_ps(vy, q.py[k]),
                    dz = _mm256_sub_ps(vz, q.pz[k]);
       const __m256 d2 =
