@@ -1,7 +1,9 @@
 // Benchmarks of the light tree build, Lightcuts (sphere and box bounds) and the brute-force VPL
 // sum on the synthetic box room. One JSON object per line.
-//   lcgi_bench_cuts [tree|cuts|quick|all] [receivers=20000] [threads=all] [vpl counts...]
+//   lcgi_bench_cuts [tree|cuts|quick|voronoi|all] [receivers=20000] [threads=all] [counts...]
 // quick: only the SIMD brute force and Lightcuts with cut reuse (no scalar runs).
+// voronoi: the VPL energy update's Voronoi cell areas (disc and sphere, counts = sites), per-cell
+// clipping against Qhull on the same sites.
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
@@ -17,9 +19,12 @@
 
 #include "lcgi/precompute/lighttree.h"
 #include "lcgi/runtime/bruteforce.h"
+#include "lcgi/runtime/lanes.h"
 #include "lcgi/runtime/lightcuts.h"
 #include "lcgi/runtime/syntheticroom.h"
 #include "lcgi/runtime/treerefresh.h"
+#include "lcgi/runtime/voronoi.h"
+#include "lcgi/util/rng.h"
 
 namespace lcgi {
 namespace {
@@ -175,6 +180,51 @@ void BenchCuts(uint32_t receiverCount, int threads, const std::vector<uint32_t>&
   }
 }
 
+// Sites as the energy update sees them: stratified (VPLs are Poisson-disc samples), jittered by a
+// fifth of their spacing so that no two cells are congruent.
+void BenchVoronoi(const std::vector<uint32_t>& counts) {
+  for (uint32_t n : counts) {
+    Rng rng(n);
+    std::vector<Point2> disc(n);
+    std::vector<Vec3> sphere(n);
+    const double spacing = std::sqrt(kPi / n), angle = std::sqrt(4 * kPi / n);
+    for (uint32_t i = 0; i < n; ++i) {
+      const Point2 p = SunflowerDisc(static_cast<int>(i), static_cast<int>(n), 1.0);
+      disc[i] = {p.x + 0.2 * spacing * (rng.NextFloat() - 0.5),
+                 p.y + 0.2 * spacing * (rng.NextFloat() - 0.5)};
+      const Vec3 d = FibonacciSphere(static_cast<int>(i), static_cast<int>(n));
+      const auto j = [&] { return static_cast<float>(0.2 * angle * (rng.NextFloat() - 0.5)); };
+      sphere[i] = Vec3(d.x + j(), d.y + j(), d.z + j());
+    }
+    for (VoronoiAlgorithm a : {VoronoiAlgorithm::kClipping, VoronoiAlgorithm::kQhull}) {
+      const bool clip = a == VoronoiAlgorithm::kClipping;
+      const VoronoiOptions o{.algorithm = a};
+      for (bool onDisc : {true, false}) {
+        double wall = 0, sum = 0;
+        VoronoiMethod method = VoronoiMethod::kNone;
+        const double ms = BestMs(
+            clip ? 5 : 1,
+            [&] {
+              const VoronoiAreas v =
+                  onDisc ? DiscVoronoiAreas(disc, 1.0, o) : SphereVoronoiAreas(sphere, o);
+              sum = 0;
+              for (double x : v.area) sum += x;
+              method = v.method;
+            },
+            &wall);
+        std::printf(
+            "{\"bench\":\"voronoi\",\"domain\":\"%s\",\"sites\":%u,\"algorithm\":\"%s\","
+            "\"method\":\"%s\",\"cpu_ms\":%.2f,\"wall_ms\":%.2f,\"cpu_us_per_site\":%.3f,"
+            "\"area_sum\":%.9g,\"simd\":\"%s\"}\n",
+            onDisc ? "disc" : "sphere", n, clip ? "clipping" : "qhull",
+            method == VoronoiMethod::kClipping ? "clipping" : "qhull", ms, wall, ms * 1e3 / n, sum,
+            lanes::kIsa);
+        std::fflush(stdout);
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace lcgi
 
@@ -193,5 +243,6 @@ int main(int argc, char** argv) {
   if (what == "tree" || what == "all") lcgi::BenchTree();
   if (what == "cuts" || what == "all") lcgi::BenchCuts(receivers, threads, counts, false);
   if (what == "quick") lcgi::BenchCuts(receivers, threads, counts, true);
+  if (what == "voronoi" || what == "all") lcgi::BenchVoronoi(counts);
   return 0;
 }

@@ -226,5 +226,43 @@ TEST(CliRender, BenchGiPrintsJsonLinesWithTheCutSwitches) {
   }
 }
 
+TEST(CliRender, BenchGiCacheDirKeepsItsPreProcesses) {
+  const Scratch scratch("benchgicache");
+  const fs::path& dir = scratch.dir;
+  const std::string bench =
+      "bench gi cornell --points 600 --vpls 300 --frames 1 --no-scalar "
+      "--bound sphere --cache-dir cache";
+  auto run = [&](const std::string& expect) {
+    const Result r = Lcgi(dir, bench);
+    EXPECT_EQ(r.code, 0) << r.err;
+    const std::vector<nlohmann::json> objects = JsonLines(r.out);
+    EXPECT_EQ(objects.size(), 1u) << r.out;
+    if (objects.empty()) return std::make_pair(nlohmann::json(), r.err);
+    EXPECT_EQ(objects[0]["pre_process"].get<std::string>(), expect) << r.out;
+    return std::make_pair(objects[0], r.err);
+  };
+  const auto [built, builtErr] = run("built");
+  const fs::path file = dir / "cache" / "cornell_p600_v300_s1.lcgi";
+  ASSERT_TRUE(fs::exists(file));
+  const auto [read, readErr] = run("read");
+  EXPECT_TRUE(readErr.empty()) << readErr;
+  // The same pre-process gives the same cuts.
+  EXPECT_EQ(read["mean_cut"], built["mean_cut"]);
+  EXPECT_EQ(read["err_mean"], built["err_mean"]);
+  // A damaged file is rebuilt with a one-line note naming it, and is whole again afterwards.
+  fs::resize_file(file, fs::file_size(file) / 2);
+  const auto [rebuilt, rebuiltErr] = run("built");
+  EXPECT_EQ(Lines(rebuiltErr), 1) << rebuiltErr;
+  EXPECT_NE(rebuiltErr.find(file.filename().string()), std::string::npos) << rebuiltErr;
+  EXPECT_EQ(rebuilt["mean_cut"], built["mean_cut"]);
+  run("read");
+  // A folder that cannot be made: one line naming it, nothing measured.
+  const Result bad = Lcgi(dir, "bench gi cornell --cache-dir cache/" + file.filename().string());
+  EXPECT_EQ(bad.code, 1) << bad.err;
+  EXPECT_EQ(Lines(bad.err), 1) << bad.err;
+  EXPECT_NE(bad.err.find("--cache-dir"), std::string::npos) << bad.err;
+  EXPECT_TRUE(bad.out.empty()) << bad.out;
+}
+
 }  // namespace
 }  // namespace lcgi

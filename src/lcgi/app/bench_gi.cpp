@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -25,6 +26,7 @@
 #include "lcgi/app/bench.h"
 #include "lcgi/app/gioptions.h"
 #include "lcgi/app/sceneargs.h"
+#include "lcgi/precompute/cachedprecompute.h"
 #include "lcgi/precompute/precompute.h"
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/runtime/bruteforce.h"
@@ -48,6 +50,7 @@ struct BenchGiArgs {
   bool scalar = true;           ///< also time the scalar brute force (thesis baseline)
   bool reuseCuts = true;        ///< CutOptions::reuseCuts
   bool visibilityBound = true;  ///< CutOptions::visibilityBound
+  std::string cacheDir;         ///< --cache-dir: pre-processes kept there across runs
 };
 
 // A comma-separated list of numbers in [lo, hi] (whole numbers for an integral T). Read as
@@ -121,12 +124,34 @@ int Run(const BenchGiArgs& args) {
         throw Error("--bound: '" + b + "' is not sphere or box");
   }
   const int threads = tbb::info::default_concurrency();
+  if (!args.cacheDir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(args.cacheDir, ec);
+    if (!std::filesystem::is_directory(args.cacheDir))
+      throw Error("--cache-dir: " + args.cacheDir + " is not a folder and cannot be made one" +
+                  (ec ? " (" + ec.message() + ")" : std::string()));
+  }
   for (uint32_t m : vplCounts) {
     PrecomputeOptions po;
     po.points = args.points;
     po.vpls = m;
     po.seed = args.seed;
-    const Precomputed pre = Precompute(scene, tracer, po);
+    Precomputed pre;
+    bool read = false;  // from --cache-dir
+    if (args.cacheDir.empty()) {
+      pre = Precompute(scene, tracer, po);
+    } else {
+      // One file per scene, point count, VPL count and seed; the scene's hash guards the rest.
+      const std::string path =
+          (std::filesystem::path(args.cacheDir) /
+           (std::filesystem::path(scene.name).stem().string() + "_p" + std::to_string(args.points) +
+            "_v" + std::to_string(m) + "_s" + std::to_string(args.seed) + ".lcgi"))
+              .string();
+      CachedPrecompute cached = LoadOrPrecompute(path, scene, tracer, po);
+      if (!cached.stale.empty()) std::fprintf(stderr, "lcgi: %s; rebuilt\n", cached.stale.c_str());
+      pre = std::move(cached.pre);
+      read = cached.read;
+    }
     // Poses along the animation (or the static light).
     std::vector<std::vector<Light>> poses;
     for (int f = 0; f < args.frames; ++f)
@@ -203,6 +228,7 @@ int Run(const BenchGiArgs& args) {
             {"simd", lanes::kIsa},
             {"visibility_bound", args.visibilityBound},
             {"frames", poses.size()},
+            {"pre_process", read ? "read" : "built"},
             {"threads", threads},
             {"vpl_update_ms", Median(vplMs)},
             {"tree_refresh_ms", Median(treeMs)},
@@ -251,6 +277,9 @@ const BenchRegistrar kRegistrar{
        app.add_option("--seed", args->seed, "pre-process seed")->capture_default_str();
        app.add_flag("!--no-scalar", args->scalar, "skip the scalar brute-force baseline");
        AddCutSwitches(app, args->reuseCuts, args->visibilityBound);
+       app.add_option("--cache-dir", args->cacheDir,
+                      "keep the pre-processes in this folder and reuse them (one file per scene, "
+                      "point count, VPL count and seed; a stale file is rebuilt)");
        return [args] { return Run(*args); };
      }}};
 

@@ -12,6 +12,7 @@
 #include <ctime>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include "lcgi/scene/sceneloader.h"
 #include "lcgi/util/error.h"
@@ -336,27 +337,26 @@ std::unique_ptr<Precomputed> Workspace::Pre(const std::string& name, uint32_t po
   po.vpls = vpls;
   po.seed = 1;
   const fs::path path = CachePath(name, points, vpls);
-  if (fs::exists(path)) {
-    try {
-      CacheLoadOptions load;
-      load.sceneHash = loaded->scene.GeometryHash();
-      load.parameterHash = PrecomputeParameters::From(po).Hash();
-      auto pre = std::make_unique<Precomputed>(LoadCache(path.string(), load));
-      ++read_;
-      return pre;
-    } catch (const Error& e) {
-      Log("%s: %s; rebuilding", path.filename().c_str(), e.what());
-    }
-  }
-  if (verbose_) Log("pre-process %s: %u points, %u VPLs ...", name.c_str(), points, vpls);
+  bool started = false;  // the first progress report means a build
+  const ProgressFn progress = [&](std::string_view, double) {
+    if (!started && verbose_)
+      Log("pre-process %s: %u points, %u VPLs ...", name.c_str(), points, vpls);
+    started = true;
+  };
   Stopwatch w;
-  auto pre = std::make_unique<Precomputed>(Precompute(loaded->scene, *loaded->tracer, po));
+  CachedPrecompute cached =
+      LoadOrPrecompute(path.string(), loaded->scene, *loaded->tracer, po, progress);
+  if (!cached.stale.empty()) Log("%s; rebuilt", cached.stale.c_str());
+  auto pre = std::make_unique<Precomputed>(std::move(cached.pre));
+  if (cached.read) {
+    ++read_;
+    return pre;
+  }
   buildCpuSeconds_ += 1e-3 * w.CpuMs();
   ++built_;
   if (verbose_)
     Log("pre-process %s: %zu points, %zu VPLs in %.1f s (%.1f CPU s)", name.c_str(),
         pre->points.size(), pre->vpls.size(), 1e-3 * w.WallMs(), 1e-3 * w.CpuMs());
-  SaveCache(path.string(), *pre);
   return pre;
 }
 

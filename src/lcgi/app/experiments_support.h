@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "lcgi/precompute/cache.h"
+#include "lcgi/precompute/cachedprecompute.h"
 #include "lcgi/precompute/precompute.h"
 #include "lcgi/render/image.h"
 #include "lcgi/rt/raytracer.h"

@@ -30,7 +30,10 @@ inline __mmask8 LowMask(int m) {
   return static_cast<__mmask8>(m >= 8 ? 0xff : (1u << std::max(m, 0)) - 1);
 }
 // Whether a x_i + b y_i > c for some i < m (m <= 16): most candidate sites do not cut the
-// cell, and this test (two masked 8-wide FMAs) is all they cost.
+// cell, and this test (two masked 8-wide FMAs) is all they cost. An AVX2 form (four vertices per
+// FMA) did not help on a Zen 1 machine, 65k disc cells in `lcgi_bench_cuts voronoi 0 0 65000`:
+// with masked loads 148-154 ms of CPU against 111-115 without it, with whole loads 81-116
+// against 122-127 (within that machine's noise); AVX2 builds use the scalar test in Clip.
 inline bool AnyAbove(const double* x, const double* y, int m, double a, double b, double c) {
   const __m512d va = _mm512_set1_pd(a), vb = _mm512_set1_pd(b), vc = _mm512_set1_pd(c);
   const __mmask8 m0 = LowMask(m);

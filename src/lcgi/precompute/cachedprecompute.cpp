@@ -1,0 +1,35 @@
+// In a file of its own: inlined into one file with SaveCache, GCC 12 reports a false
+// -Wstringop-overflow in the byte writer's vector insert.
+#include "lcgi/precompute/cachedprecompute.h"
+
+#include <filesystem>
+#include <system_error>
+
+#include "lcgi/precompute/cache.h"
+#include "lcgi/util/error.h"
+
+namespace lcgi {
+
+CachedPrecompute LoadOrPrecompute(const std::string& path, const Scene& scene,
+                                  const RayTracer& tracer, const PrecomputeOptions& options,
+                                  const ProgressFn& progress) {
+  CachedPrecompute out;
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) {
+    try {
+      CacheLoadOptions load;
+      load.sceneHash = scene.GeometryHash();
+      load.parameterHash = PrecomputeParameters::From(options).Hash();
+      out.pre = LoadCache(path, load);
+      out.read = true;
+      return out;
+    } catch (const Error& e) {
+      out.stale = e.what();
+    }
+  }
+  out.pre = Precompute(scene, tracer, options, progress);
+  SaveCache(path, out.pre);
+  return out;
+}
+
+}  // namespace lcgi
