@@ -16,6 +16,31 @@ namespace {
 // Cap on the interpolation grid: cells and list entries (the cell size grows to fit).
 constexpr double kMaxCells = 1 << 22;
 constexpr double kEntriesPerPoint = 48;
+
+// The Shepard weight of a listed point p_j (normal n_j, radius r, d = p_j - p) for a query at p
+// with normal n, over a lane type (float, or lanes::F16 for sixteen entries at once):
+// ((r - |d|) / (r |d|))^2 (n.n_j)^2 when |d| < r and the normals agree, and neither point lies
+// behind the other's tangent plane (thin walls; slope: the tolerance). Also whether p is the
+// point itself (its value is then used exactly).
+template <class F>
+struct ShepardTerm {
+  F weight;
+  decltype(F() > F()) exact;
+};
+template <class F>
+ShepardTerm<F> ShepardWeight(F dx, F dy, F dz, F r, F enx, F eny, F enz, F nx, F ny, F nz, F minDot,
+                             F slope) {
+  const F d2 = dx * dx + dy * dy + dz * dz;
+  const F agree = enx * nx + eny * ny + enz * nz;
+  const F dist = lanes::Sqrt(lanes::Max(d2, F(1e-30f)));
+  const F front = nx * dx + ny * dy + nz * dz;    // dot(n, p_j - p)
+  const F back = enx * dx + eny * dy + enz * dz;  // dot(n_j, p_j - p)
+  const auto agrees = agree > minDot;
+  const auto ok = (d2 < r * r) & agrees & (front >= -(slope * dist)) & (back <= slope * dist);
+  const F s = (r - dist) / (r * dist);
+  const decltype(F() > F()) exact((d2 <= F(1e-12f) * r * r) & agrees);  // bool & bool is an int
+  return {lanes::Select(ok, s * s * agree * agree, F(0.0f)), exact};
+}
 }  // namespace
 
 PointSet::PointSet(std::span<const SurfacePoint> points, const PointSetOptions& options)
@@ -196,26 +221,18 @@ Rgb PointSet::InterpolateWith(Vec3 p, Vec3 n, ValueOf&& valueOf) const {
       int anyExact = 0;
       for (size_t k = 0; k < count; ++k) {
         const size_t e = b + k;
-        const float dx = ex[e] - p.x, dy = ey[e] - p.y, dz = ez[e] - p.z;
-        const float d2 = dx * dx + dy * dy + dz * dz;
-        const float r = er[e];
-        const float agree = enx[e] * n.x + eny[e] * n.y + enz[e] * n.z;
-        const float dist = std::sqrt(std::max(d2, 1e-30f));
-        const float front = n.x * dx + n.y * dy + n.z * dz;          // dot(n, p_j - p)
-        const float back = enx[e] * dx + eny[e] * dy + enz[e] * dz;  // dot(n_j, p_j - p)
-        // Thin walls: neither may lie behind the other's tangent plane (slope tolerance).
-        const bool ok =
-            (d2 < r * r) & (agree > minDot) & (front >= -slope * dist) & (back <= slope * dist);
-        const float s = (r - dist) / (r * dist);
-        weight[k] = ok ? s * s * agree * agree : 0.0f;
-        anyExact |= (d2 <= 1e-12f * r * r) & (agree > minDot);
+        const ShepardTerm<float> t =
+            ShepardWeight(ex[e] - p.x, ey[e] - p.y, ez[e] - p.z, er[e], enx[e], eny[e], enz[e], n.x,
+                          n.y, n.z, minDot, slope);
+        weight[k] = t.weight;
+        anyExact |= t.exact;
       }
-      if (anyExact) {  // at a point itself: its value, exactly
+      if (anyExact) {  // at a point itself: its value, exactly (the first such entry)
         for (size_t k = 0; k < count; ++k) {
           const size_t e = b + k;
-          const float dx = ex[e] - p.x, dy = ey[e] - p.y, dz = ez[e] - p.z;
-          const float d2 = dx * dx + dy * dy + dz * dz;
-          if (d2 <= 1e-12f * er[e] * er[e] && enx[e] * n.x + eny[e] * n.y + enz[e] * n.z > minDot)
+          if (ShepardWeight(ex[e] - p.x, ey[e] - p.y, ez[e] - p.z, er[e], enx[e], eny[e], enz[e],
+                            n.x, n.y, n.z, minDot, slope)
+                  .exact)
             return valueOf(rec[e]);
         }
       }
@@ -296,27 +313,19 @@ Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
     using lanes::M16;
     const uint32_t begin = start_[cell], end = start_[cell + 1];
     const F16 px(p.x), py(p.y), pz(p.z), nx(n.x), ny(n.y), nz(n.z);
-    const F16 minDot(options_.minNormalDot), slope(options_.planeSlope), zero(0.0f);
+    const F16 minDot(options_.minNormalDot), slope(options_.planeSlope);
     F16 sw(0.0f), sr(0.0f), sg(0.0f), sb(0.0f);
     const Entries& E = entries_;
     for (uint32_t e = begin; e < end; e += 16) {
       const uint32_t m = end - e >= 16 ? 0xffffu : (1u << (end - e)) - 1;
       auto load = [&](const std::vector<float>& a) { return F16::LoadMasked(a.data() + e, m); };
-      const F16 dx = load(E.x) - px, dy = load(E.y) - py, dz = load(E.z) - pz;
-      const F16 r = load(E.radius), enx = load(E.nx), eny = load(E.ny), enz = load(E.nz);
-      const F16 d2 = dx * dx + dy * dy + dz * dz;
-      const F16 agree = enx * nx + eny * ny + enz * nz;
-      const F16 dist = lanes::Sqrt(lanes::Max(d2, F16(1e-30f)));
-      const F16 front = nx * dx + ny * dy + nz * dz;    // dot(n, p_j - p)
-      const F16 back = enx * dx + eny * dy + enz * dz;  // dot(n_j, p_j - p)
-      const M16 agrees = (agree > minDot) & M16::FromBits(m);
+      const ShepardTerm<F16> t =
+          ShepardWeight(load(E.x) - px, load(E.y) - py, load(E.z) - pz, load(E.radius), load(E.nx),
+                        load(E.ny), load(E.nz), nx, ny, nz, minDot, slope);
       // At a point itself: its value, exactly (the first such entry, as the other form).
-      const uint32_t exact = ((d2 <= F16(1e-12f) * r * r) & agrees).Bits();
+      const uint32_t exact = (t.exact & M16::FromBits(m)).Bits();
       if (exact) return valueOf(E.record[e + static_cast<uint32_t>(std::countr_zero(exact))]);
-      // Thin walls: neither may lie behind the other's tangent plane (slope tolerance).
-      const M16 ok = (d2 < r * r) & agrees & (front >= -(slope * dist)) & (back <= slope * dist);
-      const F16 s = (r - dist) / (r * dist);
-      const F16 w = lanes::Select(ok, s * s * agree * agree, zero);
+      const F16 w = t.weight;
       sw = sw + w;
       sr = sr + w * load(v.r), sg = sg + w * load(v.g), sb = sb + w * load(v.b);
     }

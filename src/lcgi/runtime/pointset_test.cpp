@@ -144,11 +144,15 @@ TEST(PointSet, LinearFieldOnAPlaneIsReproduced) {
     std::vector<Rgb> values;
     for (const SurfacePoint& s : points) values.push_back(Rgb(field(s.position)));
     const PointSet set(points);
+    const PointSet::GridValues laidOut = set.Layout(values);  // the renderer's form
     float worst = 0;
     for (int q = 0; q < 5000; ++q) {
       const Vec3 p = centre + frame.x * (1.6f * rng.NextFloat() - 0.8f) +
                      frame.y * (1.6f * rng.NextFloat() - 0.8f);
-      worst = std::max(worst, std::abs(set.Interpolate(p, normal, values).g - field(p)));
+      const float a = set.Interpolate(p, normal, values).g;
+      const float b = set.Interpolate(p, normal, laidOut).g;
+      EXPECT_NEAR(a, b, 1e-5f * std::abs(a)) << "the two forms disagree at " << p.x << " " << p.y;
+      worst = std::max({worst, std::abs(a - field(p)), std::abs(b - field(p))});
     }
     // Shepard interpolation is not linear-exact; its error is a fraction of gradient x spacing.
     EXPECT_LT(worst, 0.4f * 0.58f * h);
@@ -170,6 +174,7 @@ TEST(PointSet, ThinWallNeverLeaks) {
   std::vector<Rgb> values(points.size());
   for (size_t i = 0; i < points.size(); ++i) values[i] = i < bottom ? Rgb(1, 0, 0) : Rgb(0, 0, 1);
   const PointSet set(points);
+  const PointSet::GridValues laidOut = set.Layout(values);  // the renderer's form
   int checked = 0;
   for (int q = 0; q < 20000; ++q) {
     const bool onTop = q % 2 == 0;
@@ -179,11 +184,12 @@ TEST(PointSet, ThinWallNeverLeaks) {
     const Vec3 p(2.2f * rng.NextFloat() - 1.1f, 2.2f * rng.NextFloat() - 1.1f, z);
     Vec3 n(0, 0, onTop ? 1.0f : -1.0f);
     if (q % 3 == 0) n = Normalize(n + RandomUnit(rng) * 0.5f);
-    const Rgb v = set.Interpolate(p, n, values);
-    if (onTop) {
-      EXPECT_EQ(v.r, 0) << "red leaked to the top at " << p.x << " " << p.y;
-    } else {
-      EXPECT_EQ(v.b, 0) << "blue leaked to the bottom at " << p.x << " " << p.y;
+    for (const Rgb v : {set.Interpolate(p, n, values), set.Interpolate(p, n, laidOut)}) {
+      if (onTop) {
+        EXPECT_EQ(v.r, 0) << "red leaked to the top at " << p.x << " " << p.y;
+      } else {
+        EXPECT_EQ(v.b, 0) << "blue leaked to the bottom at " << p.x << " " << p.y;
+      }
     }
     const int j = set.Nearest(p, n);
     ASSERT_GE(j, 0);
