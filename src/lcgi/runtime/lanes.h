@@ -77,10 +77,6 @@ struct F16 {
   F16(__m512 x) : v(x) {}                 // NOLINT: implicit on purpose
   F16(float s) : v(_mm512_set1_ps(s)) {}  // NOLINT: broadcasts, so templates can mix scalars
   static F16 Load(const float* p) { return _mm512_loadu_ps(p); }
-  /// The lanes of bits (bit l: lane l) from p, 0 in the others; reads only those lanes.
-  static F16 LoadMasked(const float* p, uint32_t bits) {
-    return _mm512_maskz_loadu_ps(static_cast<__mmask16>(bits), p);
-  }
   void Store(float* p) const { _mm512_storeu_ps(p, v); }
   friend F16 operator+(F16 a, F16 b) { return _mm512_add_ps(a.v, b.v); }
   friend F16 operator-(F16 a, F16 b) { return _mm512_sub_ps(a.v, b.v); }
@@ -184,12 +180,6 @@ struct F16 {
   F16(__m256 l, __m256 h) : lo(l), hi(h) {}
   F16(float s) : lo(_mm256_set1_ps(s)), hi(lo) {}  // NOLINT: broadcasts, as the AVX-512 F16
   static F16 Load(const float* p) { return {_mm256_loadu_ps(p), _mm256_loadu_ps(p + 8)}; }
-  /// The lanes of bits (bit l: lane l) from p, 0 in the others; reads only those lanes.
-  static F16 LoadMasked(const float* p, uint32_t bits) {
-    const M16 m = M16::FromBits(bits);
-    return {_mm256_maskload_ps(p, _mm256_castps_si256(m.lo)),
-            _mm256_maskload_ps(p + 8, _mm256_castps_si256(m.hi))};
-  }
   void Store(float* p) const { _mm256_storeu_ps(p, lo), _mm256_storeu_ps(p + 8, hi); }
   friend F16 operator+(F16 a, F16 b) {
     return {_mm256_add_ps(a.lo, b.lo), _mm256_add_ps(a.hi, b.hi)};

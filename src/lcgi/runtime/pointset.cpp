@@ -150,7 +150,7 @@ PointSet::PointSet(std::span<const SurfacePoint> points, const PointSetOptions& 
   const size_t numEntries = start_[numCells];
   for (auto* v : {&entries_.x, &entries_.y, &entries_.z, &entries_.radius, &entries_.nx,
                   &entries_.ny, &entries_.nz})
-    v->resize(numEntries);
+    v->assign(numEntries + kPad, 0.0f);
   entries_.record.resize(numEntries);
   std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
   for (const Record& rec : records)
@@ -289,7 +289,10 @@ void PointSet::Layout(std::span<const Rgb> values, GridValues& out) const {
   out.values = values;
   out.layout = this;
   const size_t n = entries_.record.size();
-  out.r.resize(n), out.g.resize(n), out.b.resize(n);
+  for (auto* c : {&out.r, &out.g, &out.b}) {
+    c->resize(n + kPad);
+    std::fill(c->begin() + static_cast<std::ptrdiff_t>(n), c->end(), 0.0f);
+  }
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 16384), [&](const auto& range) {
     for (size_t e = range.begin(); e < range.end(); ++e) {
       const uint32_t j = buildIndex_[entries_.record[e]];
@@ -300,7 +303,7 @@ void PointSet::Layout(std::span<const Rgb> values, GridValues& out) const {
 }
 
 Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
-  if (v.layout != this || v.r.size() != entries_.record.size()) return {};
+  if (v.layout != this || v.r.size() != entries_.record.size() + kPad) return {};
 #if defined(LCGI_LANES16)
   const std::span<const Rgb> values = v.values;
   auto valueOf = [&](uint32_t record) {
@@ -317,17 +320,23 @@ Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
     F16 sw(0.0f), sr(0.0f), sg(0.0f), sb(0.0f);
     const Entries& E = entries_;
     for (uint32_t e = begin; e < end; e += 16) {
-      const uint32_t m = end - e >= 16 ? 0xffffu : (1u << (end - e)) - 1;
-      auto load = [&](const std::vector<float>& a) { return F16::LoadMasked(a.data() + e, m); };
+      // Whole vectors: lanes past the cell's end read the next cell's entries or the zero
+      // padding, and add nothing (their weights and values are set to 0: a value may be any
+      // float).
+      const M16 valid = M16::FromBits(end - e >= 16 ? 0xffffu : (1u << (end - e)) - 1);
+      auto load = [&](const std::vector<float>& a) { return F16::Load(a.data() + e); };
       const ShepardTerm<F16> t =
           ShepardWeight(load(E.x) - px, load(E.y) - py, load(E.z) - pz, load(E.radius), load(E.nx),
                         load(E.ny), load(E.nz), nx, ny, nz, minDot, slope);
       // At a point itself: its value, exactly (the first such entry, as the other form).
-      const uint32_t exact = (t.exact & M16::FromBits(m)).Bits();
+      const uint32_t exact = (t.exact & valid).Bits();
       if (exact) return valueOf(E.record[e + static_cast<uint32_t>(std::countr_zero(exact))]);
-      const F16 w = t.weight;
+      const F16 w = lanes::Select(valid, t.weight, F16(0.0f));
       sw = sw + w;
-      sr = sr + w * load(v.r), sg = sg + w * load(v.g), sb = sb + w * load(v.b);
+      auto value = [&](const std::vector<float>& c) {
+        return lanes::Select(valid, load(c), F16(0.0f));
+      };
+      sr = sr + w * value(v.r), sg = sg + w * value(v.g), sb = sb + w * value(v.b);
     }
     const float sumW = lanes::Sum16(sw);
     if (sumW > 0) return Rgb(lanes::Sum16(sr), lanes::Sum16(sg), lanes::Sum16(sb)) / sumW;

@@ -115,7 +115,9 @@ class PointSet {
   std::vector<uint32_t> start_;  // per cell + 1
   /// The cells' lists: copies of the records in structure-of-arrays form (32 bytes per entry),
   /// so a query streams through contiguous runs and evaluates its candidates without branches
-  /// (vectorised).
+  /// (vectorised). The float arrays (and GridValues' r, g, b) end in kPad zeros, so that the
+  /// 16-wide loop reads whole vectors past a cell's last entry (masked loads are slow on AVX2).
+  static constexpr size_t kPad = 16;
   struct Entries {
     std::vector<float> x, y, z, radius, nx, ny, nz;
     std::vector<uint32_t> record;
