@@ -18,6 +18,7 @@
 #include "lcgi/runtime/lanes.h"
 #include "lcgi/scene/sceneloader.h"
 #include "lcgi/util/error.h"
+#include "scene_testutil.h"
 
 namespace lcgi {
 namespace {
@@ -116,9 +117,7 @@ class LightcutsVsBruteForce : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(LightcutsVsBruteForce, WithinTauAndFallingWithTau) {
   const std::string name = GetParam();
-  if (name == "colourful" &&
-      !std::filesystem::exists(std::string(LCGI_SOURCE_DIR) + "/../shared/meshes/dragon_20k.ply") &&
-      std::getenv("LCGI_MESH_DIR") == nullptr)
+  if (name == "colourful" && test::StanfordMeshDir().empty())
     GTEST_SKIP() << "the Stanford meshes are absent";
   const Prepared& p = Prepare(name, 3000, 1500);
   const auto ref = Irradiance(p, p.scene.lights, GiMethod::kBruteForce);

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <string>
 
+#include "lcgi/scene/scenefile.h"
+
 namespace lcgi::test {
 
 /// A new empty folder under the gtest temporary folder, named after the running test.
@@ -28,10 +30,10 @@ inline std::string WriteFile(const std::filesystem::path& path, const std::strin
   return path.string();
 }
 
-/// The folder holding the Stanford meshes next to the project, or "" when absent.
+/// The folder holding the Stanford meshes where scenes look for them (MeshFolder: $LCGI_MESH_DIR,
+/// else ../shared/meshes next to the project), or "" when the dragon and the Buddha are not there.
 inline std::string StanfordMeshDir() {
-  const std::filesystem::path dir =
-      std::filesystem::path(LCGI_SOURCE_DIR) / ".." / "shared" / "meshes";
+  const std::filesystem::path dir = MeshFolder(SceneLoadOptions{});
   return std::filesystem::exists(dir / "dragon_20k.ply") &&
                  std::filesystem::exists(dir / "buddha_100k.ply")
              ? dir.lexically_normal().string()
