@@ -461,6 +461,15 @@ class GroupCutter {
     float* d = SlotData(slot);
     bound.Store(d), mg.Store(d + 16);
     queue_.Push(key / o_.tau, slot);  // refined when > 1, else in the final cut
+    if (key > o_.tau) {
+      // It will be refined: its children's nodes (two cache lines each, scattered over a node
+      // array larger than the caches) stream in while other nodes are evaluated.
+      for (const uint32_t c : {n.left, n.right}) {
+        const char* line = reinterpret_cast<const char*>(&nodes_[c]);
+        _mm_prefetch(line, _MM_HINT_T0);
+        _mm_prefetch(line + 64, _MM_HINT_T0);
+      }
+    }
   }
 
   // An exact node of the cut (a light, or a cluster with a zero bound) with M G = mg.
