@@ -58,7 +58,7 @@ class PointSet {
   /// Per-point values laid out as the interpolation grid reads them (one copy per grid entry,
   /// in the order of the cells' lists): made by Layout, once per frame.
   struct GridValues {
-    std::vector<float> r, g, b;        ///< per grid entry
+    std::vector<float> r, g, b;        ///< per grid entry, then kPad zeros
     std::span<const Rgb> values;       ///< the values as given, indexed like the build points
     const PointSet* layout = nullptr;  ///< the point set that laid them out
   };
