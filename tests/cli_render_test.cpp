@@ -242,7 +242,7 @@ TEST(CliRender, BenchGiCacheDirKeepsItsPreProcesses) {
     return std::make_pair(objects[0], r.err);
   };
   const auto [built, builtErr] = run("built");
-  const fs::path file = dir / "cache" / "cornell_p600_v300_s1.lcgi";
+  const fs::path file = dir / "cache" / "cornell_p600_v300.lcgi";
   ASSERT_TRUE(fs::exists(file));
   const auto [read, readErr] = run("read");
   EXPECT_TRUE(readErr.empty()) << readErr;

@@ -141,12 +141,9 @@ int Run(const BenchGiArgs& args) {
     if (args.cacheDir.empty()) {
       pre = Precompute(scene, tracer, po);
     } else {
-      // One file per scene, point count, VPL count and seed; the scene's hash guards the rest.
-      const std::string path =
-          (std::filesystem::path(args.cacheDir) /
-           (std::filesystem::path(scene.name).stem().string() + "_p" + std::to_string(args.points) +
-            "_v" + std::to_string(m) + "_s" + std::to_string(args.seed) + ".lcgi"))
-              .string();
+      const std::string path = (std::filesystem::path(args.cacheDir) /
+                                CacheFileName(scene.name, args.points, m, args.seed))
+                                   .string();
       CachedPrecompute cached = LoadOrPrecompute(path, scene, tracer, po);
       if (!cached.stale.empty()) std::fprintf(stderr, "lcgi: %s; rebuilt\n", cached.stale.c_str());
       pre = std::move(cached.pre);

@@ -325,7 +325,7 @@ std::string Workspace::SkipReason(const std::string& name) const {
 }
 
 fs::path Workspace::CachePath(const std::string& name, uint32_t points, uint32_t vpls) const {
-  return cacheDir_ / (name + "_p" + std::to_string(points) + "_v" + std::to_string(vpls) + ".lcgi");
+  return cacheDir_ / CacheFileName(name, points, vpls, 1);
 }
 
 std::unique_ptr<Precomputed> Workspace::Pre(const std::string& name, uint32_t points,

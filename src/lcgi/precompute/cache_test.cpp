@@ -7,6 +7,7 @@
 #include <fstream>
 #include <set>
 
+#include "lcgi/precompute/cachedprecompute.h"
 #include "lcgi/precompute/testscenes.h"
 #include "lcgi/util/error.h"
 
@@ -192,6 +193,13 @@ TEST(Cache, EveryTruncationAndManyFlipsAreRefusedNeverCrash) {
     WriteBytes(bad, b);
     EXPECT_NE(Refusal(bad), "") << i;
   }
+}
+
+TEST(Cache, CacheFileNamesOfACacheFolder) {
+  // lcgi experiments' names (seed 1) and bench gi --cache-dir's, from a name or a scene file.
+  EXPECT_EQ(CacheFileName("colourful", 20000, 6506, 1), "colourful_p20000_v6506.lcgi");
+  EXPECT_EQ(CacheFileName("scenes/maze-rotated.json", 600, 300, 7),
+            "maze-rotated_p600_v300_s7.lcgi");
 }
 
 TEST(Cache, UnwritablePathIsAnError) {

@@ -32,4 +32,9 @@ CachedPrecompute LoadOrPrecompute(const std::string& path, const Scene& scene,
   return out;
 }
 
+std::string CacheFileName(const std::string& scene, uint32_t points, uint32_t vpls, uint64_t seed) {
+  return std::filesystem::path(scene).stem().string() + "_p" + std::to_string(points) + "_v" +
+         std::to_string(vpls) + (seed == 1 ? "" : "_s" + std::to_string(seed)) + ".lcgi";
+}
+
 }  // namespace lcgi

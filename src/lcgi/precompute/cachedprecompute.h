@@ -2,6 +2,7 @@
 // parameters, else built and written there. For cache folders, which rebuild a stale file.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "lcgi/precompute/precompute.h"
@@ -24,5 +25,13 @@ struct CachedPrecompute {
                                                 const RayTracer& tracer,
                                                 const PrecomputeOptions& options,
                                                 const ProgressFn& progress = {});
+
+/// The file name a cache folder keeps a pre-process under:
+/// `<scene>_p<points>_v<vpls>.lcgi` for seed 1 (the default),
+/// `<scene>_p<points>_v<vpls>_s<seed>.lcgi` otherwise; points and vpls are the requested counts.
+/// scene: the scene's name (a file path's stem is used); the file's scene hash tells scenes of the
+/// same name apart.
+[[nodiscard]] std::string CacheFileName(const std::string& scene, uint32_t points, uint32_t vpls,
+                                        uint64_t seed);
 
 }  // namespace lcgi
