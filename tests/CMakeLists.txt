@@ -5,7 +5,7 @@ file(GLOB_RECURSE LCGI_UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/lc
      ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(lcgi_tests ${LCGI_UNIT_TESTS})
 target_link_libraries(lcgi_tests PRIVATE lcgi GTest::gtest_main nlohmann_json::nlohmann_json)
-target_include_directories(lcgi_tests PRIVATE ${STB_INCLUDE_DIR})
+target_include_directories(lcgi_tests PRIVATE ${STB_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(lcgi_tests PRIVATE ${LCGI_WARNINGS} ${LCGI_ARCH_FLAGS})
 target_compile_definitions(lcgi_tests PRIVATE
   LCGI_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -42,7 +42,9 @@ const std::string& ValidCache() {
     const CliResult r = test::RunCli(
         dir, {"precompute", "cornell", "--points", "60", "--vpls", "20", "-q", "-o", "c.lcgi"});
     EXPECT_TRUE(r.exited && r.code == 0) << r.err;
-    return ReadBytes(dir / "c.lcgi");
+    std::string cache = ReadBytes(dir / "c.lcgi");
+    fs::remove_all(dir);
+    return cache;
   }();
   return bytes;
 }

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "lcgi/precompute/cache.h"
+#include "scratch.h"
 
 namespace lcgi::test {
 
@@ -33,18 +34,6 @@ struct CliResult {
   int signal = 0;       ///< the signal that ended it, when !exited
   std::string out, err;
 };
-
-/// A fresh empty folder under the system's temporary folder, named after the running test and
-/// the process (other build folders may run the same tests at the same time).
-inline fs::path ScratchFolder() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir =
-      fs::temp_directory_path() / (std::string("lcgi_harden_") + info->test_suite_name() + "_" +
-                                   info->name() + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 /// A cache file shared by the tests of one build folder (the test processes reuse what the first
 /// one wrote; writes are atomic). It lives in the build folder and its name carries the cache

@@ -9,9 +9,12 @@
 #include <sstream>
 #include <string>
 
+#include "scratch.h"
+
 namespace {
 
 namespace fs = std::filesystem;
+namespace test = lcgi::test;
 
 struct Result {
   int code = -1;
@@ -23,15 +26,6 @@ std::string Slurp(const fs::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-fs::path TempDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir =
-      fs::path(::testing::TempDir()) / (std::string("lcgi_cli_pre_") + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
 }
 
 /// Runs `lcgi <args>` with stdout and stderr captured.
@@ -48,7 +42,7 @@ Result Lcgi(const std::string& args, const fs::path& dir) {
 }
 
 TEST(CliPrecompute, WritesACacheThatInspectReads) {
-  const fs::path dir = TempDir();
+  const fs::path dir = test::ScratchFolder();
   const std::string cache = (dir / "cornell.lcgi").string();
   const Result r =
       Lcgi("precompute cornell -o '" + cache + "' --points 500 --vpls 100 --seed 2", dir);
@@ -65,7 +59,7 @@ TEST(CliPrecompute, WritesACacheThatInspectReads) {
 }
 
 TEST(CliPrecompute, SameSeedSameFile) {
-  const fs::path dir = TempDir();
+  const fs::path dir = test::ScratchFolder();
   const std::string a = (dir / "a.lcgi").string(), b = (dir / "b.lcgi").string();
   ASSERT_EQ(
       Lcgi("precompute cornell -q -o '" + a + "' --points 300 --vpls 60 --threads 1", dir).code, 0);
@@ -74,7 +68,7 @@ TEST(CliPrecompute, SameSeedSameFile) {
 }
 
 TEST(CliPrecompute, InspectRefusesACorruptFileInOneLine) {
-  const fs::path dir = TempDir();
+  const fs::path dir = test::ScratchFolder();
   const std::string cache = (dir / "c.lcgi").string();
   ASSERT_EQ(Lcgi("precompute cornell -q -o '" + cache + "' --points 300 --vpls 60", dir).code, 0);
   std::string bytes = Slurp(cache);
@@ -88,7 +82,7 @@ TEST(CliPrecompute, InspectRefusesACorruptFileInOneLine) {
 }
 
 TEST(CliPrecompute, BadArgumentsFail) {
-  const fs::path dir = TempDir();
+  const fs::path dir = test::ScratchFolder();
   EXPECT_NE(Lcgi("precompute cornell", dir).code, 0);  // no -o
   EXPECT_NE(Lcgi("precompute cornell -o x.lcgi --points 0", dir).code, 0);
   EXPECT_NE(Lcgi("precompute cornell -o x.lcgi --point-spacing -1", dir).code, 0);
@@ -103,7 +97,7 @@ TEST(CliPrecompute, BadArgumentsFail) {
 }
 
 TEST(CliPrecompute, BenchPrintsJsonLines) {
-  const fs::path dir = TempDir();
+  const fs::path dir = test::ScratchFolder();
   const Result r = Lcgi(
       "bench precompute cornell --points 400 --vpls 80 --sample-rays 1000 --queries 1000 --repeat "
       "1",

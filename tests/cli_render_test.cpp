@@ -21,6 +21,7 @@
 #include "lcgi/runtime/lanes.h"
 #include "lcgi/runtime/lightcuts.h"
 #include "lcgi/scene/sceneloader.h"
+#include "scratch.h"
 
 namespace lcgi {
 namespace {
@@ -38,22 +39,6 @@ std::string ReadText(const fs::path& path) {
   ss << in.rdbuf();
   return ss.str();
 }
-
-/// A fresh folder for one test, removed when the test ends. Unique per process: other build
-/// folders may run the same tests at the same time.
-struct Scratch {
-  fs::path dir;
-  explicit Scratch(const std::string& name)
-      : dir(fs::temp_directory_path() /
-            ("lcgi_cli_render_test_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  ~Scratch() {
-    std::error_code ignored;
-    fs::remove_all(dir, ignored);
-  }
-};
 
 /// Runs `lcgi <args>` in dir, capturing its output.
 Result Lcgi(const fs::path& dir, const std::string& args) {
@@ -74,8 +59,7 @@ int Lines(const std::string& text) {
 }
 
 TEST(CliRender, RendersCornellToPng) {
-  const Scratch scratch("png");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   const Result r = Lcgi(dir, "render cornell -o x.png");
   ASSERT_EQ(r.code, 0) << r.err;
   const Image image = ReadImage((dir / "x.png").string());
@@ -89,8 +73,7 @@ TEST(CliRender, RendersCornellToPng) {
 
 TEST(CliRender, ExrHoldsTheRenderersLinearRadiance) {
   // The command's --float EXR is the library's render of the same scene, bit for bit.
-  const Scratch scratch("exr");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   const Result r = Lcgi(dir, "render cornell -o x.exr --float --width 40 --height 30 --spp 2");
   ASSERT_EQ(r.code, 0) << r.err;
   const Image got = ReadImage((dir / "x.exr").string());
@@ -106,8 +89,7 @@ TEST(CliRender, ExrHoldsTheRenderersLinearRadiance) {
 }
 
 TEST(CliRender, BadOptionsFailWithOneLineAndKeepTheOutput) {
-  const Scratch scratch("bad");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   const std::vector<std::string> cases = {
       "render no-such-scene -o x.png",
       "render cornell -o x.png --width 0",
@@ -145,8 +127,7 @@ TEST(CliRender, BadOptionsFailWithOneLineAndKeepTheOutput) {
 }
 
 TEST(CliRender, CompareAcceptsTheSameImageAndRejectsAnother) {
-  const Scratch scratch("compare");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   ASSERT_EQ(Lcgi(dir, "render cornell -o ref.exr --width 32 --height 24").code, 0);
   const Result same = Lcgi(dir, "render cornell -o a.exr --width 32 --height 24 --compare ref.exr");
   EXPECT_EQ(same.code, 0) << same.err;
@@ -166,8 +147,7 @@ std::vector<nlohmann::json> JsonLines(const std::string& out) {
 }
 
 TEST(CliRender, BenchRaysPrintsJsonLines) {
-  const Scratch scratch("bench");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   const Result r = Lcgi(dir, "bench rays cornell --width 64 --height 48 --frames 1");
   ASSERT_EQ(r.code, 0) << r.err;
   const std::vector<nlohmann::json> objects = JsonLines(r.out);
@@ -191,8 +171,7 @@ TEST(CliRender, BenchRaysPrintsJsonLines) {
 // in the same run, with and without cut reuse and the visibility bound (--no-cut-reuse: no
 // 16-wide group evaluations at all).
 TEST(CliRender, BenchGiPrintsJsonLinesWithTheCutSwitches) {
-  const Scratch scratch("benchgi");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   for (const std::string switches : {"", " --no-cut-reuse", " --no-visibility-bound"}) {
     const Result r = Lcgi(dir,
                           "bench gi cornell --points 600 --vpls 300 --frames 1 --no-scalar "
@@ -227,8 +206,7 @@ TEST(CliRender, BenchGiPrintsJsonLinesWithTheCutSwitches) {
 }
 
 TEST(CliRender, BenchGiCacheDirKeepsItsPreProcesses) {
-  const Scratch scratch("benchgicache");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   const std::string bench =
       "bench gi cornell --points 600 --vpls 300 --frames 1 --no-scalar "
       "--bound sphere --cache-dir cache";

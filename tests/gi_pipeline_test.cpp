@@ -255,9 +255,7 @@ TEST(GiPipeline, ClampAppliesToBothMethods) {
 
 // The `--indirect-only` EXR of the sphere shows radiance rho^2 I / (pi R^2) everywhere.
 TEST(RenderGi, SphereIndirectOnlyRadianceIsRho2IOverPiR2) {
-  const std::string out = (std::filesystem::temp_directory_path() /
-                           ("lcgi_sphere_gi." + std::to_string(::getpid()) + ".exr"))
-                              .string();
+  const std::string out = (test::ScratchFolder() / "sphere_gi.exr").string();
   const std::string cmd = std::string(LCGI_BINARY) +
                           " render sphere --indirect-only --points 1500 --vpls 400 --width 64 "
                           "--height 48 --float -o " +
@@ -269,7 +267,6 @@ TEST(RenderGi, SphereIndirectOnlyRadianceIsRho2IOverPiR2) {
   for (const Rgb& px : image.pixels)
     worst = std::max(worst, static_cast<double>(std::abs(px.g - expected) / expected));
   EXPECT_LT(worst, 0.03);
-  std::filesystem::remove(out);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 
 #include "lcgi/render/image.h"
 #include "lcgi/util/error.h"
+#include "scratch.h"
 
 namespace lcgi {
 namespace {
@@ -17,21 +18,6 @@ namespace {
 namespace fs = std::filesystem;
 
 /// A fresh folder for one test.
-/// A fresh folder for one test, removed when the test ends. Unique per process: other build
-/// folders may run the same tests at the same time.
-struct Scratch {
-  fs::path dir;
-  explicit Scratch(const std::string& name)
-      : dir(fs::temp_directory_path() /
-            ("lcgi_render_image_test_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  ~Scratch() {
-    std::error_code ignored;
-    fs::remove_all(dir, ignored);
-  }
-};
 
 Image Gradient(int w, int h) {
   Image image(w, h);
@@ -50,8 +36,7 @@ int Entries(const fs::path& dir) {
 }
 
 TEST(RenderImage, ExrFloatRoundTripIsExact) {
-  const Scratch scratch("exr_float");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   const Image image = Gradient(19, 7);
   ImageWriteOptions o;
   o.halfFloat = false;
@@ -64,8 +49,7 @@ TEST(RenderImage, ExrFloatRoundTripIsExact) {
 }
 
 TEST(RenderImage, ExrHalfRoundTripIsWithinHalfPrecision) {
-  const Scratch scratch("exr_half");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   const Image image = Gradient(33, 12);
   WriteImage((dir / "a.EXR").string(), image);  // the extension is case-insensitive
   const Image back = ReadImage((dir / "a.EXR").string());
@@ -79,8 +63,7 @@ TEST(RenderImage, ExrHalfRoundTripIsWithinHalfPrecision) {
 }
 
 TEST(RenderImage, PngIsExposedSrgbEncoded) {
-  const Scratch scratch("png");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   Image image(4, 2);
   const float values[4] = {0.0f, 0.002f, 0.18f, 0.5f};
   for (int x = 0; x < 4; ++x) image.At(x, 0) = Rgb{values[x]};
@@ -121,8 +104,7 @@ TEST(RenderImage, SrgbCurveInvertsItself) {
 }
 
 TEST(RenderImage, UnknownExtensionNamesTheFileAndWritesNothing) {
-  const Scratch scratch("ext");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   const std::string path = (dir / "a.jpg").string();
   try {
     WriteImage(path, Gradient(2, 2));
@@ -136,8 +118,7 @@ TEST(RenderImage, UnknownExtensionNamesTheFileAndWritesNothing) {
 }
 
 TEST(RenderImage, FailedWriteKeepsTheOldFile) {
-  const Scratch scratch("keep");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   const std::string path = (dir / "a.png").string();
   { std::ofstream(path) << "old"; }
   EXPECT_THROW(WriteImage(path, Image{}), Error);  // empty image
@@ -150,8 +131,7 @@ TEST(RenderImage, FailedWriteKeepsTheOldFile) {
 }
 
 TEST(RenderImage, CorruptFileIsAnError) {
-  const Scratch scratch("corrupt");
-  const fs::path& dir = scratch.dir;
+  const fs::path dir = test::ScratchFolder();
   for (const char* name : {"bad.png", "bad.exr"}) {
     const std::string path = (dir / name).string();
     { std::ofstream(path) << "not an image"; }

@@ -32,7 +32,7 @@ std::string ErrorOf(const std::string& path, const SceneLoadOptions& options = {
 
 /// Writes `json` to a fresh scene file and returns its load error.
 std::string SceneError(const std::string& json, std::string* file = nullptr) {
-  const std::string path = test::WriteFile(test::FreshTempDir() / "bad.json", json);
+  const std::string path = test::WriteFile(test::ScratchFolder() / "bad.json", json);
   if (file) *file = path;
   return ErrorOf(path);
 }
@@ -124,7 +124,7 @@ TEST(SceneErrors, MissingMeshFile) {
 }
 
 TEST(SceneErrors, UnreadableMesh) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   std::string garbage;
   for (int i = 0; i < 4096; ++i) garbage += static_cast<char>((i * 7919 + 13) % 251);
   test::WriteFile(dir / "junk.ply", garbage);
@@ -134,7 +134,7 @@ TEST(SceneErrors, UnreadableMesh) {
 }
 
 TEST(SceneErrors, MeshWithoutTriangles) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "points.obj", "v 0 0 0\nv 1 0 0\n");
   const std::string file =
       test::WriteFile(dir / "scene.json", R"({"meshes": [{"file": "points.obj"}]})");
@@ -142,7 +142,7 @@ TEST(SceneErrors, MeshWithoutTriangles) {
 }
 
 TEST(SceneErrors, NanVertex) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   const std::string file =
       test::WriteFile(dir / "scene.json", R"({"meshes": [{"file": "nan.obj"}]})");
@@ -150,7 +150,7 @@ TEST(SceneErrors, NanVertex) {
 }
 
 TEST(SceneErrors, MtlColourOutOfRange) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "t.obj", std::string("mtllib t.mtl\nusemtl m\n") + kTriangle);
   test::WriteFile(dir / "t.mtl", "newmtl m\nKd 2 0 0\n");
   const std::string file =
@@ -168,7 +168,7 @@ TEST(SceneErrors, MissingSceneFile) {
 }
 
 TEST(SceneErrors, ExtendsCycle) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "a.json", R"({"extends": "b.json"})");
   test::WriteFile(dir / "b.json", R"({"extends": "a.json"})");
   ExpectMentions(ErrorOf((dir / "a.json").string()), {"extends: ", "cycle"});

@@ -34,7 +34,7 @@ std::string MeshScene(const std::string& file, const std::string& extra = "") {
 }
 
 TEST(SceneFiles, ObjWithMtl) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "two.obj", kObj);
   test::WriteFile(dir / "two.mtl", kMtl);
   const Scene s = LoadScene(test::WriteFile(dir / "scene.json", MeshScene("two.obj")));
@@ -58,7 +58,7 @@ TEST(SceneFiles, ObjWithMtl) {
 }
 
 TEST(SceneFiles, MaterialOverridesTheFile) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "two.obj", kObj);
   test::WriteFile(dir / "two.mtl", kMtl);
   const Scene s = LoadScene(test::WriteFile(
@@ -68,7 +68,7 @@ TEST(SceneFiles, MaterialOverridesTheFile) {
 }
 
 TEST(SceneFiles, ObjNormalsAreKept) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "n.obj",
                   "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0.6 0 0.8\nvn 0 0.6 0.8\n"
                   "f 1//1 2//2 3//3\n");
@@ -84,7 +84,7 @@ TEST(SceneFiles, ObjNormalsAreKept) {
 
 TEST(SceneFiles, ObjTransform) {
   // scale 2, then 90 degrees about z ((1,0,0) -> (0,1,0)), then translate.
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "t.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   const Scene s = LoadScene(test::WriteFile(
       dir / "scene.json", MeshScene("t.obj",
@@ -101,7 +101,7 @@ TEST(SceneFiles, ObjTransform) {
 }
 
 TEST(SceneFiles, MirroringScaleKeepsTrianglesFacingTheirNormals) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "t.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n");
   const Scene s = LoadScene(test::WriteFile(
       dir / "scene.json", MeshScene("t.obj", ", \"transform\": {\"scale\": [-1, 1, 1]}")));
@@ -112,7 +112,7 @@ TEST(SceneFiles, MirroringScaleKeepsTrianglesFacingTheirNormals) {
 
 TEST(SceneFiles, PlyGetsSmoothNormals) {
   // A closed pyramid: a quad base (split into 2 triangles) and 4 sides -> 6 triangles.
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "p.ply",
                   "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
                   "property float z\nelement face 5\nproperty list uchar int vertex_indices\n"
@@ -179,7 +179,7 @@ TEST(SceneFiles, GltfWithEmbeddedBuffer) {
                   {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3",
                    "min": [0, 0, 0], "max": [1, 1, 0]}]
   })";
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "quad.gltf", gltf);
   const Scene s = LoadScene(test::WriteFile(dir / "scene.json", MeshScene("quad.gltf")));
   ASSERT_EQ(s.triangles.size(), 2u);
@@ -194,7 +194,7 @@ TEST(SceneFiles, GltfWithEmbeddedBuffer) {
 }
 
 TEST(SceneFiles, RelativePathsResolveAgainstTheSceneFolder) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "meshes" / "t.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   const std::string scene =
       test::WriteFile(dir / "scenes" / "deep" / "scene.json", MeshScene("../../meshes/t.obj"));
@@ -207,7 +207,7 @@ TEST(SceneFiles, RelativePathsResolveAgainstTheSceneFolder) {
 }
 
 TEST(SceneFiles, MeshDirPrefix) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   test::WriteFile(dir / "lib" / "t.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   const std::string scene = test::WriteFile(dir / "scene.json", MeshScene("$MESH_DIR/t.obj"));
   SceneLoadOptions options;
@@ -229,7 +229,7 @@ TEST(SceneFiles, MeshDirPrefix) {
 
 TEST(SceneFiles, ExtendsAndPalette) {
   // A file based on a built-in adds a shape using the base's material by name, and a light.
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   const Scene s = LoadScene(test::WriteFile(dir / "more.json", R"({
     "extends": "cornell",
     "shapes": [{"type": "dodecahedron", "centre": [1, 1, 1], "radius": 0.2, "material": "red"}],
@@ -246,7 +246,7 @@ TEST(SceneFiles, ExtendsAndPalette) {
 }
 
 TEST(SceneFiles, AnimationMatchesLightAnimation) {
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   const Scene s = LoadScene(test::WriteFile(dir / "a.json", R"({
     "shapes": [{"type": "box", "min": [-1, -1, -1], "max": [1, 1, 1], "inward": true}],
     "lights": [{"type": "point", "position": [0, 0, 0], "intensity": [1, 1, 1]},
@@ -279,7 +279,7 @@ TEST(SceneFiles, DocumentedExampleLoads) {
   const size_t section = text.find("## Example");
   ASSERT_NE(section, std::string::npos);
   const size_t begin = text.find("```json\n", section) + 8, end = text.find("```", begin);
-  const fs::path dir = test::FreshTempDir();
+  const fs::path dir = test::ScratchFolder();
   SceneLoadOptions options;
   options.meshDir = test::StanfordMeshDir();
   const Scene s =

@@ -172,7 +172,7 @@ TEST(SceneLoading, Buddha) {
 
 TEST(SceneLoading, MeshScenesWithoutMeshesSayWhereToPointAt) {
   SceneLoadOptions options;
-  options.meshDir = (test::FreshTempDir() / "no-meshes-here").string();
+  options.meshDir = (test::ScratchFolder() / "no-meshes-here").string();
   for (const auto& [name, file] :
        {std::pair{"colourful", "dragon_20k.ply"}, std::pair{"buddha", "buddha_100k.ply"}}) {
     try {

@@ -8,19 +8,9 @@
 #include <string>
 
 #include "lcgi/scene/scenefile.h"
+#include "scratch.h"
 
 namespace lcgi::test {
-
-/// A new empty folder under the gtest temporary folder, named after the running test.
-inline std::filesystem::path FreshTempDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const std::filesystem::path dir =
-      std::filesystem::path(::testing::TempDir()) /
-      (std::string("lcgi_") + info->test_suite_name() + "_" + info->name());
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
 
 /// Writes `text` to `path` (binary, as is) and returns the path as a string.
 inline std::string WriteFile(const std::filesystem::path& path, const std::string& text) {

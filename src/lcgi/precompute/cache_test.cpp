@@ -10,19 +10,12 @@
 #include "lcgi/precompute/cachedprecompute.h"
 #include "lcgi/precompute/testscenes.h"
 #include "lcgi/util/error.h"
+#include "scratch.h"
 
 namespace lcgi {
 namespace {
 
 namespace fs = std::filesystem;
-
-fs::path TempDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::path(::testing::TempDir()) / (std::string("lcgi_cache_") + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 std::vector<uint8_t> ReadBytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -81,7 +74,7 @@ TEST(Cache, Hash64IsXxh64) {
 }
 
 TEST(Cache, RoundTrips) {
-  const fs::path path = TempDir() / "scene.lcgi";
+  const fs::path path = test::ScratchFolder() / "scene.lcgi";
   const Precomputed& pre = Small();
   SaveCache(path.string(), pre);
   EXPECT_FALSE(fs::exists(path.string() + ".tmp." + std::to_string(::getpid())));
@@ -114,7 +107,7 @@ TEST(Cache, RoundTrips) {
 }
 
 TEST(Cache, RefusesBadFilesEachWithItsOwnMessage) {
-  const fs::path dir = TempDir();
+  const fs::path dir = test::ScratchFolder();
   const fs::path good = dir / "good.lcgi";
   const Precomputed& pre = Small();
   SaveCache(good.string(), pre);
@@ -177,7 +170,7 @@ TEST(Cache, RefusesBadFilesEachWithItsOwnMessage) {
 }
 
 TEST(Cache, EveryTruncationAndManyFlipsAreRefusedNeverCrash) {
-  const fs::path dir = TempDir();
+  const fs::path dir = test::ScratchFolder();
   const fs::path good = dir / "good.lcgi";
   SaveCache(good.string(), Small());
   const std::vector<uint8_t> bytes = ReadBytes(good);
