@@ -143,6 +143,9 @@ const Registrar kRegistrar{
      [](CLI::App& app) -> std::function<int()> {
        auto a = std::make_shared<AnimateArgs>();
        AddSceneOptions(app, a->scene);
+       // Off by default: every frame is then the image `render --light-time` makes (stored
+       // terms are half floats: a frame that reads them differs in the last bits).
+       a->gi.termCacheMb = 0;
        AddGiOptions(app, a->gi, /*withSwitch=*/false);
        app.add_option("-o,--output", a->output,
                       "a video (.mp4, .mkv, .mov, .avi; needs ffmpeg) or a folder for PNG frames")

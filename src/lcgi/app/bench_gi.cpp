@@ -49,6 +49,7 @@ struct BenchGiArgs {
   uint64_t seed = 1;
   bool scalar = true;           ///< also time the scalar brute force (thesis baseline)
   bool reuseCuts = true;        ///< CutOptions::reuseCuts
+  uint32_t termCacheMb = 256;   ///< GiOptions::termCacheBytes, MB
   bool visibilityBound = true;  ///< CutOptions::visibilityBound
   std::string cacheDir;         ///< --cache-dir: pre-processes kept there across runs
 };
@@ -187,15 +188,17 @@ int Run(const BenchGiArgs& args) {
         o.cuts.bound = b == "box" ? Bound::kBox : Bound::kSphere;
         o.cuts.reuseCuts = args.reuseCuts;
         o.cuts.visibilityBound = args.visibilityBound;
+        o.termCacheBytes = size_t{args.termCacheMb} << 20;
         GiPipeline cuts(tracer, pre, o);
         std::vector<double> vplMs, treeMs, cutMs, cutCpu, frameCpu, meanCut, errMean, errP99;
-        double nodes = 0, exactLights = 0, groupNodes = 0;
+        double nodes = 0, exactLights = 0, groupNodes = 0, exactStored = 0, firstCuts = 0;
         for (size_t f = 0; f < poses.size(); ++f) {
           GiFrameStats s;
           const std::vector<Rgb>& e = cuts.Update(poses[f], &s);
           vplMs.push_back(s.vplMs);
           treeMs.push_back(s.treeMs);
           cutMs.push_back(s.cutsMs);
+          if (f == 0) firstCuts = s.cutsMs;
           cutCpu.push_back(s.cutsCpuMs);
           frameCpu.push_back(s.vplCpuMs + s.treeCpuMs + s.cutsCpuMs);
           meanCut.push_back(s.meanCut);
@@ -204,6 +207,7 @@ int Run(const BenchGiArgs& args) {
               std::ceil(static_cast<double>(s.cuts.receivers) / ReceiverGroups::kLanes);
           if (groups > 0) {
             exactLights += static_cast<double>(s.cuts.exactLights) / groups / poses.size();
+            exactStored += static_cast<double>(s.cuts.exactLightsStored) / groups / poses.size();
             groupNodes += static_cast<double>(s.cuts.groupEvaluations - s.cuts.exactLights) /
                           groups / poses.size();
           }
@@ -238,6 +242,10 @@ int Run(const BenchGiArgs& args) {
             {"ns_per_cut_node", nodes > 0 ? cutMedian * 1e6 * threads / (nodes / poses.size()) : 0},
             {"group_nodes", groupNodes},
             {"group_exact_lights", exactLights},
+            {"group_exact_stored", exactStored},
+            {"first_cuts_ms", firstCuts},
+            {"term_cache", args.termCacheMb > 0 && args.reuseCuts && StoredTermsBuilt()},
+            {"term_cache_mb", static_cast<double>(cuts.termCache().bytes()) / (1 << 20)},
             {"cuts_cpu_ms", cutCpuMedian},
             {"brute_cpu_ms", bruteCpuMedian},
             {"speedup_cpu", cutCpuMedian > 0 ? bruteCpuMedian / cutCpuMedian : 0},
@@ -274,6 +282,7 @@ const BenchRegistrar kRegistrar{
        app.add_option("--seed", args->seed, "pre-process seed")->capture_default_str();
        app.add_flag("!--no-scalar", args->scalar, "skip the scalar brute-force baseline");
        AddCutSwitches(app, args->reuseCuts, args->visibilityBound);
+       AddTermCacheOption(app, args->termCacheMb);
        app.add_option("--cache-dir", args->cacheDir,
                       "keep the pre-processes in this folder and reuse them (one file per scene, "
                       "point count, VPL count and seed; a stale file is rebuilt)");

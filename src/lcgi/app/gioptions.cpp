@@ -60,7 +60,16 @@ void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch) {
           },
           "auto|off|VALUE"));
   AddCutSwitches(app, args.gi.cuts.reuseCuts, args.gi.cuts.visibilityBound);
+  AddTermCacheOption(app, args.termCacheMb);
   app.add_flag("--nearest", args.nearest, "nearest-point lookup instead of interpolation");
+}
+
+void AddTermCacheOption(CLI::App& app, uint32_t& megabytes) {
+  app.add_option("--term-cache", megabytes,
+                 "MB of exactly summed clusters' light terms kept from frame to frame (0: none; "
+                 "the first frame is slower, the later ones faster)")
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 1u << 20));
 }
 
 void AddCutSwitches(CLI::App& app, bool& reuseCuts, bool& visibilityBound) {
@@ -81,6 +90,7 @@ namespace {
 
 GiOptions ResolveGiOptions(const GiArgs& args) {
   GiOptions o = args.gi;
+  o.termCacheBytes = size_t{args.termCacheMb} << 20;
   if (args.bound == "brute")
     o.method = GiMethod::kBruteForce;
   else if (args.bound == "auto")

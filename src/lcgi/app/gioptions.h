@@ -27,6 +27,9 @@ struct GiArgs {
   /// "off", or a value.
   std::string clamp = "auto";
   bool quiet = false;  ///< no progress bar
+  /// --term-cache: MB of exactly summed clusters' terms kept from frame to frame
+  /// (GiOptions::termCacheBytes); worth it from a second frame on.
+  uint32_t termCacheMb = 256;
 };
 
 /// Adds the pre-process options (counts, spacings, seed) to a command.
@@ -34,11 +37,13 @@ void AddPrecomputeOptions(CLI::App& app, PrecomputeOptions& options,
                           const std::string& seedName = "--seed");
 
 /// Adds --gi (when withSwitch), --cache, --rebuild, the pre-process options, --tau, --bound,
-/// --max-cut, --clamp, the cut switches, --nearest.
+/// --max-cut, --clamp, the cut switches, --term-cache (default args.termCacheMb), --nearest.
 void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch = true);
 /// Adds --no-cut-reuse and --no-visibility-bound (CutOptions::reuseCuts, visibilityBound):
 /// the parts of the cut loop that can be switched off for comparison.
 void AddCutSwitches(CLI::App& app, bool& reuseCuts, bool& visibilityBound);
+/// Adds --term-cache MB.
+void AddTermCacheOption(CLI::App& app, uint32_t& megabytes);
 
 /// The M * G clamp --clamp asks for with VPLs of this spacing (m): 0 = off.
 [[nodiscard]] float ResolveClamp(const std::string& clamp, float vplSpacing);

@@ -48,6 +48,7 @@ const Registrar kRegistrar{{"probe", "print the indirect irradiance at one surfa
                             [](CLI::App& app) -> std::function<int()> {
                               auto a = std::make_shared<ProbeArgs>();
                               AddSceneOptions(app, a->scene);
+                              a->gi.termCacheMb = 0;  // one frame
                               AddGiOptions(app, a->gi, /*withSwitch=*/false);
                               app.add_option("--at", a->at, "surface point X,Y,Z, m")->required();
                               app.add_option("--normal", a->normal,

@@ -82,6 +82,7 @@ void AddOptions(CLI::App& app, RenderArgs& a) {
                  "above --tolerance");
   app.add_option("--tolerance", a.tolerance, "largest relative L1 difference for --compare")
       ->capture_default_str();
+  a.gi.termCacheMb = 0;  // one frame: stored terms would only cost
   AddGiOptions(app, a.gi);
 }
 

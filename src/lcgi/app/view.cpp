@@ -222,6 +222,7 @@ class LiveGi {
     if (bound_ == args_.bound && tau_ == args_.gi.cuts.tau) return;
     GiOptions o = args_.gi;
     o.cuts.tau = tau_;
+    o.termCacheBytes = size_t{args_.termCacheMb} << 20;
     if (bound_ == "brute") {
       o.method = GiMethod::kBruteForce;
     } else {

@@ -68,7 +68,8 @@ GiPipeline::GiPipeline(const RayTracer& tracer, const Precomputed& pre, const Gi
       pre_(pre),
       options_(Resolved(options)),
       brute_(UsesBruteForce(pre, options)),
-      in_(pre, brute_, options_.cuts) {
+      in_(pre, brute_, options_.cuts),
+      terms_(options_.termCacheBytes) {
   irradiance_.assign(pre.points.size(), Rgb{});
 }
 
@@ -108,7 +109,8 @@ const std::vector<Rgb>& GiPipeline::ComputeIrradiance(GiFrameStats* stats) {
     BruteForceIrradiance(*in_.vpls, intensity_, pre_.points, *in_.visibility, irradiance_, brute);
   } else {
     lcgi::ComputeIrradiance(*in_.tree, lighting_, pre_.points, *in_.visibility, in_.groups,
-                            options_.cuts, irradiance_, &s.cuts);
+                            options_.cuts, irradiance_, &s.cuts,
+                            options_.termCacheBytes > 0 ? &terms_ : nullptr);
     s.meanCut = s.cuts.MeanCutSize();
   }
   cuts.Stop(s.cutsMs, s.cutsCpuMs);

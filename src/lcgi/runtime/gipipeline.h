@@ -28,6 +28,12 @@ struct GiOptions {
   GiMethod method = GiMethod::kLightcuts;
   CutOptions cuts;  ///< tau, maximum cut, bound variant, visibility bound, clamp (both methods)
   VplEnergyOptions energy;  ///< the VPL intensity updater
+  /// Lightcuts with cut reuse: bytes of exactly summed clusters' terms kept from frame to frame
+  /// (ExactTermCache; 0 = none, the thesis' algorithm). The frame that stores them is slower
+  /// (new memory: colourful, 6.5k VPLs, 1.6x), the later frames' exact sums are a dot product
+  /// with the new intensities (2.5x faster cuts there); about 250 MB for 20k points and 6.5k
+  /// VPLs.
+  size_t termCacheBytes = 0;
   /// kAuto: below this many VPLs the vectorised brute force is as fast or faster. Measured on
   /// colourful, 20594 points, tau 0.02, sphere bounds, process CPU ms of brute force / Lightcuts
   /// (`lcgi bench gi colourful --vpls 3546,4800,6506 --frames 3 --no-scalar --bound sphere`).
@@ -100,6 +106,8 @@ class GiPipeline {
   [[nodiscard]] const Precomputed& precomputed() const { return pre_; }
   [[nodiscard]] bool usesBruteForce() const { return brute_; }
   [[nodiscard]] const GiOptions& options() const { return options_; }
+  /// The exactly summed clusters' terms kept so far.
+  [[nodiscard]] const ExactTermCache& termCache() const { return terms_; }
 
  private:
   const RayTracer& tracer_;
@@ -108,6 +116,7 @@ class GiPipeline {
   bool brute_ = false;
   GiInputs in_;
   TreeLighting lighting_;
+  ExactTermCache terms_;
   std::vector<Rgb> power_, intensity_, irradiance_;
 };
 

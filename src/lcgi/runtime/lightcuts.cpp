@@ -265,14 +265,16 @@ inline void TopTwo(F16 v, float* first, float* second) {
 // (scalar Algorithm 1) where a bound is still too large, so every result meets the criterion.
 class GroupCutter {
  public:
-  GroupCutter(const TreeLighting& lighting, const CutOptions& options)
+  GroupCutter(const TreeLighting& lighting, const CutOptions& options, ExactTermCache* terms)
       : nodes_(lighting.nodes),
         lights_(lighting.lights),
         exactLeaves_(ExactLeaves(options, lighting.lights.count)),
         o_(options),
+        terms_(terms),
         scalar_(lighting, options) {}
 
-  uint64_t evaluated = 0, cutNodes = 0, groupEvaluations = 0, refined = 0, exactLights = 0;
+  uint64_t evaluated = 0, cutNodes = 0, groupEvaluations = 0, refined = 0, exactLights = 0,
+           exactStored = 0;
 
   void Run(const ReceiverGroups& groups, uint32_t g, std::span<const SurfacePoint> receivers,
            const BitMatrix& visibility, std::span<Rgb> out) {
@@ -286,6 +288,7 @@ class GroupCutter {
       nx[k] = receivers[j].normal.x, ny[k] = receivers[j].normal.y, nz[k] = receivers[j].normal.z;
       points_[k] = &receivers[j];
     }
+    group_ = g;
     lines_ = groups.Lines(g);
     nonZero_ = groups.NonZero(g);
     // The next group's rows stream into L2 while this group's cut runs (the cut reads its words
@@ -366,6 +369,10 @@ class GroupCutter {
   }
 
  private:
+  struct ExactRange {
+    uint32_t begin, end;  // its lights
+    uint32_t node;
+  };
   struct Slot {
     uint32_t node;
     uint16_t vis;  // lanes that see a light of the node
@@ -449,7 +456,7 @@ class GroupCutter {
       return;
     }
     if (key > o_.tau && n.count <= exactLeaves_) {  // to refine, but small: its exact sum is
-      AddExact(n);                                  // cheaper than refining it
+      AddExact(k, n);                               // cheaper than refining it
       return;
     }
     const uint32_t slot = slots_++;
@@ -481,56 +488,129 @@ class GroupCutter {
   // refine it down to its leaves: about 2 count evaluations instead of count light terms). The
   // sums wait for SumExact; until then the cluster's estimate stands in for them in the running
   // total that orders the refinement.
-  void AddExact(const CutNode& n) {
-    const uint32_t begin = n.first, end = n.first + n.count;
-    exact_.push_back({begin, end});
+  void AddExact(uint32_t k, const CutNode& n) {
+    exact_.push_back({n.first, n.first + n.count, k});
     evaluated += uint64_t{n.count} * std::popcount(active_);
     groupEvaluations += n.count;
     exactLights += n.count;
   }
 
-  // Adds the exact sums of the lights of the exact clusters (ranges merged in leaf order) to the
-  // 16 receivers' totals: the brute-force kernel, four receivers by sixteen lights per step.
+  // Adds the exact sums of the exact clusters to the 16 receivers' totals: from their stored
+  // terms where the cache holds them or takes them now, else from the lights.
   void SumExact(F16& sr, F16& sg, F16& sb) {
     if (exact_.empty()) return;
-    std::sort(exact_.begin(), exact_.end());
+    alignas(64) float er[16] = {}, eg[16] = {}, eb[16] = {};
+#if defined(LCGI_STORED_TERMS)
+    if (terms_) SumStored(er, eg, eb);
+#endif
+    SumFromLights(er, eg, eb);
+    sr = sr + F16::Load(er), sg = sg + F16::Load(eg), sb = sb + F16::Load(eb);
+  }
+
+  // The lights i of the sixteen-light chunk at c inside [begin, end), as bits i - c.
+  static uint32_t ChunkRange(uint32_t c, uint32_t begin, uint32_t end) {
+    const uint32_t lo = c < begin ? begin - c : 0, hi = std::min(16u, end - c);
+    return ((1u << hi) - 1) & ~((1u << lo) - 1);
+  }
+  // Receiver p + k's visible lights of the chunk at c among those of range.
+  [[nodiscard]] uint16_t ChunkMask(uint32_t c, uint32_t p, uint32_t k, uint32_t range) const {
+    const auto bits = static_cast<uint32_t>(lines_[c >> 6].lane[p + k] >> (c & 63));
+    return static_cast<uint16_t>(bits & range & (0u - (active_ >> (p + k) & 1u)));
+  }
+  void SetReceivers(FourReceivers& q, uint32_t p) const {
+    for (uint32_t k = 0; k < 4; ++k) q.Set(k, points_[p + k]->position, points_[p + k]->normal);
+  }
+
+  // The exact clusters left in exact_ (ranges merged in leaf order) summed from the lights:
+  // the brute-force kernel, four receivers by sixteen lights per step.
+  void SumFromLights(float* er, float* eg, float* eb) {
+    if (exact_.empty()) return;
+    std::sort(exact_.begin(), exact_.end(),
+              [](const ExactRange& a, const ExactRange& b) { return a.begin < b.begin; });
     uint32_t merged = 0;
     for (size_t i = 1; i < exact_.size(); ++i) {
-      if (exact_[i].first == exact_[merged].second) {
-        exact_[merged].second = exact_[i].second;
+      if (exact_[i].begin == exact_[merged].end) {
+        exact_[merged].end = exact_[i].end;
       } else {
         exact_[++merged] = exact_[i];
       }
     }
     exact_.resize(merged + 1);
-    alignas(64) float er[16] = {}, eg[16] = {}, eb[16] = {};
     for (uint32_t p = 0; p < 16; p += 4) {
-      const uint32_t lanes = active_ >> p & 0xfu;
-      if (!lanes) continue;
+      if (!(active_ >> p & 0xfu)) continue;
       FourReceivers q;
-      for (uint32_t k = 0; k < 4; ++k) q.Set(k, points_[p + k]->position, points_[p + k]->normal);
-      for (const auto& [begin, end] : exact_) {
-        for (uint32_t i = begin & ~15u; i < end; i += 16) {
-          // The lights of the chunk inside [begin, end).
-          const uint32_t lo = i < begin ? begin - i : 0, hi = std::min(16u, end - i);
-          const uint32_t range = ((1u << hi) - 1) & ~((1u << lo) - 1);
+      SetReceivers(q, p);
+      for (const ExactRange& e : exact_) {
+        for (uint32_t i = e.begin & ~15u; i < e.end; i += 16) {
+          const uint32_t range = ChunkRange(i, e.begin, e.end);
           uint16_t m[4];
           uint32_t any = 0;
-          for (uint32_t k = 0; k < 4; ++k) {
-            const uint32_t bits = static_cast<uint32_t>(lines_[i >> 6].lane[p + k] >> (i & 63));
-            m[k] = static_cast<uint16_t>(bits & range & (0u - (lanes >> k & 1u)));
-            any |= m[k];
-          }
+          for (uint32_t k = 0; k < 4; ++k) any |= m[k] = ChunkMask(i, p, k, range);
           if (any) AccumulateLights16(lights_, i, m, q, o_.clamp);
         }
       }
       for (uint32_t k = 0; k < 4; ++k) {
         const Rgb e = q.Sum(k);
-        er[p + k] = e.r, eg[p + k] = e.g, eb[p + k] = e.b;
+        er[p + k] += e.r, eg[p + k] += e.g, eb[p + k] += e.b;
       }
     }
-    sr = sr + F16::Load(er), sg = sg + F16::Load(eg), sb = sb + F16::Load(eb);
   }
+
+#if defined(LCGI_STORED_TERMS)
+  // The exact clusters whose terms the cache holds summed from their terms; those it takes now
+  // summed from the lights with their terms stored; the others left in exact_. A cluster's
+  // terms: per receiver (all 16 lanes), its sixteen-light chunks from begin & ~15 on, 16 half
+  // floats each (0 outside the cluster, where the light is not visible and for the lanes of a
+  // partial group).
+  void SumStored(float* er, float* eg, float* eb) {
+    size_t left = 0;
+    for (const ExactRange& e : exact_) {
+      const uint32_t first = e.begin & ~15u, chunks = (e.end - first + 15) / 16;
+      if (const uint16_t* t = terms_->Find(group_, e.node)) {
+        exactStored += e.end - e.begin;
+        SumTerms(t, first, chunks, er, eg, eb);
+      } else if (uint16_t* fill = terms_->Insert(group_, e.node, size_t{chunks} * 16 * 16)) {
+        SumAndStore(e, first, chunks, fill, er, eg, eb);
+      } else {
+        exact_[left++] = e;
+      }
+    }
+    exact_.resize(left);
+  }
+  void SumTerms(const uint16_t* t, uint32_t first, uint32_t chunks, float* er, float* eg,
+                float* eb) const {
+    for (uint32_t k = 0; k < 16; ++k) {
+      if (!(active_ >> k & 1u)) continue;
+      kernel::Reg r = kernel::Broadcast(0.0f), g = r, b = r;
+      const uint16_t* lane = t + size_t{k} * chunks * 16;
+      for (uint32_t c = 0; c < chunks; ++c)
+        AccumulateTerms16(lights_, first + 16 * c, lane + 16 * c, r, g, b);
+      er[k] += kernel::Total(r) * kTermScale, eg[k] += kernel::Total(g) * kTermScale;
+      eb[k] += kernel::Total(b) * kTermScale;
+    }
+  }
+  void SumAndStore(const ExactRange& e, uint32_t first, uint32_t chunks, uint16_t* t, float* er,
+                   float* eg, float* eb) {
+    for (uint32_t p = 0; p < 16; p += 4) {
+      FourReceivers q;
+      SetReceivers(q, p);
+      for (uint32_t c = 0; c < chunks; ++c) {
+        const uint32_t i = first + 16 * c, range = ChunkRange(i, e.begin, e.end);
+        uint16_t m[4];
+        uint16_t* out[4];
+        for (uint32_t k = 0; k < 4; ++k) {
+          m[k] = ChunkMask(i, p, k, range);
+          out[k] = t + (size_t{p + k} * chunks + c) * 16;
+        }
+        AccumulateLights16<true>(lights_, i, m, q, o_.clamp, out);
+      }
+      for (uint32_t k = 0; k < 4; ++k) {
+        const Rgb sum = q.Sum(k);
+        er[p + k] += sum.r, eg[p + k] += sum.g, eb[p + k] += sum.b;
+      }
+    }
+  }
+#endif
 
   Rgb RefineLane(uint32_t k, uint32_t j, std::span<const SurfacePoint> receivers,
                  const BitMatrix& visibility, float r, float g, float b, uint32_t cutSize) {
@@ -568,14 +648,16 @@ class GroupCutter {
   const SoaLights& lights_;
   uint32_t exactLeaves_;
   const CutOptions& o_;
+  ExactTermCache* terms_;  // or nullptr
   CutBuilder scalar_;
   BucketQueue queue_;            // slots to refine, keyed by bounds relative to the estimates
   std::vector<uint32_t> kept_;   // slots of the final cut's clusters that are not exact
   std::vector<Slot> slotInfo_;   // slot -> node and its children's visible lanes
   std::vector<float> slotData_;  // slot -> its 16 lanes' bound and estimate
   std::vector<uint8_t> inserted_;
-  std::vector<std::pair<uint32_t, uint32_t>> exact_;  // light ranges of the exact clusters
-  const SurfacePoint* points_[16] = {};               // the group's receivers
+  std::vector<ExactRange> exact_;  // the exact clusters
+  uint32_t group_ = 0;
+  const SurfacePoint* points_[16] = {};  // the group's receivers
   uint32_t slots_ = 0;
   uint32_t active_ = 0;
   const ReceiverGroups::WordLine* lines_ = nullptr;  // the group's rows, interleaved
@@ -590,8 +672,8 @@ class GroupCutter {
 
 void Compute(const LightTree& tree, const TreeLighting& lighting,
              std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
-             const ReceiverGroups* groups, const CutOptions& options, std::span<Rgb> out,
-             CutStats* stats) {
+             const ReceiverGroups* groups, [[maybe_unused]] ExactTermCache* terms,
+             const CutOptions& options, std::span<Rgb> out, CutStats* stats) {
   if (lighting.nodes.size() != tree.nodes.size())
     throw Error("ComputeIrradiance: the lighting has " + std::to_string(lighting.nodes.size()) +
                 " nodes, the tree " + std::to_string(tree.nodes.size()) + " (RefreshTree first)");
@@ -625,9 +707,14 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
   if (options.reuseCuts) {
     std::optional<ReceiverGroups> made;
     if (!groups) groups = &made.emplace(receivers, visibility);
+#if defined(LCGI_STORED_TERMS)
+    if (terms) terms->Bind(groups->groups(), tree.nodes.size(), options.clamp);
+#else
+    terms = nullptr;
+#endif
     // Held by pointer: the cutter's 64-byte-aligned lanes need an aligned allocation.
     tbb::enumerable_thread_specific<std::unique_ptr<GroupCutter>> cutters(
-        [&] { return std::make_unique<GroupCutter>(lighting, options); });
+        [&] { return std::make_unique<GroupCutter>(lighting, options, terms); });
     auto runGroups = [&](uint32_t g0, uint32_t g1) {
       GroupCutter& c = *cutters.local();
       for (uint32_t g = g0; g < g1; ++g) c.Run(*groups, g, receivers, visibility, out);
@@ -647,6 +734,7 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
         stats->groupEvaluations += c->groupEvaluations;
         stats->receiversRefined += c->refined;
         stats->exactLights += c->exactLights;
+        stats->exactLightsStored += c->exactStored;
       }
     }
     return;
@@ -690,6 +778,14 @@ bool CutReuseBuilt() {
 #endif
 }
 
+bool StoredTermsBuilt() {
+#if defined(LCGI_STORED_TERMS)
+  return true;
+#else
+  return false;
+#endif
+}
+
 bool ReadsInterleavedRows(const CutOptions& options) {
   return options.reuseCuts && CutReuseBuilt();
 }
@@ -697,14 +793,14 @@ bool ReadsInterleavedRows(const CutOptions& options) {
 void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
                        std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
                        const CutOptions& options, std::span<Rgb> out, CutStats* stats) {
-  Compute(tree, lighting, receivers, visibility, nullptr, options, out, stats);
+  Compute(tree, lighting, receivers, visibility, nullptr, nullptr, options, out, stats);
 }
 
 void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
                        std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
                        const ReceiverGroups& groups, const CutOptions& options, std::span<Rgb> out,
-                       CutStats* stats) {
-  Compute(tree, lighting, receivers, visibility, &groups, options, out, stats);
+                       CutStats* stats, ExactTermCache* terms) {
+  Compute(tree, lighting, receivers, visibility, &groups, terms, options, out, stats);
 }
 
 }  // namespace lcgi

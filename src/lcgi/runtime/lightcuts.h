@@ -10,6 +10,7 @@
 #include "lcgi/precompute/lighttree.h"
 #include "lcgi/precompute/surfacepoint.h"
 #include "lcgi/runtime/bounds.h"
+#include "lcgi/runtime/exactterms.h"
 #include "lcgi/runtime/receivergroups.h"
 #include "lcgi/runtime/treerefresh.h"
 #include "lcgi/util/bits.h"
@@ -46,11 +47,12 @@ struct CutOptions {
 /// What one ComputeIrradiance call did.
 struct CutStats {
   uint64_t receivers = 0;
-  uint64_t cutNodes = 0;          ///< sum over receivers of the final cut size
-  uint64_t nodesEvaluated = 0;    ///< cluster estimate + bound evaluations (per receiver)
-  uint64_t groupEvaluations = 0;  ///< cut reuse: 16-wide node evaluations of shared cuts
-  uint64_t receiversRefined = 0;  ///< cut reuse: receivers that refined the shared cut alone
-  uint64_t exactLights = 0;       ///< cut reuse: lights of the exactly summed clusters, per group
+  uint64_t cutNodes = 0;           ///< sum over receivers of the final cut size
+  uint64_t nodesEvaluated = 0;     ///< cluster estimate + bound evaluations (per receiver)
+  uint64_t groupEvaluations = 0;   ///< cut reuse: 16-wide node evaluations of shared cuts
+  uint64_t receiversRefined = 0;   ///< cut reuse: receivers that refined the shared cut alone
+  uint64_t exactLights = 0;        ///< cut reuse: lights of the exactly summed clusters, per group
+  uint64_t exactLightsStored = 0;  ///< of those, the lights summed from stored terms
   [[nodiscard]] double MeanCutSize() const {
     return receivers ? static_cast<double>(cutNodes) / static_cast<double>(receivers) : 0.0;
   }
@@ -76,10 +78,15 @@ void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
 
 /// The same with the receivers' groups made beforehand (ReceiverGroups(receivers, visibility)
 /// of these receivers and this visibility: it does not change from frame to frame; made with
-/// interleave = ReadsInterleavedRows(options) or true).
+/// interleave = ReadsInterleavedRows(options) or true), and, with cut reuse, the exactly summed
+/// clusters' terms kept in terms (when given) for the next calls (StoredTermsBuilt()).
 void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
                        std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
                        const ReceiverGroups& groups, const CutOptions& options, std::span<Rgb> out,
-                       CutStats* stats = nullptr);
+                       CutStats* stats = nullptr, ExactTermCache* terms = nullptr);
+
+/// Whether this build keeps exact clusters' terms (cut reuse and half-float conversions: F16C or
+/// AVX-512). Without, ComputeIrradiance ignores its ExactTermCache.
+[[nodiscard]] bool StoredTermsBuilt();
 
 }  // namespace lcgi

@@ -9,6 +9,7 @@
 #include "lcgi/runtime/bruteforce.h"
 #include "lcgi/runtime/syntheticroom.h"
 #include "lcgi/util/error.h"
+#include "lcgi/util/rng.h"
 
 namespace lcgi {
 namespace {
@@ -206,6 +207,65 @@ TEST(Lightcuts, OrderOnlyGroupsServeTheLoopWithoutCutReuse) {
     EXPECT_THROW(ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, order, reuse, b),
                  Error);
   }
+}
+
+// The largest relative difference of the luminances, over receivers lit in want.
+double MaxRelativeDifference(std::span<const Rgb> got, std::span<const Rgb> want) {
+  double worst = 0;
+  for (size_t j = 0; j < got.size(); ++j)
+    if (want[j].Luminance() > 0)
+      worst =
+          std::max(worst, std::fabs(static_cast<double>(got[j].Luminance()) - want[j].Luminance()) /
+                              want[j].Luminance());
+  return worst;
+}
+
+// Terms of exactly summed clusters kept by one frame serve the next frame's new intensities:
+// the cuts with a term cache give the cuts without one (to the half floats' rounding), under a
+// budget too small for all of them as well, and a new clamp empties the cache.
+TEST(Lightcuts, StoredTermsServeTheNextFramesIntensities) {
+  if (!StoredTermsBuilt()) GTEST_SKIP() << "this build keeps no terms (no cut reuse or F16C)";
+  const Fixture& f = Room(TreeMetric::kSphere);
+  const ReceiverGroups groups(f.room.receivers, f.vis);
+  // A second frame: every VPL's intensity scaled by its own factor in [0.1, 2].
+  std::vector<Rgb> other = f.intensity;
+  Rng rng(7);
+  for (Rgb& i : other) i = i * (0.1f + 1.9f * rng.NextFloat());
+  const TreeLighting second = RefreshTree(f.tree, f.vpls, other);
+  const size_t n = f.room.receivers.size();
+  auto cuts = [&](const TreeLighting& lighting, const CutOptions& o, ExactTermCache* cache,
+                  CutStats* stats = nullptr) {
+    std::vector<Rgb> out(n);
+    ComputeIrradiance(f.tree, lighting, f.room.receivers, f.vis, groups, o, out, stats, cache);
+    return out;
+  };
+  const CutOptions o{.tau = 0.02f};
+  ExactTermCache cache(64 << 20);
+  CutStats s1, s2;
+  const std::vector<Rgb> first = cuts(f.lighting, o, &cache, &s1);
+  const std::vector<Rgb> next = cuts(second, o, &cache, &s2);
+  EXPECT_GT(s1.exactLights, 0u);
+  EXPECT_EQ(s1.exactLightsStored, 0u);  // the first frame stores
+  EXPECT_GT(cache.bytes(), 0u);
+  EXPECT_GT(s2.exactLightsStored, s2.exactLights / 2);  // the second reads
+  EXPECT_LT(MaxRelativeDifference(first, cuts(f.lighting, o, nullptr)), 1e-5);
+  EXPECT_LT(MaxRelativeDifference(next, cuts(second, o, nullptr)), 2e-3);
+  std::vector<Rgb> brute(n);
+  BruteForceIrradiance(f.vpls, other, f.room.receivers, f.vis, brute, {.vectorised = false});
+  EXPECT_LT(RelativeErrors(next, brute).mean, 0.015);
+
+  ExactTermCache small(64 << 10);
+  cuts(f.lighting, o, &small);
+  CutStats s3;
+  const std::vector<Rgb> part = cuts(second, o, &small, &s3);
+  EXPECT_LE(small.bytes(), small.budget());
+  EXPECT_GT(s3.exactLightsStored, 0u);
+  EXPECT_LT(s3.exactLightsStored, s2.exactLightsStored);
+  EXPECT_LT(MaxRelativeDifference(part, cuts(second, o, nullptr)), 2e-3);
+
+  const CutOptions clamped{.tau = 0.02f, .clamp = 0.3f};  // the terms stored above are unclamped
+  EXPECT_LT(MaxRelativeDifference(cuts(second, clamped, &cache), cuts(second, clamped, nullptr)),
+            1e-5);
 }
 
 }  // namespace

@@ -1,0 +1,56 @@
+// Stored light terms of exactly summed clusters, in an arena of address space.
+#include "lcgi/runtime/exactterms.h"
+
+#include <sys/mman.h>
+
+#include <algorithm>
+
+namespace lcgi {
+
+ExactTermCache::~ExactTermCache() {
+  if (arena_) munmap(arena_, budget_);
+}
+
+size_t ExactTermCache::bytes() const {
+  return std::min(used_.load(std::memory_order_relaxed), budget_);
+}
+
+void ExactTermCache::Clear() {
+  for (auto& g : groups_) g.clear();
+  if (arena_) madvise(arena_, budget_, MADV_DONTNEED);  // the pages back to the system, zeroed
+  used_.store(0, std::memory_order_relaxed);
+}
+
+void ExactTermCache::Bind(uint32_t groups, size_t nodes, float clamp) {
+  if (!arena_ && budget_ > 0) {
+    void* p = mmap(nullptr, budget_, PROT_READ | PROT_WRITE,
+                   MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    if (p == MAP_FAILED) {
+      budget_ = 0;  // no address space: every cluster is summed from the lights
+    } else {
+      arena_ = static_cast<std::byte*>(p);
+    }
+  }
+  if (groups_.size() == groups && nodes_ == nodes && clamp_ == clamp) return;
+  Clear();
+  groups_.resize(groups);
+  nodes_ = nodes;
+  clamp_ = clamp;
+}
+
+const uint16_t* ExactTermCache::Find(uint32_t group, uint32_t node) const {
+  const auto& g = groups_[group];
+  const auto it = g.find(node);
+  return it == g.end() ? nullptr : it->second;
+}
+
+uint16_t* ExactTermCache::Insert(uint32_t group, uint32_t node, size_t count) {
+  const size_t bytes = (count * sizeof(uint16_t) + 63) & ~size_t{63};  // cache-line aligned
+  const size_t at = used_.fetch_add(bytes, std::memory_order_relaxed);
+  if (!arena_ || at + bytes > budget_) return nullptr;  // used_ stays above: the arena is full
+  auto* terms = reinterpret_cast<uint16_t*>(arena_ + at);
+  groups_[group][node] = terms;
+  return terms;
+}
+
+}  // namespace lcgi

@@ -1,0 +1,57 @@
+// The light terms of Lightcuts' exactly summed clusters, kept from frame to frame. With cut
+// reuse, a small cluster whose bound is too large for a receiver group is summed exactly over
+// its lights (CutOptions::exactLeaves): sixteen receivers times up to a few hundred lights,
+// most of the cut's time. A term M G V of a receiver and a light depends on their positions,
+// normals and visibility, which the pre-process fixes; only the lights' intensities change
+// from frame to frame. The cache keeps a cluster's terms for its group as half floats (vplsoa.h:
+// kTermScale), and a later frame's exact sum of that cluster is a dot product of the stored
+// terms with the new intensities instead of the terms' computation.
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+namespace lcgi {
+
+/// Stored terms of exactly summed clusters, per receiver group and tree node. It belongs to one
+/// light tree, one set of receiver groups (ReceiverGroups) and their visibility, like the groups
+/// themselves; ComputeIrradiance empties it when the group count, the node count or the clamp
+/// differ from those it was filled with. The terms live in one arena of budget() bytes of
+/// address space (transparent huge pages where the system gives them: a first touch of 4 KB
+/// pages costed more than the terms' computation), taken from memory as they are written; once
+/// it is full, further clusters are summed from the lights as without a cache.
+class ExactTermCache {
+ public:
+  explicit ExactTermCache(size_t budgetBytes) : budget_(budgetBytes) {}
+  ~ExactTermCache();
+  ExactTermCache(const ExactTermCache&) = delete;
+  ExactTermCache& operator=(const ExactTermCache&) = delete;
+
+  /// Bytes of stored terms.
+  [[nodiscard]] size_t bytes() const;
+  [[nodiscard]] size_t budget() const { return budget_; }
+  /// Forgets every stored term (and gives their memory back).
+  void Clear();
+
+  /// For ComputeIrradiance (not thread-safe): empties the cache when it was filled for another
+  /// group count, node count or clamp.
+  void Bind(uint32_t groups, size_t nodes, float clamp);
+  /// The stored terms of node for group, or nullptr. Thread-safe for different groups.
+  [[nodiscard]] const uint16_t* Find(uint32_t group, uint32_t node) const;
+  /// Room for count half floats of node's terms for group (not stored yet), or nullptr when the
+  /// budget is spent. Thread-safe for different groups.
+  uint16_t* Insert(uint32_t group, uint32_t node, size_t count);
+
+ private:
+  size_t budget_;
+  std::byte* arena_ = nullptr;  // budget_ bytes of address space, mapped on first use
+  std::atomic<size_t> used_{0};
+  std::vector<std::unordered_map<uint32_t, uint16_t*>> groups_;  // per group: node -> its terms
+  size_t nodes_ = 0;
+  float clamp_ = 0;
+};
+
+}  // namespace lcgi
