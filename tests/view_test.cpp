@@ -259,6 +259,27 @@ TEST(View, ScriptedScreenshotsShowTheToggles) {
   }
 }
 
+// A bound chosen with B runs with the command line's other GI options (the clamp among them):
+// the picture is the one of the viewer started with that bound. (Its own pipeline once took
+// args.gi as it was, without the clamp --clamp resolves to.)
+TEST(View, BoundChosenWithBIsTheCommandLinesBound) {
+  if (!OnPath("xvfb-run")) GTEST_SKIP() << "xvfb-run is not installed";
+  const fs::path dir = test::ScratchFolder();
+  test::WriteBytes(dir / "box.txt", "wait 2\nscreenshot box.png\nquit\n");
+  test::WriteBytes(dir / "toggled.txt", "key b\nwait 2\nscreenshot toggled.png\nquit\n");
+  for (const auto& [bound, script] : {std::pair{"box", "box.txt"}, {"sphere", "toggled.txt"}}) {
+    std::vector<std::string> args = {"cornell", "--width", "160",      "--height", "120",
+                                     "--bound", bound,     "--script", script};
+    for (const std::string& a : SmallGi()) args.push_back(a);
+    const CliResult r = RunViewer(dir, args);
+    ASSERT_TRUE(r.exited && r.code == 0) << r.out << r.err;
+  }
+  const Image box = ReadImage((dir / "box.png").string());
+  const Image toggled = ReadImage((dir / "toggled.png").string());
+  ASSERT_EQ(box.pixels.size(), toggled.pixels.size());
+  EXPECT_EQ(DifferentPixels(box, toggled), 0u);
+}
+
 TEST(View, FramesLimitClosesTheWindowAndSpaceAnimates) {
   if (!OnPath("xvfb-run")) GTEST_SKIP() << "xvfb-run is not installed";
   const fs::path dir = test::ScratchFolder();

@@ -86,10 +86,9 @@ float ResolveClamp(const std::string& clamp, float vplSpacing) {
   return std::strtof(clamp.c_str(), nullptr);
 }
 
-namespace {
-
-GiOptions ResolveGiOptions(const GiArgs& args) {
+GiOptions ResolveGiOptions(const GiArgs& args, const Precomputed& pre) {
   GiOptions o = args.gi;
+  o.cuts.clamp = ResolveClamp(args.clamp, pre.parameters.vplSpacing);
   o.termCacheBytes = size_t{args.termCacheMb} << 20;
   if (args.bound == "brute")
     o.method = GiMethod::kBruteForce;
@@ -101,6 +100,8 @@ GiOptions ResolveGiOptions(const GiArgs& args) {
   }
   return o;
 }
+
+namespace {
 
 double SecondsSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -141,9 +142,7 @@ GiSession::GiSession(const Scene& scene, const RayTracer& tracer, const GiArgs& 
       origin_ += ", written to " + args.cache;
     }
   }
-  GiOptions options = ResolveGiOptions(args);
-  options.cuts.clamp = ResolveClamp(args.clamp, pre_->parameters.vplSpacing);
-  pipeline_ = std::make_unique<GiPipeline>(tracer, *pre_, options);
+  pipeline_ = std::make_unique<GiPipeline>(tracer, *pre_, ResolveGiOptions(args, *pre_));
   points_ = std::make_unique<PointSet>(pre_->points);
   lookup_ = args.nearest ? Lookup::kNearest : Lookup::kInterpolate;
 }

@@ -48,6 +48,10 @@ void AddTermCacheOption(CLI::App& app, uint32_t& megabytes);
 /// The M * G clamp --clamp asks for with VPLs of this spacing (m): 0 = off.
 [[nodiscard]] float ResolveClamp(const std::string& clamp, float vplSpacing);
 
+/// The run-time options the GI options ask for over this pre-process: args.gi with the method
+/// of --bound, the bytes of --term-cache and the clamp of --clamp (for pre's VPL spacing).
+[[nodiscard]] GiOptions ResolveGiOptions(const GiArgs& args, const Precomputed& pre);
+
 /// A ray tracer's indirect light: the pre-process, the run-time pipeline and the point lookup.
 class GiSession {
  public:

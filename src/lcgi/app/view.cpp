@@ -220,16 +220,11 @@ class LiveGi {
     light_.reset();  // it reads the pipeline's irradiance: invalid until the next Update
     own_.reset();
     if (bound_ == args_.bound && tau_ == args_.gi.cuts.tau) return;
-    GiOptions o = args_.gi;
-    o.cuts.tau = tau_;
-    o.termCacheBytes = size_t{args_.termCacheMb} << 20;
-    if (bound_ == "brute") {
-      o.method = GiMethod::kBruteForce;
-    } else {
-      o.method = GiMethod::kLightcuts;
-      o.cuts.bound = bound_ == "box" ? Bound::kBox : Bound::kSphere;
-    }
-    own_ = std::make_unique<GiPipeline>(tracer_, session_.precomputed(), o);
+    GiArgs args = args_;  // the command line's options with this bound and tau
+    args.bound = bound_;
+    args.gi.cuts.tau = tau_;
+    own_ = std::make_unique<GiPipeline>(tracer_, session_.precomputed(),
+                                        ResolveGiOptions(args, session_.precomputed()));
   }
 
   const RayTracer& tracer_;
