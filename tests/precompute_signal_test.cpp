@@ -59,8 +59,12 @@ std::vector<std::string> Leftovers(const fs::path& dir, const std::string& name)
 struct Fixture {
   fs::path dir;
   std::string oldBytes, newBytes;  ///< the previous cache file, and what the full run writes
-  double seconds = 0;              ///< how long the full run took here
+  /// How long the full run took here from the moment its signal handler was installed (start-up
+  /// is slow under a sanitizer); shortened to the quickest run that ended by itself since.
+  double seconds = 0;
 };
+
+bool WaitForHandler(pid_t pid);
 
 /// Makes the old cache (a small run) and the reference of the new one (a full run, timed).
 Fixture MakeFixture() {
@@ -70,8 +74,10 @@ Fixture MakeFixture() {
       f.dir, {"precompute", "cornell", "--points", "200", "--vpls", "50", "-q", "-o", "old.lcgi"});
   EXPECT_TRUE(old.exited && old.code == 0) << old.err;
   f.oldBytes = ReadBytes(f.dir / "old.lcgi");
+  CliProcess p(f.dir, NewRun("new.lcgi"), "stopped");
+  EXPECT_TRUE(WaitForHandler(p.pid()));
   const auto start = std::chrono::steady_clock::now();
-  const CliResult full = test::RunCli(f.dir, NewRun("new.lcgi"));
+  const CliResult full = p.Wait();
   f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_TRUE(full.exited && full.code == 0) << full.err;
   f.newBytes = ReadBytes(f.dir / "new.lcgi");
@@ -113,20 +119,26 @@ struct Outcome {
 /// Copies the old cache to "cache.lcgi", starts the new run on it, sends sig `fraction` of the
 /// full run's time after the run has installed its signal handler (so the count of clean stops
 /// does not depend on how long start-up takes under load or a sanitizer; fraction < 0: never,
-/// the run ends by itself), and checks the file, `lcgi inspect` and the exit.
-Outcome StopAt(const Fixture& f, int sig, double fraction, Outcome o) {
+/// the run ends by itself), and checks the file, `lcgi inspect` and the exit. A run that ended
+/// by itself before its moment shortens f.seconds, so later moments land inside the run on a
+/// machine that got faster (less loaded) since the fixture's run.
+Outcome StopAt(Fixture& f, int sig, double fraction, Outcome o) {
   const fs::path cache = f.dir / "cache.lcgi";
   test::WriteBytes(cache, f.oldBytes);
   for (const std::string& t : Leftovers(f.dir, "cache.lcgi")) fs::remove(t);
   const std::string at = " (signal " + std::to_string(sig) + " at " + std::to_string(fraction) +
                          " of " + std::to_string(f.seconds) + " s)";
   CliProcess p(f.dir, NewRun("cache.lcgi"), "stopped");
+  const bool handler = WaitForHandler(p.pid());  // false: it has already ended
+  const auto start = std::chrono::steady_clock::now();
   if (fraction >= 0) {
-    (void)WaitForHandler(p.pid());  // false: it has already ended
     std::this_thread::sleep_for(std::chrono::duration<double>(fraction * f.seconds));
     p.Signal(sig);
   }
   const CliResult r = p.Wait();
+  if (handler && r.exited && r.code == 0)
+    f.seconds = std::min(
+        f.seconds, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
 
   const std::string bytes = ReadBytes(cache);
   const bool isOld = bytes == f.oldBytes, isNew = bytes == f.newBytes;
@@ -166,20 +178,21 @@ Outcome StopAt(const Fixture& f, int sig, double fraction, Outcome o) {
 }
 
 TEST(PrecomputeSignal, SigintAtAnyMomentLeavesTheOldCacheIntact) {
-  const Fixture f = MakeFixture();
+  Fixture f = MakeFixture();
   Outcome o;
   for (double fraction : kFractions) o = StopAt(f, SIGINT, fraction, o);
   o = StopAt(f, SIGTERM, 0.5, o);
-  // The handler was exercised. The moments are fractions of one timed run, so how many of
-  // the later ones come after the end depends on the machine's load; a run left alone must
-  // finish with the new file.
-  EXPECT_GE(o.interrupted, 3);
+  // The handler was exercised. The moments are fractions of the handler-to-end time of one
+  // timed run (shortened by any quicker run since), so nearly all before 1.0 land inside a run
+  // even when the machine's load changes; a run left alone must finish with the new file.
+  EXPECT_GE(o.interrupted, 3) << o.finished << " runs ended before their moment (" << f.seconds
+                              << " s)";
   o = StopAt(f, SIGINT, -1, o);
   EXPECT_GE(o.finished, 1);
 }
 
 TEST(PrecomputeSignal, SigkillAtAnyMomentLeavesALoadableCache) {
-  const Fixture f = MakeFixture();
+  Fixture f = MakeFixture();
   Outcome o;
   for (double fraction : kFractions) o = StopAt(f, SIGKILL, fraction, o);
   EXPECT_GE(o.untouched, 3);

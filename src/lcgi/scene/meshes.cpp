@@ -10,6 +10,7 @@
 #include <iterator>
 #include <string>
 
+#include "lcgi/scene/objcheck.h"
 #include "lcgi/scene/plycheck.h"
 #include "lcgi/util/error.h"
 
@@ -136,21 +137,20 @@ MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw Error(path + ": mesh file not found");
   if (std::filesystem::is_directory(path, ec)) throw Error(path + ": is a folder, not a mesh file");
-  // assimp's PLY reader runs off its buffer on a broken header or a short body (SIGSEGV): PLY
-  // files, by name or by content, are checked first.
+  // assimp's PLY reader runs off its buffer on a broken header or a short body, its MTL reader
+  // on a texture before the first material (SIGSEGV): PLY files, by name or by content, and
+  // the material libraries of any other file that names one (assimp picks its OBJ reader by
+  // content too) are checked first.
   {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw Error(path + ": cannot open the mesh file");
     std::string ext = std::filesystem::path(path).extension().string();
     for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    char head[5] = {};
-    in.read(head, sizeof(head));
-    if (ext == ".ply" || LooksLikePly(std::string_view(head, static_cast<size_t>(in.gcount())))) {
-      in.clear();
-      in.seekg(0);
-      const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    if (ext == ".ply" || LooksLikePly(bytes))
       CheckPlyStructure(bytes, path);
-    }
+    else if (bytes.find("mtllib") != std::string::npos)
+      CheckObjMaterialLibraries(bytes, path);
   }
   Assimp::Importer importer;
   // Keep every triangle (no degenerate or duplicate removal) so counts match the file.

@@ -1,0 +1,122 @@
+// Check of the material libraries an OBJ file names (Wavefront MTL), before assimp reads them.
+#include "lcgi/scene/objcheck.h"
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <set>
+#include <vector>
+
+#include "lcgi/util/error.h"
+
+namespace lcgi {
+
+namespace {
+
+/// The lines of `bytes` as assimp's OBJ and MTL readers split them: at '\n', '\r', '\f' and NUL
+/// ("\r\n" is one line end).
+std::vector<std::string_view> Lines(std::string_view bytes) {
+  std::vector<std::string_view> lines;
+  size_t begin = 0;
+  for (size_t i = 0; i <= bytes.size(); ++i) {
+    if (i < bytes.size() && bytes[i] != '\n' && bytes[i] != '\r' && bytes[i] != '\f' &&
+        bytes[i] != '\0')
+      continue;
+    lines.push_back(bytes.substr(begin, i - begin));
+    if (i + 1 < bytes.size() && bytes[i] == '\r' && bytes[i + 1] == '\n') ++i;
+    begin = i + 1;
+  }
+  return lines;
+}
+
+bool IsBlank(char c) {
+  return c == ' ' || c == '\t' || c == '\v';
+}
+
+std::string_view TrimmedFront(std::string_view s) {
+  while (!s.empty() && IsBlank(s.front())) s.remove_prefix(1);
+  return s;
+}
+
+std::string_view Trimmed(std::string_view s) {
+  s = TrimmedFront(s);
+  while (!s.empty() && IsBlank(s.back())) s.remove_suffix(1);
+  return s;
+}
+
+/// True when `line` starts with `prefix`, ignoring case.
+bool StartsWithNoCase(std::string_view line, std::string_view prefix) {
+  return line.size() >= prefix.size() &&
+         std::equal(prefix.begin(), prefix.end(), line.begin(), [](char a, char b) {
+           return std::tolower(static_cast<unsigned char>(a)) ==
+                  std::tolower(static_cast<unsigned char>(b));
+         });
+}
+
+/// The texture statements of MTL, matched as assimp does: by the start of the line (so
+/// "map_bumpy" is a map_bump). Matched here ignoring case and leading blanks as well, which
+/// refuses more than assimp would crash on, never less.
+bool IsTextureStatement(std::string_view line) {
+  for (std::string_view t : {"map_", "bump", "norm", "disp", "refl", "decal"})
+    if (StartsWithNoCase(line, t)) return true;
+  return false;
+}
+
+}  // namespace
+
+void CheckMtl(std::string_view mtl, const std::string& objPath, const std::string& mtlPath) {
+  for (std::string_view line : Lines(mtl)) {
+    // assimp starts a material only at "newmtl" at the very start of a line.
+    if (line.starts_with("newmtl")) return;
+    line = TrimmedFront(line);
+    if (IsTextureStatement(line)) {
+      std::string word(line.substr(0, std::min<size_t>(line.find_first_of(" \t\v"), 32)));
+      for (char& c : word)
+        if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
+      // The line as an editor counts it: NUL and form feed end assimp's lines, not an editor's.
+      const std::string_view before = mtl.substr(0, static_cast<size_t>(line.data() - mtl.data()));
+      size_t number = 1;
+      for (size_t k = 0; k < before.size(); ++k)
+        number += before[k] == '\n' ||
+                  (before[k] == '\r' && (k + 1 == before.size() || before[k + 1] != '\n'));
+      throw Error(objPath + ": material library " + mtlPath + ", line " + std::to_string(number) +
+                  ": texture statement '" + word + "' before the first newmtl");
+    }
+  }
+}
+
+void CheckObjMaterialLibraries(std::string_view obj, const std::string& objPath) {
+  namespace fs = std::filesystem;
+  const fs::path folder = fs::path(objPath).parent_path();
+  std::set<fs::path> candidates;
+  const auto add = [&](std::string_view name) {
+    if (name.empty()) return;
+    const fs::path p(name);
+    candidates.insert(p.is_absolute() ? p : folder / p);
+  };
+  for (std::string_view line : Lines(obj)) {
+    line = TrimmedFront(line);
+    if (!line.starts_with("mtllib")) continue;
+    const std::string_view rest = line.substr(6);
+    add(TrimmedFront(rest));
+    add(Trimmed(rest));
+    for (std::string_view words = rest; !(words = TrimmedFront(words)).empty();) {
+      const size_t end = std::min(words.size(), words.find_first_of(" \t\v"));
+      add(words.substr(0, end));
+      words.remove_prefix(end);
+    }
+  }
+  if (objPath.size() >= 3) candidates.insert(objPath.substr(0, objPath.size() - 3) + "mtl");
+  for (const fs::path& mtl : candidates) {
+    std::error_code ec;
+    if (!fs::is_regular_file(mtl, ec)) continue;
+    std::ifstream in(mtl, std::ios::binary);
+    if (!in) continue;
+    const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    CheckMtl(bytes, objPath, mtl.string());
+  }
+}
+
+}  // namespace lcgi

@@ -1,0 +1,120 @@
+// The check of an OBJ file's material libraries: every texture statement assimp 5.2 crashes on
+// when it comes before the first newmtl is refused in one line naming the MTL file (against
+// assimp itself: a statement the check missed would crash this test), and what assimp reads
+// safely still loads.
+#include "lcgi/scene/objcheck.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "lcgi/scene/meshes.h"
+#include "lcgi/util/error.h"
+#include "scratch.h"
+
+namespace lcgi {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char kTriangle[] = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+
+void Write(const fs::path& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary) << bytes;
+}
+
+/// The message LoadMeshFile throws for the OBJ file `obj`, or "" if it loads.
+std::string LoadError(const fs::path& obj) {
+  try {
+    (void)LoadMeshFile(obj.string());
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ObjCheck, TexturesBeforeTheFirstMaterialAreRefusedNamingTheLibrary) {
+  const fs::path dir = test::ScratchFolder();
+  const fs::path obj = dir / "m.obj", mtl = dir / "m.mtl";
+  Write(obj, std::string("mtllib m.mtl\n") + kTriangle);
+  // Each of these, before any newmtl, crashed assimp 5.2's MTL reader (SIGSEGV in `lcgi render`).
+  for (const char* statement :
+       {"map_Kd x.png", "map_Ka x.png", "map_Ks x.png", "map_Ke x.png", "map_d x.png",
+        "map_Ns x.png", "map_bump x.png", "map_Bump x.png", "map_bump", "bump x.png", "norm x.png",
+        "disp x.png", "map_disp", "map_Pr x.png", "map_Pm x.png", "map_Ps x.png", "map_Kn x.png",
+        "map_Kd -bm 1 x.png", "bumpy x"}) {
+    for (const std::string& before : std::vector<std::string>{
+             "", "# a comment\n", "Kd 1 1 1\n", "x\r", "x\r\n", "x\f", std::string("x\0", 2)}) {
+      Write(mtl, before + statement + "\nnewmtl a\nKd 0.5 0.5 0.5\n");
+      const std::string e = LoadError(obj);
+      // Lines as an editor counts them: NUL and form feed end assimp's lines, not the editor's.
+      const std::string line = before.ends_with('\n') || before == "x\r" ? "2" : "1";
+      const std::string word = std::string(statement).substr(0, std::string(statement).find(' '));
+      EXPECT_EQ(e, obj.string() + ": material library " + mtl.string() + ", line " + line +
+                       ": texture statement '" + word + "' before the first newmtl")
+          << statement;
+    }
+  }
+  // After a newmtl the same statements are a material's textures (lcgi ignores textures).
+  Write(obj, std::string("mtllib m.mtl\nusemtl a\n") + kTriangle);
+  Write(mtl, "newmtl a\nmap_Kd x.png\nbump x.png\nKd 0.5 0.25 0.5\n");
+  const MeshFile mesh = LoadMeshFile(obj.string());
+  ASSERT_EQ(mesh.mesh.slots.size(), 1u);
+  EXPECT_EQ(mesh.materials.at(mesh.mesh.slots[0]).name, "a");
+  EXPECT_FLOAT_EQ(mesh.materials.at(mesh.mesh.slots[0]).albedo.g, 0.25f);
+}
+
+TEST(ObjCheck, EveryLibraryAssimpWouldReadIsChecked) {
+  const fs::path dir = test::ScratchFolder();
+  fs::create_directories(dir / "sub");
+  const std::string bad = "map_Kd x.png\n";
+  Write(dir / "bad.mtl", bad);
+  Write(dir / "sub" / "bad.mtl", bad);
+  const fs::path obj = dir / "m.obj";
+  const auto refused = [&](const std::string& mtllib, const fs::path& named) {
+    Write(obj, mtllib + kTriangle);
+    const std::string e = LoadError(obj);
+    EXPECT_NE(e.find(obj.string() + ": material library " + named.string() + ", line 1:"),
+              std::string::npos)
+        << mtllib << ": " << e;
+  };
+  refused("mtllib bad.mtl\n", dir / "bad.mtl");
+  refused("mtllib sub/bad.mtl\n", dir / "sub" / "bad.mtl");
+  refused("mtllib " + (dir / "bad.mtl").string() + "\n", dir / "bad.mtl");
+  refused("mtllib good.mtl bad.mtl\n", dir / "bad.mtl");
+  refused("mtllib\tbad.mtl  \r", dir / "bad.mtl");
+  // A library that is not there: assimp falls back to the OBJ's name with ".mtl".
+  Write(dir / "m.mtl", bad);
+  refused("mtllib missing.mtl\n", dir / "m.mtl");
+  // Without a mtllib line assimp reads no library, and neither does the check.
+  Write(obj, kTriangle);
+  EXPECT_EQ(LoadError(obj), "");
+  // A library that is not a file is not checked (assimp fails to read it, with its own error).
+  fs::remove(dir / "m.mtl");
+  Write(obj, std::string("mtllib sub\n") + kTriangle);
+  EXPECT_EQ(LoadError(obj).find("material library"), std::string::npos);
+}
+
+TEST(ObjCheck, TheFuzzersCrashIsRefusedByTheMeshLoader) {
+  // Found by lcgi_fuzz_mesh (tests/fuzz/seeds/mesh, first byte = the format, the MTL after a
+  // line "#MTL"): an OBJ naming "fu'z.mtl", which is not there, so assimp read its fallback
+  // fuzz.mtl, whose first statement after NUL bytes was "map_bumptl red" (SIGSEGV).
+  std::ifstream in(LCGI_SOURCE_DIR "/tests/fuzz/seeds/mesh/obj_texture_before_newmtl",
+                   std::ios::binary);
+  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const size_t at = bytes.find("\n#MTL\n");
+  ASSERT_NE(at, std::string::npos);
+  const fs::path dir = test::ScratchFolder();
+  Write(dir / "fuzz.obj", bytes.substr(1, at));
+  Write(dir / "fuzz.mtl", bytes.substr(at + 6));
+  EXPECT_EQ(LoadError(dir / "fuzz.obj"),
+            (dir / "fuzz.obj").string() + ": material library " + (dir / "fuzz.mtl").string() +
+                ", line 1: texture statement 'map_bumptl' before the first newmtl");
+}
+
+}  // namespace
+}  // namespace lcgi
