@@ -192,6 +192,8 @@ int Run(const BenchGiArgs& args) {
         GiPipeline cuts(tracer, pre, o);
         std::vector<double> vplMs, treeMs, cutMs, cutCpu, frameCpu, meanCut, errMean, errP99;
         double nodes = 0, exactLights = 0, groupNodes = 0, exactStored = 0, firstCuts = 0;
+        int restarts = 0;
+        size_t termBytes = 0;  // the most the term cache held after a frame
         for (size_t f = 0; f < poses.size(); ++f) {
           GiFrameStats s;
           const std::vector<Rgb>& e = cuts.Update(poses[f], &s);
@@ -202,6 +204,8 @@ int Run(const BenchGiArgs& args) {
           cutCpu.push_back(s.cutsCpuMs);
           frameCpu.push_back(s.vplCpuMs + s.treeCpuMs + s.cutsCpuMs);
           meanCut.push_back(s.meanCut);
+          restarts += s.cuts.termCacheRestarted;
+          termBytes = std::max(termBytes, cuts.termCache().bytes());
           nodes += s.meanCut * pre.points.size();
           const double groups =
               std::ceil(static_cast<double>(s.cuts.receivers) / ReceiverGroups::kLanes);
@@ -245,7 +249,8 @@ int Run(const BenchGiArgs& args) {
             {"group_exact_stored", exactStored},
             {"first_cuts_ms", firstCuts},
             {"term_cache", args.termCacheMb > 0 && args.reuseCuts && StoredTermsBuilt()},
-            {"term_cache_mb", static_cast<double>(cuts.termCache().bytes()) / (1 << 20)},
+            {"term_cache_mb", static_cast<double>(termBytes) / (1 << 20)},
+            {"term_cache_restarts", restarts},
             {"cuts_cpu_ms", cutCpuMedian},
             {"brute_cpu_ms", bruteCpuMedian},
             {"speedup_cpu", cutCpuMedian > 0 ? bruteCpuMedian / cutCpuMedian : 0},

@@ -15,10 +15,25 @@ size_t ExactTermCache::bytes() const {
   return std::min(used_.load(std::memory_order_relaxed), budget_);
 }
 
-void ExactTermCache::Clear() {
+void ExactTermCache::Forget() {
   for (auto& g : groups_) g.clear();
-  if (arena_) madvise(arena_, budget_, MADV_DONTNEED);  // the pages back to the system, zeroed
   used_.store(0, std::memory_order_relaxed);
+  bestShare_ = 0;
+}
+
+void ExactTermCache::Clear() {
+  Forget();
+  if (arena_) madvise(arena_, budget_, MADV_DONTNEED);  // the pages back to the system, zeroed
+}
+
+bool ExactTermCache::EndFrame(uint64_t exactLights, uint64_t stored) {
+  if (exactLights == 0) return false;
+  const double share = static_cast<double>(stored) / static_cast<double>(exactLights);
+  bestShare_ = std::max(bestShare_, share);
+  // used_ goes past the budget only when an insertion found the arena full.
+  if (used_.load(std::memory_order_relaxed) <= budget_ || share >= bestShare_ / 2) return false;
+  Forget();
+  return true;
 }
 
 void ExactTermCache::Bind(uint32_t groups, size_t nodes, float clamp) {

@@ -20,9 +20,9 @@ namespace lcgi {
 /// light tree, one set of receiver groups (ReceiverGroups) and their visibility, like the groups
 /// themselves; ComputeIrradiance empties it when the group count, the node count or the clamp
 /// differ from those it was filled with. The terms live in one arena of budget() bytes of
-/// address space (transparent huge pages where the system gives them: a first touch of 4 KB
-/// pages costed more than the terms' computation), taken from memory as they are written; once
-/// it is full, further clusters are summed from the lights as without a cache.
+/// address space, taken from memory as they are first written; once it is full, further
+/// clusters are summed from the lights as without a cache, until the frames' clusters have moved
+/// on (EndFrame): then the cache starts over in the same memory.
 class ExactTermCache {
  public:
   explicit ExactTermCache(size_t budgetBytes) : budget_(budgetBytes) {}
@@ -44,6 +44,12 @@ class ExactTermCache {
   /// Room for count half floats of node's terms for group (not stored yet), or nullptr when the
   /// budget is spent. Thread-safe for different groups.
   uint16_t* Insert(uint32_t group, uint32_t node, size_t count);
+  /// For ComputeIrradiance, after a frame that summed exactLights lights exactly, stored of them
+  /// from stored terms: when the budget is spent and the stored share has fallen below half of
+  /// the best share since the cache last started (the light moved and the cuts with it, so the
+  /// kept terms are of clusters no longer summed), the terms are forgotten and the next frames
+  /// store their own in the memory already taken. True when it started over.
+  bool EndFrame(uint64_t exactLights, uint64_t stored);
 
  private:
   size_t budget_;
@@ -52,6 +58,9 @@ class ExactTermCache {
   std::vector<std::unordered_map<uint32_t, uint16_t*>> groups_;  // per group: node -> its terms
   size_t nodes_ = 0;
   float clamp_ = 0;
+  double bestShare_ = 0;  // the largest stored share of a frame since the cache (re)started
+
+  void Forget();  // drops every term, keeps the arena's memory
 };
 
 }  // namespace lcgi

@@ -726,17 +726,17 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
     } else {
       runGroups(0, groups->groups());
     }
-    if (stats) {
-      stats->receivers = m;
-      for (const auto& c : cutters) {
-        stats->cutNodes += c->cutNodes;
-        stats->nodesEvaluated += c->evaluated;
-        stats->groupEvaluations += c->groupEvaluations;
-        stats->receiversRefined += c->refined;
-        stats->exactLights += c->exactLights;
-        stats->exactLightsStored += c->exactStored;
-      }
+    CutStats s{.receivers = m};
+    for (const auto& c : cutters) {
+      s.cutNodes += c->cutNodes;
+      s.nodesEvaluated += c->evaluated;
+      s.groupEvaluations += c->groupEvaluations;
+      s.receiversRefined += c->refined;
+      s.exactLights += c->exactLights;
+      s.exactLightsStored += c->exactStored;
     }
+    if (terms) s.termCacheRestarted = terms->EndFrame(s.exactLights, s.exactLightsStored);
+    if (stats) *stats = s;
     return;
   }
 #endif

@@ -47,12 +47,13 @@ struct CutOptions {
 /// What one ComputeIrradiance call did.
 struct CutStats {
   uint64_t receivers = 0;
-  uint64_t cutNodes = 0;           ///< sum over receivers of the final cut size
-  uint64_t nodesEvaluated = 0;     ///< cluster estimate + bound evaluations (per receiver)
-  uint64_t groupEvaluations = 0;   ///< cut reuse: 16-wide node evaluations of shared cuts
-  uint64_t receiversRefined = 0;   ///< cut reuse: receivers that refined the shared cut alone
-  uint64_t exactLights = 0;        ///< cut reuse: lights of the exactly summed clusters, per group
-  uint64_t exactLightsStored = 0;  ///< of those, the lights summed from stored terms
+  uint64_t cutNodes = 0;            ///< sum over receivers of the final cut size
+  uint64_t nodesEvaluated = 0;      ///< cluster estimate + bound evaluations (per receiver)
+  uint64_t groupEvaluations = 0;    ///< cut reuse: 16-wide node evaluations of shared cuts
+  uint64_t receiversRefined = 0;    ///< cut reuse: receivers that refined the shared cut alone
+  uint64_t exactLights = 0;         ///< cut reuse: lights of the exactly summed clusters, per group
+  uint64_t exactLightsStored = 0;   ///< of those, the lights summed from stored terms
+  bool termCacheRestarted = false;  ///< the term cache started over after this call (EndFrame)
   [[nodiscard]] double MeanCutSize() const {
     return receivers ? static_cast<double>(cutNodes) / static_cast<double>(receivers) : 0.0;
   }

@@ -268,5 +268,55 @@ TEST(Lightcuts, StoredTermsServeTheNextFramesIntensities) {
             1e-5);
 }
 
+TEST(Lightcuts, AFullTermCacheStartsOverWhenTheCutsMoveOn) {
+  if (!StoredTermsBuilt()) GTEST_SKIP() << "this build keeps no terms (no cut reuse or F16C)";
+  const Fixture& f = Room(TreeMetric::kSphere);
+  const ReceiverGroups groups(f.room.receivers, f.vis);
+  // Two poses whose cuts differ: light on the VPLs of one half of the room, then on the other.
+  float lo = f.vpls[0].position.x, hi = lo;
+  for (const Vpl& v : f.vpls) lo = std::min(lo, v.position.x), hi = std::max(hi, v.position.x);
+  const auto half = [&](bool second) {
+    std::vector<Rgb> i = f.intensity;
+    for (size_t k = 0; k < i.size(); ++k)
+      if ((f.vpls[k].position.x > (lo + hi) / 2) != second) i[k] = Rgb();
+    return RefreshTree(f.tree, f.vpls, i);
+  };
+  const TreeLighting a = half(false), b = half(true);
+  const size_t n = f.room.receivers.size();
+  const CutOptions o{.tau = 0.02f, .exactLeaves = 32};  // small exact clusters, on one side
+  auto frame = [&](const TreeLighting& lighting, ExactTermCache& cache) {
+    std::vector<Rgb> out(n);
+    CutStats s;
+    ComputeIrradiance(f.tree, lighting, f.room.receivers, f.vis, groups, o, out, &s, &cache);
+    EXPECT_LT(MaxRelativeDifference(out,
+                                    [&] {
+                                      std::vector<Rgb> plain(n);
+                                      ComputeIrradiance(f.tree, lighting, f.room.receivers, f.vis,
+                                                        groups, o, plain);
+                                      return plain;
+                                    }()),
+              2e-3);
+    return s;
+  };
+  // The budget: what pose a's clusters take.
+  ExactTermCache sizing(64 << 20);
+  frame(a, sizing);
+  ASSERT_GT(sizing.bytes(), 0u);
+  ExactTermCache cache(sizing.bytes());
+  frame(a, cache);                                   // fills it
+  EXPECT_FALSE(frame(a, cache).termCacheRestarted);  // all stored: the best share
+  const CutStats moved = frame(b, cache);            // few of b's clusters are kept, none fit
+  const double share = [](const CutStats& s) {
+    return static_cast<double>(s.exactLightsStored) / static_cast<double>(s.exactLights);
+  }(moved);
+  ASSERT_LT(share, 0.4) << "the poses' cuts do not differ enough for this test";
+  EXPECT_TRUE(moved.termCacheRestarted);
+  frame(b, cache);  // stores b's
+  const CutStats back = frame(b, cache);
+  EXPECT_FALSE(back.termCacheRestarted);
+  EXPECT_GT(back.exactLightsStored, back.exactLights * 9 / 10);
+  EXPECT_LE(cache.bytes(), cache.budget());
+}
+
 }  // namespace
 }  // namespace lcgi
