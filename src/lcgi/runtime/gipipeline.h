@@ -31,7 +31,7 @@ struct GiOptions {
   /// Lightcuts with cut reuse: bytes of exactly summed clusters' terms kept from frame to frame
   /// (ExactTermCache; 0 = none, the thesis' algorithm). The frame that stores them is slower
   /// (new memory: colourful, 6.5k VPLs, 1.6x), the later frames' exact sums are a dot product
-  /// with the new intensities (2.5x faster cuts there); about 250 MB for 20k points and 6.5k
+  /// with the new intensities (2.5x faster cuts there); about 160 MB for 20k points and 6.5k
   /// VPLs.
   size_t termCacheBytes = 0;
   /// kAuto: below this many VPLs the vectorised brute force is as fast or faster. Measured on

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <string>
@@ -559,38 +560,62 @@ class GroupCutter {
 #if defined(LCGI_STORED_TERMS)
   // The exact clusters whose terms the cache holds summed from their terms; those it takes now
   // summed from the lights with their terms stored; the others left in exact_. A cluster's
-  // terms: per receiver (all 16 lanes), its sixteen-light chunks from begin & ~15 on, 16 half
-  // floats each (0 outside the cluster, where the light is not visible and for the lanes of a
-  // partial group).
+  // terms, over its sixteen-light chunks from begin & ~15 on: per receiver (all 16 lanes) a
+  // 64-bit mask of its chunks holding a light it sees (a third of a group's lane-chunks hold
+  // none), then per receiver in turn the 16 half floats of each of those chunks (0 outside the
+  // cluster, where the light is not visible, and for the lanes of a partial group). A cluster
+  // of more than 64 chunks (CutOptions::exactLeaves above 1008) is not stored.
+  static constexpr uint32_t kMaskHalves = 16 * 4;  // the 16 masks, in half-float slots
   void SumStored(float* er, float* eg, float* eb) {
     size_t left = 0;
     for (const ExactRange& e : exact_) {
       const uint32_t first = e.begin & ~15u, chunks = (e.end - first + 15) / 16;
       if (const uint16_t* t = terms_->Find(group_, e.node)) {
         exactStored += e.end - e.begin;
-        SumTerms(t, first, chunks, er, eg, eb);
-      } else if (uint16_t* fill = terms_->Insert(group_, e.node, size_t{chunks} * 16 * 16)) {
-        SumAndStore(e, first, chunks, fill, er, eg, eb);
-      } else {
-        exact_[left++] = e;
+        SumTerms(t, first, er, eg, eb);
+        continue;
       }
+      if (chunks <= 64) {
+        alignas(64) uint64_t seen[16] = {};
+        uint32_t stored = 0;
+        for (uint32_t c = 0; c < chunks; ++c) {
+          const uint32_t i = first + 16 * c, range = ChunkRange(i, e.begin, e.end);
+          for (uint32_t k = 0; k < 16; ++k)
+            seen[k] |= uint64_t{ChunkMask(i, 0, k, range) != 0} << c;
+        }
+        for (uint64_t m : seen) stored += static_cast<uint32_t>(std::popcount(m));
+        if (uint16_t* fill = terms_->Insert(group_, e.node, kMaskHalves + size_t{stored} * 16)) {
+          std::memcpy(fill, seen, sizeof(seen));
+          SumAndStore(e, first, chunks, seen, fill + kMaskHalves, er, eg, eb);
+          continue;
+        }
+      }
+      exact_[left++] = e;
     }
     exact_.resize(left);
   }
-  void SumTerms(const uint16_t* t, uint32_t first, uint32_t chunks, float* er, float* eg,
-                float* eb) const {
+  void SumTerms(const uint16_t* t, uint32_t first, float* er, float* eg, float* eb) const {
+    alignas(64) uint64_t seen[16];
+    std::memcpy(seen, t, sizeof(seen));
+    const uint16_t* chunk = t + kMaskHalves;
     for (uint32_t k = 0; k < 16; ++k) {
-      if (!(active_ >> k & 1u)) continue;
+      if (!seen[k]) continue;
       kernel::Reg r = kernel::Broadcast(0.0f), g = r, b = r;
-      const uint16_t* lane = t + size_t{k} * chunks * 16;
-      for (uint32_t c = 0; c < chunks; ++c)
-        AccumulateTerms16(lights_, first + 16 * c, lane + 16 * c, r, g, b);
+      for (uint64_t m = seen[k]; m; m &= m - 1, chunk += 16)
+        AccumulateTerms16(lights_, first + 16 * static_cast<uint32_t>(std::countr_zero(m)), chunk,
+                          r, g, b);
       er[k] += kernel::Total(r) * kTermScale, eg[k] += kernel::Total(g) * kTermScale;
       eb[k] += kernel::Total(b) * kTermScale;
     }
   }
-  void SumAndStore(const ExactRange& e, uint32_t first, uint32_t chunks, uint16_t* t, float* er,
-                   float* eg, float* eb) {
+  void SumAndStore(const ExactRange& e, uint32_t first, uint32_t chunks, const uint64_t* seen,
+                   uint16_t* t, float* er, float* eg, float* eb) {
+    alignas(32) uint16_t sink[16];  // the terms of a lane-chunk without a visible light
+    uint16_t* next[16];             // where each receiver's next stored chunk goes
+    for (uint32_t k = 0; k < 16; ++k) {
+      next[k] = t;
+      t += size_t{16} * static_cast<uint32_t>(std::popcount(seen[k]));
+    }
     for (uint32_t p = 0; p < 16; p += 4) {
       FourReceivers q;
       SetReceivers(q, p);
@@ -600,7 +625,9 @@ class GroupCutter {
         uint16_t* out[4];
         for (uint32_t k = 0; k < 4; ++k) {
           m[k] = ChunkMask(i, p, k, range);
-          out[k] = t + (size_t{p + k} * chunks + c) * 16;
+          const bool kept = seen[p + k] >> c & 1u;
+          out[k] = kept ? next[p + k] : sink;
+          next[p + k] += kept ? 16 : 0;
         }
         AccumulateLights16<true>(lights_, i, m, q, o_.clamp, out);
       }
