@@ -372,7 +372,7 @@ class GroupCutter {
  private:
   struct ExactRange {
     uint32_t begin, end;  // its lights
-    uint32_t node;
+    uint32_t node;        // its cluster (no longer one once SumFromLights merged ranges)
   };
   struct Slot {
     uint32_t node;

@@ -191,6 +191,9 @@ inline __m256 NegClamp8(float clamp) {
 template <bool kStore = false>
 inline void AccumulateLights16(const SoaLights& s, uint32_t i, const uint16_t mask[4],
                                FourReceivers& q, float clamp, uint16_t* const* out = nullptr) {
+#if !defined(__F16C__)
+  static_assert(!kStore, "storing terms needs F16C (LCGI_STORED_TERMS)");
+#endif
   const __m256 negClamp = NegClamp8(clamp);
   const uint32_t any = mask[0] | mask[1] | mask[2] | mask[3];
   for (uint32_t shift = 0; shift < 16; shift += 8) {
