@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "lcgi/precompute/cache.h"
+#include "lcgi/precompute/cachedprecompute.h"
 #include "lcgi/util/error.h"
 
 namespace lcgi::app {
@@ -110,14 +111,10 @@ double SecondsSince(std::chrono::steady_clock::time_point t) {
 }  // namespace
 
 GiSession::GiSession(const Scene& scene, const RayTracer& tracer, const GiArgs& args) {
-  const PrecomputeParameters wanted = PrecomputeParameters::From(args.pre);
   const bool haveFile = !args.cache.empty() && std::filesystem::exists(args.cache);
   if (haveFile && !args.rebuild) {
-    CacheLoadOptions load;
-    load.sceneHash = scene.GeometryHash();
-    load.parameterHash = wanted.Hash();
     try {
-      pre_ = std::make_unique<Precomputed>(LoadCache(args.cache, load));
+      pre_ = std::make_unique<Precomputed>(LoadCache(args.cache, CacheValidFor(scene, args.pre)));
     } catch (const Error& e) {
       throw Error(std::string(e.what()) + " (--rebuild replaces the file)");
     }

@@ -10,6 +10,13 @@
 
 namespace lcgi {
 
+CacheLoadOptions CacheValidFor(const Scene& scene, const PrecomputeOptions& options) {
+  CacheLoadOptions load;
+  load.sceneHash = scene.GeometryHash();
+  load.parameterHash = PrecomputeParameters::From(options).Hash();
+  return load;
+}
+
 CachedPrecompute LoadOrPrecompute(const std::string& path, const Scene& scene,
                                   const RayTracer& tracer, const PrecomputeOptions& options,
                                   const ProgressFn& progress) {
@@ -17,10 +24,7 @@ CachedPrecompute LoadOrPrecompute(const std::string& path, const Scene& scene,
   std::error_code ec;
   if (std::filesystem::exists(path, ec)) {
     try {
-      CacheLoadOptions load;
-      load.sceneHash = scene.GeometryHash();
-      load.parameterHash = PrecomputeParameters::From(options).Hash();
-      out.pre = LoadCache(path, load);
+      out.pre = LoadCache(path, CacheValidFor(scene, options));
       out.read = true;
       return out;
     } catch (const Error& e) {

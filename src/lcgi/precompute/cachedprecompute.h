@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "lcgi/precompute/cache.h"
 #include "lcgi/precompute/precompute.h"
 
 namespace lcgi {
@@ -15,6 +16,10 @@ struct CachedPrecompute {
   bool read = false;  ///< true: read from the file; false: built and written there
   std::string stale;  ///< when an existing file was not used: LoadCache's reason (names the file)
 };
+
+/// What a cache file must have been made for to be the pre-process of scene with these options:
+/// the scene's geometry hash and the options' parameter hash.
+[[nodiscard]] CacheLoadOptions CacheValidFor(const Scene& scene, const PrecomputeOptions& options);
 
 /// The pre-process of scene with these options: read from path when the file there is a valid
 /// cache for this scene and these parameters; otherwise (no file, or a stale, foreign or corrupt
