@@ -30,8 +30,7 @@ bool ExactTermCache::EndFrame(uint64_t exactLights, uint64_t stored) {
   if (exactLights == 0) return false;
   const double share = static_cast<double>(stored) / static_cast<double>(exactLights);
   bestShare_ = std::max(bestShare_, share);
-  // used_ goes past the budget only when an insertion found the arena full.
-  if (used_.load(std::memory_order_relaxed) <= budget_ || share >= bestShare_ / 2) return false;
+  if (!full() || share >= bestShare_ / 2) return false;
   Forget();
   return true;
 }
@@ -60,6 +59,7 @@ const uint16_t* ExactTermCache::Find(uint32_t group, uint32_t node) const {
 }
 
 uint16_t* ExactTermCache::Insert(uint32_t group, uint32_t node, size_t count) {
+  // used_ goes past the budget only here, when the arena is full: full() from then on.
   const size_t bytes = (count * sizeof(uint16_t) + 63) & ~size_t{63};  // cache-line aligned
   const size_t at = used_.fetch_add(bytes, std::memory_order_relaxed);
   if (!arena_ || at + bytes > budget_) return nullptr;  // used_ stays above: the arena is full

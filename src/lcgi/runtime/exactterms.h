@@ -33,6 +33,8 @@ class ExactTermCache {
   /// Bytes of stored terms.
   [[nodiscard]] size_t bytes() const;
   [[nodiscard]] size_t budget() const { return budget_; }
+  /// Whether an insertion found the budget spent (until the cache is emptied or starts over).
+  [[nodiscard]] bool full() const { return used_.load(std::memory_order_relaxed) > budget_; }
   /// Forgets every stored term (and gives their memory back).
   void Clear();
 

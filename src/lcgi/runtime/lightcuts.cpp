@@ -575,7 +575,7 @@ class GroupCutter {
         SumTerms(t, first, er, eg, eb);
         continue;
       }
-      if (chunks <= 64) {
+      if (chunks <= 64 && !terms_->full()) {
         alignas(64) uint64_t seen[16] = {};
         uint32_t stored = 0;
         for (uint32_t c = 0; c < chunks; ++c) {
