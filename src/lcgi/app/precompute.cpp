@@ -124,13 +124,13 @@ int Run(const Args& args) {
   try {
     pre = Precompute(scene, tracer, args.options, progress);
     ThrowIfStopped("the pre-process", args.output);
+    SaveCache(args.output, pre, {.progress = progress});
   } catch (const Interrupted& e) {
     bar.Finish();
     std::fprintf(stderr, "lcgi: %s\n", e.what());
     return 128 + gStopSignal.load();
   }
   bar.Finish();
-  SaveCache(args.output, pre);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!args.quiet) {

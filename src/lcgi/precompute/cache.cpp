@@ -267,14 +267,19 @@ void SaveCache(const std::string& path, const Precomputed& pre, const CacheSaveO
     std::memcpy(payload.data() + lengthAt, &length, 8);
     payload.resize((payload.size() + 7) & ~size_t{7}, 0);  // sections start 8-aligned
   };
+  const auto report = [&options](double f) {
+    if (options.progress) options.progress("saving", f);
+  };
   section("PARM", [&] { PutParameters(w, pre.parameters); });
   section("PNTS", [&] { PutSurfacePoints(w, pre.points); });
   section("VPLS", [&] { PutSurfacePoints(w, pre.vpls); });
   section("STRE", [&] { PutTree(w, pre.sphereTree); });
   section("BTRE", [&] { PutTree(w, pre.boxTree); });
+  report(0.1);
   section("VISC", [&] {
     CompressedVisibility::Compress(pre.visibility, options.compression).Serialize(payload);
   });
+  report(0.8);
 
   uint8_t header[kHeaderBytes] = {};
   auto put = [&header](size_t at, auto v) { std::memcpy(header + at, &v, sizeof(v)); };
@@ -295,6 +300,7 @@ void SaveCache(const std::string& path, const Precomputed& pre, const CacheSaveO
     WriteAll(fd, payload.data(), payload.size(), path);
     if (::fsync(fd) != 0)
       throw Error(path + ": cannot sync the cache file (" + std::strerror(errno) + ")");
+    report(1);  // the last moment to stop with the old file in place
   } catch (...) {
     ::close(fd);
     ::unlink(tmp.c_str());

@@ -23,6 +23,11 @@ inline constexpr uint32_t kCacheVersion = 5;
 
 struct CacheSaveOptions {
   CompressionOptions compression;  ///< how the visibility is compressed
+  /// Called as ("saving", fraction) after each section and once more before the new file
+  /// replaces the old one; it may throw to stop the save, which then leaves no file behind and
+  /// the old one as it was (`lcgi precompute` stops on SIGINT so: the compression of a large
+  /// visibility matrix takes a while).
+  ProgressFn progress;
 };
 
 /// What LoadCache checks besides the file's integrity.

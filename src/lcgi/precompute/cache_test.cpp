@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <set>
 
 #include "lcgi/precompute/cachedprecompute.h"
@@ -104,6 +105,30 @@ TEST(Cache, RoundTrips) {
   // Saving again over the file replaces it.
   SaveCache(path.string(), pre);
   EXPECT_EQ(Refusal(path, options), "");
+}
+
+TEST(Cache, AProgressThatThrowsStopsTheSaveAtEachReportLeavingTheOldFile) {
+  const fs::path dir = test::ScratchFolder(), path = dir / "scene.lcgi";
+  WriteBytes(path, {'o', 'l', 'd'});
+  std::vector<double> reports;
+  CacheSaveOptions all;
+  all.progress = [&](std::string_view stage, double f) {
+    EXPECT_EQ(stage, "saving");
+    reports.push_back(f);
+  };
+  SaveCache((dir / "other.lcgi").string(), Small(), all);
+  ASSERT_EQ(reports, (std::vector<double>{0.1, 0.8, 1}));
+  for (const double stopAt : reports) {
+    CacheSaveOptions o;
+    o.progress = [stopAt](std::string_view, double f) {
+      if (f == stopAt) throw Error("stop");
+    };
+    EXPECT_THROW(SaveCache(path.string(), Small(), o), Error);
+    std::ifstream in(path, std::ios::binary);
+    EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "old") << stopAt;
+    for (const auto& e : fs::directory_iterator(dir))
+      EXPECT_FALSE(e.path().filename().string().starts_with("scene.lcgi.tmp")) << stopAt;
+  }
 }
 
 TEST(Cache, RefusesBadFilesEachWithItsOwnMessage) {
