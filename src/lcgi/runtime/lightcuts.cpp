@@ -625,7 +625,7 @@ class GroupCutter {
         uint16_t* out[4];
         for (uint32_t k = 0; k < 4; ++k) {
           m[k] = ChunkMask(i, p, k, range);
-          const bool kept = seen[p + k] >> c & 1u;
+          const bool kept = m[k] != 0;  // as SumStored marked it in seen
           out[k] = kept ? next[p + k] : sink;
           next[p + k] += kept ? 16 : 0;
         }

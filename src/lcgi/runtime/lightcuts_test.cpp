@@ -306,9 +306,8 @@ TEST(Lightcuts, AFullTermCacheStartsOverWhenTheCutsMoveOn) {
   frame(a, cache);                                   // fills it
   EXPECT_FALSE(frame(a, cache).termCacheRestarted);  // all stored: the best share
   const CutStats moved = frame(b, cache);            // few of b's clusters are kept, none fit
-  const double share = [](const CutStats& s) {
-    return static_cast<double>(s.exactLightsStored) / static_cast<double>(s.exactLights);
-  }(moved);
+  const double share =
+      static_cast<double>(moved.exactLightsStored) / static_cast<double>(moved.exactLights);
   ASSERT_LT(share, 0.4) << "the poses' cuts do not differ enough for this test";
   EXPECT_TRUE(moved.termCacheRestarted);
   frame(b, cache);  // stores b's
