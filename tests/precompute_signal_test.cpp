@@ -48,7 +48,7 @@ std::vector<std::string> NewRun(const std::string& output) {
   return a;
 }
 
-/// Temporary files SaveCache left next to `name` (name.tmp.<pid>).
+/// Temporary files SaveCache left next to `name` (name.tmp.<pid>.<n>).
 std::vector<std::string> Leftovers(const fs::path& dir, const std::string& name) {
   std::vector<std::string> found;
   for (const auto& e : fs::directory_iterator(dir))

@@ -20,6 +20,7 @@
 #include "lcgi/render/renderer.h"
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/util/error.h"
+#include "lcgi/util/files.h"
 
 namespace lcgi::app {
 namespace {
@@ -92,7 +93,7 @@ int Run(const AnimateArgs& a) {
 
   std::unique_ptr<VideoPipe> video;
   if (!folder) video = std::make_unique<VideoPipe>(a.output, a.width, a.height, a.fps);
-  const std::string csvTemp = csvPath + ".tmp." + std::to_string(::getpid());
+  const std::string csvTemp = TemporaryPath(csvPath);
   std::ofstream csv(csvTemp);
   if (!csv) throw Error(csvPath + ": cannot write the CSV file");
   csv << "frame,time_s,vpl_update_ms,tree_ms,cuts_ms,render_ms,mean_cut\n";

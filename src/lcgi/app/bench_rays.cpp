@@ -26,21 +26,10 @@
 #include "lcgi/render/renderer.h"
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/util/error.h"
-
-#if defined(__x86_64__) || defined(__i386__)
-#include <x86intrin.h>
-#endif
+#include "lcgi/util/ticks.h"
 
 namespace lcgi::app {
 namespace {
-
-inline uint64_t Ticks() {
-#if defined(__x86_64__) || defined(__i386__)
-  return __rdtsc();
-#else
-  return static_cast<uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
-#endif
-}
 
 struct BenchRaysArgs {
   SceneArgs scene;

@@ -16,6 +16,7 @@
 
 #include "lcgi/scene/sceneloader.h"
 #include "lcgi/util/error.h"
+#include "lcgi/util/files.h"
 
 namespace lcgi::app::exp {
 
@@ -99,7 +100,7 @@ RelativeErrors RelativeError(std::span<const Rgb> e, std::span<const Rgb> ref) {
 // ---- files ----
 
 void WriteTextFile(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+  const fs::path tmp = TemporaryPath(path.string());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     out.write(text.data(), static_cast<std::streamsize>(text.size()));

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "lcgi/util/error.h"
+#include "lcgi/util/files.h"
 
 namespace lcgi::app {
 namespace {
@@ -23,9 +24,7 @@ namespace fs = std::filesystem;
 
 /// The ffmpeg muxer for the extension of path, or empty when unknown.
 std::string MuxerOf(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string ext = LowerCaseExtension(path);
   if (ext == ".mp4") return "mp4";
   if (ext == ".mkv") return "matroska";
   if (ext == ".mov") return "mov";
@@ -79,7 +78,7 @@ void CheckVideoPath(const std::string& path) {
 VideoPipe::VideoPipe(const std::string& path, int width, int height, double fps)
     : path_(path), width_(width), height_(height) {
   CheckVideoPath(path);
-  temporary_ = path + ".tmp." + std::to_string(::getpid());
+  temporary_ = TemporaryPath(path);
   log_ = temporary_ + ".log";
   char size[32], rate[32];
   std::snprintf(size, sizeof(size), "%dx%d", width, height);

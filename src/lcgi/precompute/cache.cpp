@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "lcgi/util/error.h"
+#include "lcgi/util/files.h"
 
 namespace lcgi {
 
@@ -292,7 +293,7 @@ void SaveCache(const std::string& path, const Precomputed& pre, const CacheSaveO
   put(40, Hash64(payload));
   put(48, Hash64({header, 48}));
 
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  const std::string tmp = TemporaryPath(path);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw Error(path + ": cannot create the cache file (" + std::strerror(errno) + ")");
   try {

@@ -53,7 +53,7 @@ struct CacheInfo {
   uint32_t visibilityBases = 0, visibilityMaxDistance = 0, visibilityBlockBits = 0;
 };
 
-/// Writes pre to path (via path.tmp.<pid>, fsync, rename). Throws Error naming the file.
+/// Writes pre to path (via path.tmp.<pid>.<n>, fsync, rename). Throws Error naming the file.
 void SaveCache(const std::string& path, const Precomputed& pre,
                const CacheSaveOptions& options = {});
 

@@ -78,7 +78,8 @@ TEST(Cache, RoundTrips) {
   const fs::path path = test::ScratchFolder() / "scene.lcgi";
   const Precomputed& pre = Small();
   SaveCache(path.string(), pre);
-  EXPECT_FALSE(fs::exists(path.string() + ".tmp." + std::to_string(::getpid())));
+  for (const auto& e : fs::directory_iterator(path.parent_path()))
+    EXPECT_FALSE(e.path().filename().string().starts_with("scene.lcgi.tmp")) << e.path();
   CacheLoadOptions options;
   options.sceneHash = pre.sceneHash;
   options.parameterHash = pre.parameters.Hash();

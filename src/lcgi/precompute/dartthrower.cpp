@@ -13,34 +13,13 @@
 #include <limits>
 
 #include "lcgi/util/rng.h"
+#include "lcgi/util/sampling.h"
 
 namespace lcgi {
 
 namespace {
 
 constexpr uint32_t kNone = 0xffffffffu;
-
-Vec3 UniformSphere(float u1, float u2) {
-  const float z = 1 - 2 * u1;
-  const float r = std::sqrt(std::max(0.0f, 1 - z * z));
-  const float phi = 2 * kPi * u2;
-  return {r * std::cos(phi), r * std::sin(phi), z};
-}
-
-/// Local direction (z up) uniform over the hemisphere.
-Vec3 UniformHemisphere(float u1, float u2) {
-  const float z = u1;
-  const float r = std::sqrt(std::max(0.0f, 1 - z * z));
-  const float phi = 2 * kPi * u2;
-  return {r * std::cos(phi), r * std::sin(phi), z};
-}
-
-/// Local direction (z up) with density cos(theta) / pi (Malley's method).
-Vec3 CosineHemisphere(float u1, float u2) {
-  const float r = std::sqrt(u1);
-  const float phi = 2 * kPi * u2;
-  return {r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1 - u1))};
-}
 
 /// A direction of emission of light l, distributed like its intensity.
 Vec3 SampleEmission(const Light& l, Rng& rng) {

@@ -6,11 +6,8 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
-#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -20,6 +17,7 @@
 #include <system_error>
 
 #include "lcgi/util/error.h"
+#include "lcgi/util/files.h"
 
 // stb's single-file libraries: implementations local to this file (static), warnings off.
 #pragma GCC diagnostic push
@@ -63,18 +61,10 @@ namespace {
 enum class Format { kExr, kPng };
 
 Format FormatOf(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string ext = LowerCaseExtension(path);
   if (ext == ".exr") return Format::kExr;
   if (ext == ".png") return Format::kPng;
   throw Error(path + ": unknown image format '" + ext + "' (use .png or .exr)");
-}
-
-/// A unique temporary name beside the final file, so the rename stays on one file system.
-std::string TemporaryName(const std::string& path) {
-  static std::atomic<unsigned> counter{0};
-  return path + ".tmp" + std::to_string(::getpid()) + "." + std::to_string(counter++);
 }
 
 void WriteExr(const std::string& path, const Image& image, bool halfFloat) {
@@ -160,7 +150,7 @@ void WriteImage(const std::string& path, const Image& image, const ImageWriteOpt
   if (image.width <= 0 || image.height <= 0 ||
       image.pixels.size() != static_cast<size_t>(image.width) * image.height)
     throw Error(path + ": the image is empty or its pixel count does not match its size");
-  const std::string tmp = TemporaryName(path);
+  const std::string tmp = TemporaryPath(path);
   try {
     if (format == Format::kExr)
       WriteExr(tmp, image, options.halfFloat);

@@ -16,25 +16,11 @@
 #include "lcgi/render/camera.h"
 #include "lcgi/util/error.h"
 #include "lcgi/util/rng.h"
-
-#if defined(__x86_64__) || defined(__i386__)
-#include <x86intrin.h>
-#endif
+#include "lcgi/util/ticks.h"
 
 namespace lcgi {
 
 namespace {
-
-/// A cheap monotonic tick count for the per-stage timers (the time-stamp counter on x86,
-/// invariant on every CPU this runs on; nanoseconds elsewhere). Converted to seconds by
-/// calibrating against steady_clock over the whole render. Read a few times per tile only.
-inline uint64_t Ticks() {
-#if defined(__x86_64__) || defined(__i386__)
-  return __rdtsc();
-#else
-  return static_cast<uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
-#endif
-}
 
 constexpr int kPacket = 16;  ///< rays per packet: a 4 x 4 block of pixels
 constexpr int kPacketSide = 4;

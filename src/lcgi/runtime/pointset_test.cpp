@@ -10,15 +10,10 @@
 #include <vector>
 
 #include "lcgi/util/rng.h"
+#include "lcgi/util/sampling.h"
 
 namespace lcgi {
 namespace {
-
-Vec3 RandomUnit(Rng& rng) {
-  const float z = 1 - 2 * rng.NextFloat(), r = std::sqrt(std::max(0.0f, 1 - z * z));
-  const float phi = 2 * kPi * rng.NextFloat();
-  return {r * std::cos(phi), r * std::sin(phi), z};
-}
 
 // A jittered grid of points (spacing h, jitter 0.3 h) on the square [-1, 1]^2 of a plane through
 // `centre` spanned by the frame's x and y, normal frame.z; Poisson radius 0.4 h (the minimum
@@ -72,13 +67,13 @@ TEST(PointSet, NearestMatchesBruteForceWithNormals) {
   std::vector<SurfacePoint> points(3000);
   for (SurfacePoint& s : points) {
     s.position = {rng.NextFloat(), rng.NextFloat(), 0.3f * rng.NextFloat()};
-    s.normal = RandomUnit(rng);
+    s.normal = UniformSphere(rng);
     s.radius = 0.01f;
   }
   const PointSet set(points);
   for (int q = 0; q < 2000; ++q) {
     const Vec3 p = Vec3(rng.NextFloat(), rng.NextFloat(), rng.NextFloat()) * 1.6f - Vec3(0.3f);
-    const Vec3 n = RandomUnit(rng);
+    const Vec3 n = UniformSphere(rng);
     int best = -1;
     float bestD = kInfinity;
     for (size_t i = 0; i < points.size(); ++i)
@@ -99,7 +94,7 @@ TEST(PointSet, ExactValueAtEveryPoint) {
   std::vector<Rgb> values(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
     points[i].position = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
-    points[i].normal = RandomUnit(rng);
+    points[i].normal = UniformSphere(rng);
     points[i].radius = 0.05f;
     values[i] = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
   }
@@ -111,7 +106,7 @@ TEST(PointSet, ExactValueAtEveryPoint) {
     EXPECT_EQ(v, values[i]) << i;
     EXPECT_EQ(set.Interpolate(points[i].position, points[i].normal, laidOut), values[i]) << i;
     // Elsewhere too, both ways of passing the values agree (to the rounding of the sums).
-    const Vec3 q = points[i].position + RandomUnit(rng) * 0.03f;
+    const Vec3 q = points[i].position + UniformSphere(rng) * 0.03f;
     const Rgb a = set.Interpolate(q, points[i].normal, values);
     const Rgb b = set.Interpolate(q, points[i].normal, laidOut);
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(a[c], b[c], 1e-5f * std::max(1.0f, a[c])) << i;
@@ -183,7 +178,7 @@ TEST(PointSet, ThinWallNeverLeaks) {
     const float z = onTop ? 1e-3f - depth : depth;
     const Vec3 p(2.2f * rng.NextFloat() - 1.1f, 2.2f * rng.NextFloat() - 1.1f, z);
     Vec3 n(0, 0, onTop ? 1.0f : -1.0f);
-    if (q % 3 == 0) n = Normalize(n + RandomUnit(rng) * 0.5f);
+    if (q % 3 == 0) n = Normalize(n + UniformSphere(rng) * 0.5f);
     for (const Rgb v : {set.Interpolate(p, n, values), set.Interpolate(p, n, laidOut)}) {
       if (onTop) {
         EXPECT_EQ(v.r, 0) << "red leaked to the top at " << p.x << " " << p.y;

@@ -8,18 +8,12 @@
 #include <vector>
 
 #include "lcgi/util/rng.h"
+#include "lcgi/util/sampling.h"
 
 namespace lcgi {
 namespace {
 
 constexpr double kPiD = std::numbers::pi;
-
-Vec3 RandomDirection(Rng& rng) {
-  const float z = 1 - 2 * rng.NextFloat();
-  const float r = std::sqrt(std::max(0.0f, 1 - z * z));
-  const float phi = 2 * kPi * rng.NextFloat();
-  return {r * std::cos(phi), r * std::sin(phi), z};
-}
 
 double Sum(const std::vector<double>& v) {
   double s = 0;
@@ -101,7 +95,7 @@ TEST(Voronoi, CirclePolygonAreaClosedForms) {
 TEST(Voronoi, SphereAreasMatchNearestSiteAssignment) {
   Rng rng(7);
   std::vector<Vec3> sites(150);
-  for (Vec3& s : sites) s = RandomDirection(rng);
+  for (Vec3& s : sites) s = UniformSphere(rng);
   const VoronoiAreas a = SphereVoronoiAreas(sites);
   EXPECT_EQ(a.method, VoronoiMethod::kQhull);
   EXPECT_NEAR(Sum(a.area), 4 * kPiD, 1e-9);
@@ -177,7 +171,7 @@ TEST(Voronoi, SphereDegenerateInputs) {
 TEST(Voronoi, SphereSamplingFallbackAgrees) {
   Rng rng(11);
   std::vector<Vec3> sites(40);
-  for (Vec3& s : sites) s = RandomDirection(rng);
+  for (Vec3& s : sites) s = UniformSphere(rng);
   const VoronoiAreas exact = SphereVoronoiAreas(sites);
   VoronoiOptions o;
   o.forceSampling = true;
@@ -269,7 +263,7 @@ TEST(Voronoi, ParallelSlabsEqualOneRun) {
   Rng rng(21);
   std::vector<Vec3> sphere(12000);
   for (size_t k = 0; k < sphere.size(); ++k) {
-    sphere[k] = RandomDirection(rng);
+    sphere[k] = UniformSphere(rng);
     if (k % 3 == 0) sphere[k] = Normalize(sphere[k] * 0.2f + Vec3(0.3f, 0.2f, 0.9f));
   }
   std::vector<Point2> disc;

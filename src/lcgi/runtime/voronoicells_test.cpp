@@ -9,18 +9,12 @@
 #include <vector>
 
 #include "lcgi/util/rng.h"
+#include "lcgi/util/sampling.h"
 
 namespace lcgi {
 namespace {
 
 constexpr double kPiD = std::numbers::pi;
-
-Vec3 RandomDirection(Rng& rng) {
-  const float z = 1 - 2 * rng.NextFloat();
-  const float r = std::sqrt(std::max(0.0f, 1 - z * z));
-  const float phi = 2 * kPi * rng.NextFloat();
-  return {r * std::cos(phi), r * std::sin(phi), z};
-}
 
 VoronoiOptions Clipping() {
   VoronoiOptions o;
@@ -45,9 +39,9 @@ TEST(VoronoiCells, SphereEqualsQhull) {
   // Uniform; a dense cluster in a sparse background; a fine lattice patch (co-circular quads)
   // next to random sites, like the silhouette samples of the VPL update.
   std::vector<Vec3> uniform(3000), mixed;
-  for (Vec3& s : uniform) s = RandomDirection(rng);
+  for (Vec3& s : uniform) s = UniformSphere(rng);
   for (int k = 0; k < 3000; ++k) {
-    const Vec3 d = RandomDirection(rng);
+    const Vec3 d = UniformSphere(rng);
     mixed.push_back(k % 2 ? d : Normalize(d * 0.1f + Vec3(0, 0.6f, 0.8f)));
   }
   for (int i = 0; i < 30; ++i)
@@ -76,7 +70,7 @@ TEST(VoronoiCells, SphereClosedFormsAndDuplicates) {
   // Duplicates: the first one owns the cell, as with Qhull.
   Rng rng(8);
   std::vector<Vec3> dup(400);
-  for (Vec3& s : dup) s = RandomDirection(rng);
+  for (Vec3& s : dup) s = UniformSphere(rng);
   dup.push_back(dup[10]);
   dup.push_back(dup[10]);
   const VoronoiAreas d = SphereVoronoiAreas(dup, Clipping());

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "lcgi/util/rng.h"
+#include "lcgi/util/sampling.h"
 
 namespace lcgi {
 namespace {
@@ -179,9 +180,7 @@ double HitFraction(const RayTracer& tracer, const Light& light, int samples) {
         for (int j = r.begin(); j < r.end(); ++j) {
           Vec3 dir;
           if (light.type == LightType::kPoint) {
-            const float z = 1 - 2 * rng.NextFloat(), s = std::sqrt(std::max(0.0f, 1 - z * z));
-            const float phi = 2 * kPi * rng.NextFloat();
-            dir = {s * std::cos(phi), s * std::sin(phi), z};
+            dir = UniformSphere(rng);
           } else {
             // Cosine-weighted directions in the cone: uniform in the disc of radius rc, lifted.
             const float rad = static_cast<float>(rc) * std::sqrt(rng.NextFloat());

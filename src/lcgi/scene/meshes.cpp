@@ -4,7 +4,6 @@
 #include <assimp/scene.h>
 
 #include <assimp/Importer.hpp>
-#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -13,6 +12,7 @@
 #include "lcgi/scene/objcheck.h"
 #include "lcgi/scene/plycheck.h"
 #include "lcgi/util/error.h"
+#include "lcgi/util/files.h"
 
 namespace lcgi {
 
@@ -140,17 +140,21 @@ MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
   // assimp's PLY reader runs off its buffer on a broken header or a short body, its MTL reader
   // on a texture before the first material (SIGSEGV): PLY files, by name or by content, and
   // the material libraries of any other file that names one (assimp picks its OBJ reader by
-  // content too) are checked first.
+  // content too) are checked first. Only a PLY file is read whole for it.
   {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw Error(path + ": cannot open the mesh file");
-    std::string ext = std::filesystem::path(path).extension().string();
-    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-    if (ext == ".ply" || LooksLikePly(bytes))
+    char head[8] = {};
+    in.read(head, sizeof(head));
+    const std::string_view start(head, static_cast<size_t>(in.gcount()));
+    in.clear();
+    in.seekg(0);
+    if (LowerCaseExtension(path) == ".ply" || LooksLikePly(start)) {
+      const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
       CheckPlyStructure(bytes, path);
-    else if (bytes.find("mtllib") != std::string::npos)
-      CheckObjMaterialLibraries(bytes, path);
+    } else if (const std::string libraries = MaterialLibraryLines(in); !libraries.empty()) {
+      CheckObjMaterialLibraries(libraries, path);
+    }
   }
   Assimp::Importer importer;
   // Keep every triangle (no degenerate or duplicate removal) so counts match the file.

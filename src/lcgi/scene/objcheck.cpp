@@ -64,7 +64,50 @@ bool IsTextureStatement(std::string_view line) {
   return false;
 }
 
+bool IsLineEnd(char c) {
+  return c == '\n' || c == '\r' || c == '\f' || c == '\0';
+}
+
 }  // namespace
+
+std::string MaterialLibraryLines(std::istream& in, size_t chunkBytes) {
+  constexpr std::string_view kKeyword = "mtllib";
+  std::string out;
+  std::string line;       // the unfinished line without its leading blanks, while it may be one
+  bool skipping = false;  // the unfinished line is known not to be one
+  bool atStart = true;    // no byte of the unfinished line seen yet but blanks
+  const auto mayBeKeyword = [&] {
+    return line.compare(0, std::min(line.size(), kKeyword.size()), kKeyword, 0,
+                        std::min(line.size(), kKeyword.size())) == 0;
+  };
+  std::vector<char> chunk(std::max<size_t>(chunkBytes, 1));
+  while (in) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    std::string_view data(chunk.data(), static_cast<size_t>(in.gcount()));
+    while (!data.empty()) {
+      const size_t end =
+          static_cast<size_t>(std::find_if(data.begin(), data.end(), IsLineEnd) - data.begin());
+      if (!skipping) {
+        std::string_view piece = data.substr(0, end);
+        if (atStart) piece = TrimmedFront(piece);
+        atStart = atStart && piece.empty();
+        line.append(piece);
+        if (!mayBeKeyword()) {
+          skipping = true;
+          line.clear();
+        }
+      }
+      if (end == data.size()) break;  // the line goes on in the next piece
+      if (!skipping && line.size() >= kKeyword.size()) out.append(line).push_back('\n');
+      line.clear();
+      skipping = false;
+      atStart = true;
+      data.remove_prefix(end + 1);
+    }
+  }
+  if (!skipping && line.size() >= kKeyword.size()) out.append(line).push_back('\n');
+  return out;
+}
 
 void CheckMtl(std::string_view mtl, const std::string& objPath, const std::string& mtlPath) {
   for (std::string_view line : Lines(mtl)) {

@@ -2,13 +2,22 @@
 // Wavefront, "MTL material format" (paulbourke.net/dataformats/mtl).
 #pragma once
 
+#include <cstddef>
+#include <istream>
 #include <string>
 #include <string_view>
 
 namespace lcgi {
 
+/// The lines of the stream that start, after blanks, with "mtllib" (the lines as assimp splits
+/// them: at '\n', '\r', '\f' and NUL), each without its leading blanks and followed by '\n'.
+/// Reads the stream in pieces of `chunkBytes`, so that a large mesh file is not held in memory
+/// for a check that needs only these lines.
+std::string MaterialLibraryLines(std::istream& in, size_t chunkBytes = size_t{1} << 20);
+
 /// Throws Error("<obj path>: material library <mtl path>, line <n>: <what>", one line) if an MTL
-/// file assimp would read for the OBJ file `objPath` (holding `obj`) gives a texture statement
+/// file assimp would read for the OBJ file `objPath` (`obj`: its bytes, or only its mtllib
+/// lines, MaterialLibraryLines) gives a texture statement
 /// (map_*, bump, norm, disp, refl, decal) before its first newmtl: assimp 5.2's MTL reader sets
 /// that texture on a material that does not exist (SIGSEGV, found by tests/fuzz/mesh_fuzz.cpp).
 /// The files checked are those of every `mtllib` line (the rest of the line and each of its

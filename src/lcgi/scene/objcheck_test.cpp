@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -114,6 +115,67 @@ TEST(ObjCheck, TheFuzzersCrashIsRefusedByTheMeshLoader) {
   EXPECT_EQ(LoadError(dir / "fuzz.obj"),
             (dir / "fuzz.obj").string() + ": material library " + (dir / "fuzz.mtl").string() +
                 ", line 1: texture statement 'map_bumptl' before the first newmtl");
+}
+
+/// MaterialLibraryLines computed another way: the whole text split into lines at once.
+std::string MtllibLinesOfTheWhole(const std::string& bytes) {
+  std::string out, line;
+  const auto finish = [&] {
+    const size_t first = line.find_first_not_of(" \t\v");
+    const std::string trimmed = first == std::string::npos ? "" : line.substr(first);
+    if (trimmed.starts_with("mtllib")) out += trimmed + '\n';
+    line.clear();
+  };
+  for (const char c : bytes) {
+    if (c == '\n' || c == '\r' || c == '\f' || c == '\0')
+      finish();
+    else
+      line += c;
+  }
+  finish();
+  return out;
+}
+
+TEST(ObjCheck, MaterialLibraryLinesAreThoseOfTheWholeTextWhateverThePieces) {
+  // Random texts of the bytes that matter (the keyword's letters, blanks, line ends), read in
+  // pieces of 1 to 9 bytes and in one piece: the same lines as from the whole text.
+  const std::string alphabet = std::string("mtlib \t\n\r\f", 11) + '\0' + "x";
+  uint64_t state = 12345;
+  for (int trial = 0; trial < 3000; ++trial) {
+    std::string text;
+    const int length = trial % 60;
+    for (int i = 0; i < length; ++i) {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      // Half of the time the keyword itself, so that many lines are mtllib lines.
+      if ((state >> 60) < 3)
+        text += "mtllib";
+      else
+        text += alphabet[(state >> 33) % alphabet.size()];
+    }
+    const std::string expected = MtllibLinesOfTheWhole(text);
+    for (const size_t piece :
+         {size_t{1}, size_t{2}, size_t{3}, size_t{5}, size_t{9}, size_t{1000}}) {
+      std::istringstream in(text);
+      EXPECT_EQ(MaterialLibraryLines(in, piece), expected)
+          << "piece " << piece << ", text of " << text.size() << " bytes";
+    }
+  }
+  std::istringstream in("v 0 0 0\n  mtllib a.mtl b.mtl\r\nf 1 2 3\fmtllibc.mtl");
+  EXPECT_EQ(MaterialLibraryLines(in), "mtllib a.mtl b.mtl\nmtllibc.mtl\n");
+}
+
+TEST(ObjCheck, ALibraryNamedAfterALongLineIsStillChecked) {
+  // The loader reads the OBJ in pieces of 1 MiB: an mtllib line after a 3 MiB comment and one
+  // that straddles a piece's end are both found.
+  const fs::path dir = test::ScratchFolder();
+  Write(dir / "bad.mtl", "map_Kd x.png\nnewmtl red\n");
+  std::string obj = "# " + std::string(3 << 20, 'c') + "\n";
+  obj += std::string((4 << 20) - obj.size() - 3, '\n') + "mtllib bad.mtl\n" + kTriangle;
+  Write(dir / "long.obj", obj);
+  EXPECT_EQ(LoadError(dir / "long.obj"), (dir / "long.obj").string() + ": material library " +
+                                             (dir / "bad.mtl").string() +
+                                             ", line 1: texture statement 'map_Kd' before the "
+                                             "first newmtl");
 }
 
 }  // namespace
