@@ -10,6 +10,8 @@
 // lanes::F16 for sixteen at once; the functions below are the scalar entry points.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include "lcgi/precompute/lighttree.h"
@@ -59,14 +61,18 @@ struct PlaneReach {
   F front;   ///< max over the box of dot(n, y - x)
   F behind;  ///< max over the box of dot(m, x - y), +infinity without one shared normal
 };
+/// Computed from the box's corners relative to x, so that rounding loses a little of the
+/// distances involved, not of the scene's coordinates (the same bounds wherever the scene is).
 template <class F>
 PlaneReach<F> PlaneDistances(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   using lanes::Max;
-  const F maxN = Max(nx * g.upper.x, nx * g.lower.x) + Max(ny * g.upper.y, ny * g.lower.y) +
-                 Max(nz * g.upper.z, nz * g.lower.z);
-  const F nDotX = nx * px + ny * py + nz * pz;
-  const F mDotX = px * g.axis.x + py * g.axis.y + pz * g.axis.z;
-  return {maxN - nDotX, mDotX - F(g.behindOffset)};
+  using lanes::Min;
+  const F lx = F(g.lower.x) - px, ly = F(g.lower.y) - py, lz = F(g.lower.z) - pz;
+  const F ux = F(g.upper.x) - px, uy = F(g.upper.y) - py, uz = F(g.upper.z) - pz;
+  const F front = Max(nx * ux, nx * lx) + Max(ny * uy, ny * ly) + Max(nz * uz, nz * lz);
+  if (!(g.behindOffset > -kInfinity)) return {front, F(kInfinity)};  // no shared normal
+  const F mx(g.axis.x), my(g.axis.y), mz(g.axis.z);
+  return {front, -(Min(mx * ux, mx * lx) + Min(my * uy, my * ly) + Min(mz * uz, mz * lz))};
 }
 /// Exact plane tests: true when no light of the cluster can reach the receiver (the box is
 /// behind the tangent plane, or the receiver is behind lights that all face along m).
@@ -78,6 +84,34 @@ template <class F>
 auto PlaneReject(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   return PlaneReject(PlaneDistances(g, px, py, pz, nx, ny, nz));
 }
+/// Rounding. The bounds are computed in float, so each step may land a little below its true
+/// value: a cosine (a dot product of unit vectors, a refined hardware reciprocal) by a few ulp
+/// of 1, a sum of terms of the size of the cluster's offset from x (the plane distances, the
+/// rotated box) by a few ulp of that size. Near grazing angles, where the true cosines are
+/// small, that is a large part of them (a relative 4e-4 was seen for a single light with a
+/// cosine of 2.5e-4). The bounds stay conservative for the float inputs, not only in real
+/// arithmetic: positive cosine bounds grow by kUlp (1 + (|c|_1 + the box's extent) / distance),
+/// c the cluster's centre relative to x; the distance shrinks by kUlp of itself and of the
+/// radius; the result grows by kUlp. The margin depends on distances only, not on where the
+/// scene lies. Cosine bounds of exactly 0 (the plane and cone tests: no light of the cluster
+/// faces the receiver or is faced by it) stay 0, so that a cluster none of whose lights
+/// reaches stays exactly dark; what rounding can hide there is a light at grazing incidence,
+/// whose cosine is within that margin of 0.
+inline constexpr float kUlp = 0x1p-20f;  // 16 float ulp of 1
+
+/// kUlp (1 + (|c|_1 + the box's extent) * invDistance): the margin of the cosine bounds.
+template <class F>
+F CosMargin(const ClusterGeometry& g, F cx, F cy, F cz, F invDistance) {
+  using lanes::Abs;
+  const float extent = (g.upper.x - g.lower.x) + (g.upper.y - g.lower.y) + (g.upper.z - g.lower.z);
+  return F(kUlp) + F(kUlp) * (Abs(cx) + Abs(cy) + Abs(cz) + F(extent)) * invDistance;
+}
+/// A cosine bound c >= 0 grown by the rounding margin e, at most 1; 0 stays 0.
+template <class F>
+F WithMargin(F c, F e) {
+  return lanes::Select(c > F(0.0f), lanes::Min(F(1.0f), c + e), F(0.0f));
+}
+
 /// cos(max(0, phi0 - beta)) clamped at 0, with phi0 given by its cosine (and beta by cos, sin).
 template <class F>
 F ConeCos(F cosPhi0, float cosBeta, float sinBeta) {
@@ -100,7 +134,6 @@ F Sphere(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   const F cx = F(g.centre.x) - px, cy = F(g.centre.y) - py, cz = F(g.centre.z) - pz;
   const F d2 = cx * cx + cy * cy + cz * cz;
   const F r(g.radius);
-  const auto inside = d2 <= r * r;
   const F invD = lanes::Rsqrt(d2);
   const F d = d2 * invD;
   const F sinA = Min(one, r * invD);
@@ -115,14 +148,19 @@ F Sphere(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   const F cosG = cosA * g.cosHalfAngle - sinA * g.sinHalfAngle;  // gamma = alpha + beta
   const F sinG = sinA * g.cosHalfAngle + cosA * g.sinHalfAngle;
   const F gnum = Select((sinG < zero) | (cm >= cosG), one, Max(zero, cm * cosG + sm * sinG));
-  const F gap = (d2 - r * r) * lanes::Rcp(d + r);  // D - r without cancellation
+  // D - r without cancellation, less what rounding may have added (see kUlp): x within it of
+  // the sphere counts as inside.
+  const F gap = (d2 - r * r) * lanes::Rcp(d + r) * F(1 - kUlp) - F(kUlp * g.radius);
+  const auto inside = (d2 <= r * r) | (gap <= zero);
   // Every light y lies at least D - r from x, so cos(theta) = n.(y - x) / |y - x| is at most
   // front / (D - r), and with one shared normal cos(phi) = m.(x - y) / |y - x| at most
   // behind / (D - r): tighter than the angles where x is near those planes.
   const PlaneReach<F> p = PlaneDistances(g, px, py, pz, nx, ny, nz);
   const F invGap = lanes::Rcp(gap);
-  const F mt = Min(m, p.front * invGap), gt = Min(gnum, p.behind * invGap);
-  const F bound = Select(inside, F(kInfinity), mt * gt * invGap * invGap);
+  const F e = CosMargin(g, cx, cy, cz, invGap);
+  const F mt = WithMargin(Min(m, p.front * invGap), e);
+  const F gt = WithMargin(Min(gnum, p.behind * invGap), e);
+  const F bound = Select(inside, F(kInfinity), mt * gt * (invGap * invGap * F(1 + kUlp)));
   return Select(PlaneReject(p), zero, bound);
 }
 
@@ -152,16 +190,18 @@ F Box(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   using lanes::Max;
   using lanes::Select;
   const F zero(0.0f), one(1.0f);
-  const F dx = Max(Max(F(g.lower.x) - px, px - g.upper.x), zero);
-  const F dy = Max(Max(F(g.lower.y) - py, py - g.upper.y), zero);
-  const F dz = Max(Max(F(g.lower.z) - pz, pz - g.upper.z), zero);
+  // The box's corners relative to x (see kUlp).
+  const F lx0 = F(g.lower.x) - px, ly0 = F(g.lower.y) - py, lz0 = F(g.lower.z) - pz;
+  const F ux0 = F(g.upper.x) - px, uy0 = F(g.upper.y) - py, uz0 = F(g.upper.z) - pz;
+  const F dx = Max(Max(lx0, -ux0), zero);
+  const F dy = Max(Max(ly0, -uy0), zero);
+  const F dz = Max(Max(lz0, -uz0), zero);
   const F d2 = dx * dx + dy * dy + dz * dz;
   const float hx = 0.5f * (g.upper.x - g.lower.x), hy = 0.5f * (g.upper.y - g.lower.y),
               hz = 0.5f * (g.upper.z - g.lower.z);
   // Box centre relative to x.
-  const F cx = F(0.5f * (g.upper.x + g.lower.x)) - px;
-  const F cy = F(0.5f * (g.upper.y + g.lower.y)) - py;
-  const F cz = F(0.5f * (g.upper.z + g.lower.z)) - pz;
+  const F half(0.5f);
+  const F cx = (lx0 + ux0) * half, cy = (ly0 + uy0) * half, cz = (lz0 + uz0) * half;
   // Material term: a frame around n per receiver (Duff et al. 2017), the box re-boxed in it.
   const F sign = lanes::SignOf(nz);
   const F a = -lanes::Rcp(sign + nz);
@@ -173,7 +213,7 @@ F Box(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   const F ex = Abs(tx) * hx + Abs(ty) * hy + Abs(tz) * hz;
   const F ey = Abs(bx) * hx + Abs(by) * hy + Abs(bz) * hz;
   const F ez = Abs(nx) * hx + Abs(ny) * hy + Abs(nz) * hz;
-  const F m = Max(zero, BoxCos(lx, ly, lz, ex, ey, ez));
+  const F m0 = Max(zero, BoxCos(lx, ly, lz, ex, ey, ez));
   // Geometric term: v = x - y, frame around the cone axis (the same for all receivers).
   const Frame f = Frame::FromZ(g.axis);
   const F gx = -(cx * f.x.x + cy * f.x.y + cz * f.x.z);
@@ -183,8 +223,10 @@ F Box(const ClusterGeometry& g, F px, F py, F pz, F nx, F ny, F nz) {
   const float fy = std::fabs(f.y.x) * hx + std::fabs(f.y.y) * hy + std::fabs(f.y.z) * hz;
   const float fz = std::fabs(f.z.x) * hx + std::fabs(f.z.y) * hy + std::fabs(f.z.z) * hz;
   const F cosPhi0 = BoxCos(gx, gy, gz, F(fx), F(fy), F(fz));
-  const F gnum = ConeCos(cosPhi0, g.cosHalfAngle, g.sinHalfAngle);
-  const F bound = Select(d2 <= zero, F(kInfinity), m * gnum * lanes::Rcp(d2));
+  const F gnum0 = ConeCos(cosPhi0, g.cosHalfAngle, g.sinHalfAngle);
+  const F e = CosMargin(g, cx, cy, cz, lanes::Rsqrt(Max(d2, F(1e-30f))));
+  const F m = WithMargin(m0, e), gnum = WithMargin(gnum0, e);
+  const F bound = Select(d2 <= zero, F(kInfinity), m * gnum * (lanes::Rcp(d2) * F(1 + kUlp)));
   return Select(PlaneReject(g, px, py, pz, nx, ny, nz), zero, bound);
 }
 

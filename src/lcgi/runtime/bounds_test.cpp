@@ -8,24 +8,25 @@
 #include <vector>
 
 #include "lcgi/util/rng.h"
+#include "lcgi/util/sampling.h"
 
 namespace lcgi {
 namespace {
 
-Vec3 RandomDirection(Rng& rng) {
-  const float z = 2 * rng.NextFloat() - 1;
-  const float phi = 2 * kPi * rng.NextFloat();
-  const float s = std::sqrt(std::max(0.0f, 1 - z * z));
-  return {s * std::cos(phi), s * std::sin(phi), z};
-}
-
 // The largest M * G a light at y with a normal inside the cone can give x (exact in the normal).
 double LightMax(Vec3 y, Vec3 x, Vec3 n, Vec3 axis, double beta) {
-  const Vec3 d = y - x;
-  const double len = Length(d);
+  // In double from the float inputs: the truth the float bounds must not fall below.
+  double d[3], nd = 0, ad = 0, len2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    d[k] = static_cast<double>(y[k]) - x[k];
+    nd += static_cast<double>(n[k]) * d[k];
+    ad += static_cast<double>(axis[k]) * d[k];
+    len2 += d[k] * d[k];
+  }
+  const double len = std::sqrt(len2);
   if (len <= 0) return 0;
-  const double cosTheta = std::max(0.0, static_cast<double>(Dot(n, d)) / len);
-  const double cosToX = std::clamp(-static_cast<double>(Dot(axis, d)) / len, -1.0, 1.0);
+  const double cosTheta = std::max(0.0, nd / len);
+  const double cosToX = std::clamp(-ad / len, -1.0, 1.0);
   const double phi = std::max(0.0, std::acos(cosToX) - beta);
   const double cosPhi = phi >= kPi / 2 ? 0.0 : std::cos(phi);
   return cosTheta * cosPhi / (len * len);
@@ -44,11 +45,11 @@ struct Case {
 Case RandomCase(Rng& rng, bool sphereVolume) {
   Case c;
   c.x = Vec3{rng.NextFloat(), rng.NextFloat(), rng.NextFloat()} * 2.0f - Vec3{1};
-  c.n = RandomDirection(rng);
+  c.n = UniformSphere(rng);
   TreeNode node;
   const float dist = 0.1f + 4 * rng.NextFloat();
-  node.centre = c.x + RandomDirection(rng) * dist;
-  node.axis = RandomDirection(rng);
+  node.centre = c.x + UniformSphere(rng) * dist;
+  node.axis = UniformSphere(rng);
   const float kind = rng.NextFloat();
   c.beta = kind < 0.3f    ? 0.0
            : kind < 0.55f ? 0.3 * rng.NextFloat()
@@ -92,7 +93,7 @@ double SampledMax(const Case& c, bool sphereVolume, Rng& rng, int samples) {
     Vec3 y;
     if (sphereVolume) {
       const float t = s % 2 == 0 ? 1.0f : std::cbrt(rng.NextFloat());
-      y = g.centre + RandomDirection(rng) * (g.radius * t);
+      y = g.centre + UniformSphere(rng) * (g.radius * t);
     } else {
       for (int k = 0; k < 3; ++k) y[k] = g.lower[k] + (g.upper[k] - g.lower[k]) * rng.NextFloat();
       if (s % 2 == 0) {  // on a face
@@ -116,7 +117,8 @@ double SampledMax(const Case& c, bool sphereVolume, Rng& rng, int samples) {
 void CheckBound(bool sphere) {
   Rng rng(sphere ? 17 : 23);
   const int kClusters = 100000;
-  int finite = 0, zeroTruth = 0, zeroTruthZeroBound = 0;
+  int finite = 0, zeroTruth = 0, zeroBound = 0;
+  double hidden = 0;  // the largest sampled maximum where the bound is 0
   std::vector<double> ratios;
   for (int i = 0; i < kClusters; ++i) {
     const Case c = RandomCase(rng, sphere);
@@ -126,13 +128,18 @@ void CheckBound(bool sphere) {
     const double truth = SampledMax(c, sphere, rng, 96);
     if (std::isinf(bound)) continue;
     ++finite;
-    ASSERT_GE(bound * (1 + 1e-4) + 1e-6, truth)
-        << "cluster " << i << ": bound " << bound << " below sampled maximum " << truth;
+    if (bound == 0) {  // the plane and cone tests: at most a light at grazing incidence (kUlp)
+      hidden = std::max(hidden, truth);
+      zeroTruth += truth == 0;
+      ++zeroBound;
+      continue;
+    }
+    ASSERT_GE(bound, truth) << "cluster " << i << ": bound " << bound << " below sampled maximum "
+                            << truth;
     if (truth > 1e-5) {
       ratios.push_back(bound / truth);
     } else if (truth == 0) {
       ++zeroTruth;
-      zeroTruthZeroBound += bound == 0;
     }
   }
   // Tightness: the geometric mean and the quartiles of bound / sampled maximum.
@@ -142,10 +149,14 @@ void CheckBound(bool sphere) {
   auto quantile = [&](double q) { return ratios[static_cast<size_t>(q * (ratios.size() - 1))]; };
   std::printf(
       "{\"test\":\"%s_bound\",\"clusters\":%d,\"finite\":%d,\"geomean_bound_over_max\":%.3f,"
-      "\"q25\":%.3f,\"median\":%.3f,\"q75\":%.3f,\"zero_truth\":%d,\"zero_truth_zero_bound\":%d}\n",
+      "\"q25\":%.3f,\"median\":%.3f,\"q75\":%.3f,\"zero_truth\":%d,\"zero_bound\":%d,"
+      "\"largest_max_where_zero\":%.3g}\n",
       sphere ? "sphere" : "box", kClusters, finite, std::exp(logSum / ratios.size()),
-      quantile(0.25), quantile(0.5), quantile(0.75), zeroTruth, zeroTruthZeroBound);
+      quantile(0.25), quantile(0.5), quantile(0.75), zeroTruth, zeroBound, hidden);
   EXPECT_GT(finite, kClusters / 2);
+  EXPECT_GT(zeroBound, 0);  // the plane and cone tests do reject
+  // Where the plane and cone tests say no light reaches, the sampled lights give rounding only.
+  EXPECT_LT(hidden, 1e-9);
 }
 
 TEST(Bounds, SphereBoundNeverBelowDenseSampling) {
@@ -155,20 +166,31 @@ TEST(Bounds, BoxBoundNeverBelowDenseSampling) {
   CheckBound(false);
 }
 
-TEST(Bounds, PointClusterBoundIsExact) {
-  // A cluster of one point and one normal: both bounds equal the light's own M * G.
+TEST(Bounds, PointClusterBoundIsExactUpToItsRoundingMargin) {
+  // A cluster of one point and one normal: both bounds are the light's own M * G, never below
+  // it (computed in double), above it by the rounding margin of bounds.h (kUlp) at most.
   Rng rng(5);
-  for (int i = 0; i < 1000; ++i) {
+  for (int i = 0; i < 100000; ++i) {
     TreeNode node;
     node.centre = Vec3{rng.NextFloat(), rng.NextFloat(), rng.NextFloat()} * 3.0f;
     node.box.Extend(node.centre);
-    node.axis = RandomDirection(rng);
+    node.axis = UniformSphere(rng);
     const ClusterGeometry g = MakeClusterGeometry(node);
     const Vec3 x = Vec3{rng.NextFloat(), rng.NextFloat(), rng.NextFloat()} * 3.0f;
-    const Vec3 n = RandomDirection(rng);
+    const Vec3 n = UniformSphere(rng);
     const double exact = LightMax(node.centre, x, n, node.axis, 0);
-    EXPECT_NEAR(SphereBound(g, x, n), exact, 1e-4 * exact + 1e-7);
-    EXPECT_NEAR(BoxBound(g, x, n), exact, 1e-4 * exact + 1e-7);
+    const Vec3 c = node.centre - x;
+    const double d = Length(c);
+    const double e =
+        2 * bounds::kUlp * (1 + (std::fabs(c.x) + std::fabs(c.y) + std::fabs(c.z)) / d);
+    const double cosTheta = std::max(0.0, static_cast<double>(Dot(n, c)) / d);
+    const double cosPhi = std::max(0.0, -static_cast<double>(Dot(node.axis, c)) / d);
+    const double most =
+        std::min(1.0, cosTheta + e) * std::min(1.0, cosPhi + e) / (d * d) * (1 + 1e-5);
+    for (const float bound : {SphereBound(g, x, n), BoxBound(g, x, n)}) {
+      ASSERT_GE(bound, exact) << "case " << i;
+      ASSERT_LE(bound, most) << "case " << i << ": exact " << exact;
+    }
   }
 }
 
@@ -223,7 +245,7 @@ TEST(Bounds, SphereBoundIsTightNearTheClusterPlanes) {
     const double truth = SampledMax(c, /*sphereVolume=*/false, rng, 200000);
     const float bound = SphereBound(c.g, c.x, c.n);
     ASSERT_GT(truth, 0);
-    EXPECT_GE(bound * (1 + 1e-4), truth);
+    EXPECT_GE(bound, truth);
     EXPECT_LE(bound, s.atMost * truth) << "bound " << bound << ", sampled maximum " << truth;
   }
 }
@@ -237,7 +259,7 @@ TEST(Bounds, SixteenLanesMatchScalar) {
     Vec3 xs[16], ns[16];
     for (int k = 0; k < 16; ++k) {
       xs[k] = k == 0 ? c.x : Vec3{rng.NextFloat(), rng.NextFloat(), rng.NextFloat()} * 2.0f;
-      ns[k] = k == 0 ? c.n : RandomDirection(rng);
+      ns[k] = k == 0 ? c.n : UniformSphere(rng);
       px[k] = xs[k].x, py[k] = xs[k].y, pz[k] = xs[k].z;
       nx[k] = ns[k].x, ny[k] = ns[k].y, nz[k] = ns[k].z;
     }
@@ -261,7 +283,12 @@ TEST(Bounds, SixteenLanesMatchScalar) {
     }
     // Lane 0 is the case's receiver: the 16-wide bound is never below the sampled maximum.
     const double truth = SampledMax(c, i % 2 == 0, rng, 96);
-    EXPECT_GE((i % 2 == 0 ? s[0] : b[0]) * (1 + 1e-4) + 1e-6, truth) << "case " << i;
+    // (Where it is 0, the plane and cone tests: at most a light at grazing incidence.)
+    const float bound = i % 2 == 0 ? s[0] : b[0];
+    if (bound == 0)
+      EXPECT_LT(truth, 1e-9) << "case " << i;
+    else
+      EXPECT_GE(bound, truth) << "case " << i;
   }
 }
 #endif
