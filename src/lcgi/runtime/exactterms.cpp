@@ -35,7 +35,7 @@ bool ExactTermCache::EndFrame(uint64_t exactLights, uint64_t stored) {
   return true;
 }
 
-void ExactTermCache::Bind(uint32_t groups, size_t nodes, float clamp) {
+void ExactTermCache::Bind(uint32_t groups, uint64_t key) {
   if (!arena_ && budget_ > 0) {
     void* p = mmap(nullptr, budget_, PROT_READ | PROT_WRITE,
                    MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
@@ -45,11 +45,10 @@ void ExactTermCache::Bind(uint32_t groups, size_t nodes, float clamp) {
       arena_ = static_cast<std::byte*>(p);
     }
   }
-  if (groups_.size() == groups && nodes_ == nodes && clamp_ == clamp) return;
+  if (groups_.size() == groups && key_ == key) return;
   Clear();
   groups_.resize(groups);
-  nodes_ = nodes;
-  clamp_ = clamp;
+  key_ = key;
 }
 
 const uint16_t* ExactTermCache::Find(uint32_t group, uint32_t node) const {

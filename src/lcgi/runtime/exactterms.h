@@ -18,11 +18,12 @@ namespace lcgi {
 
 /// Stored terms of exactly summed clusters, per receiver group and tree node. It belongs to one
 /// light tree, one set of receiver groups (ReceiverGroups) and their visibility, like the groups
-/// themselves; ComputeIrradiance empties it when the group count, the node count or the clamp
-/// differ from those it was filled with. The terms live in one arena of budget() bytes of
-/// address space, taken from memory as they are first written; once it is full, further
-/// clusters are summed from the lights as without a cache, until the frames' clusters have moved
-/// on (EndFrame): then the cache starts over in the same memory.
+/// themselves; ComputeIrradiance empties it when it is handed another: another group count, or
+/// another key, which folds the clamp, the tree's size and a sample of its nodes, receivers and
+/// visibility words (so the sphere and the box tree of one VPL set, alike in size, differ). The
+/// terms live in one arena of budget() bytes of address space, taken from memory as they are first
+/// written; once it is full, further clusters are summed from the lights as without a cache, until
+/// the frames' clusters have moved on (EndFrame): then the cache starts over in the same memory.
 class ExactTermCache {
  public:
   explicit ExactTermCache(size_t budgetBytes) : budget_(budgetBytes) {}
@@ -39,8 +40,8 @@ class ExactTermCache {
   void Clear();
 
   /// For ComputeIrradiance (not thread-safe): empties the cache when it was filled for another
-  /// group count, node count or clamp.
-  void Bind(uint32_t groups, size_t nodes, float clamp);
+  /// group count or key (what the terms depend on besides the intensities, see the class).
+  void Bind(uint32_t groups, uint64_t key);
   /// The stored terms of node for group, or nullptr. Thread-safe for different groups.
   [[nodiscard]] const uint16_t* Find(uint32_t group, uint32_t node) const;
   /// Room for count half floats of node's terms for group (not stored yet), or nullptr when the
@@ -58,8 +59,7 @@ class ExactTermCache {
   std::byte* arena_ = nullptr;  // budget_ bytes of address space, mapped on first use
   std::atomic<size_t> used_{0};
   std::vector<std::unordered_map<uint32_t, uint16_t*>> groups_;  // per group: node -> its terms
-  size_t nodes_ = 0;
-  float clamp_ = 0;
+  uint64_t key_ = 0;
   double bestShare_ = 0;  // the largest stored share of a frame since the cache (re)started
 
   void Forget();  // drops every term, keeps the arena's memory

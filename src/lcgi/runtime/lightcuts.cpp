@@ -17,6 +17,7 @@
 
 #include "lcgi/runtime/vplsoa.h"
 #include "lcgi/util/error.h"
+#include "lcgi/util/rng.h"
 
 namespace lcgi {
 namespace {
@@ -697,6 +698,44 @@ class GroupCutter {
 };
 #endif
 
+#if defined(LCGI_STORED_TERMS)
+/// ExactTermCache::Bind's key: what the stored terms depend on besides the intensities, sampled.
+/// The clamp, the tree's size and some 64 of its nodes (their lights and bounding spheres: the
+/// sphere and the box tree of one VPL set have the same size but other nodes), and some 64
+/// receivers in group order with a visibility word each.
+uint64_t TermsKey(const LightTree& tree, std::span<const SurfacePoint> receivers,
+                  const ReceiverGroups& groups, float clamp) {
+  uint64_t h = 0;
+  const auto fold = [&h](uint64_t v) { h = Mix64(h ^ v); };
+  const auto pair = [](float a, float b) {
+    return uint64_t{std::bit_cast<uint32_t>(a)} << 32 | std::bit_cast<uint32_t>(b);
+  };
+  fold(tree.nodes.size());
+  fold(std::bit_cast<uint32_t>(clamp));
+  const size_t nodeStep = std::max<size_t>(1, tree.nodes.size() / 64);
+  for (size_t i = 0; i < tree.nodes.size(); i += nodeStep) {
+    const TreeNode& n = tree.nodes[i];
+    fold(uint64_t{n.first} << 32 | n.count);
+    fold(pair(n.centre.x, n.centre.y));
+    fold(pair(n.centre.z, n.radius));
+  }
+  const std::span<const uint32_t> order = groups.order();
+  const size_t step = std::max<size_t>(1, order.size() / 64);
+  for (size_t k = 0; k < order.size(); k += step) {
+    const SurfacePoint& p = receivers[order[k]];
+    fold(uint64_t{order[k]});
+    fold(pair(p.position.x, p.position.y));
+    fold(pair(p.position.z, p.normal.x));
+    fold(pair(p.normal.y, p.normal.z));
+    if (groups.interleaved() && groups.stride() > 0) {
+      const auto g = static_cast<uint32_t>(k / ReceiverGroups::kLanes);
+      fold(groups.Lines(g)[k % groups.stride()].lane[k % ReceiverGroups::kLanes]);
+    }
+  }
+  return h;
+}
+#endif
+
 void Compute(const LightTree& tree, const TreeLighting& lighting,
              std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
              const ReceiverGroups* groups, [[maybe_unused]] ExactTermCache* terms,
@@ -735,7 +774,7 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
     std::optional<ReceiverGroups> made;
     if (!groups) groups = &made.emplace(receivers, visibility);
 #if defined(LCGI_STORED_TERMS)
-    if (terms) terms->Bind(groups->groups(), tree.nodes.size(), options.clamp);
+    if (terms) terms->Bind(groups->groups(), TermsKey(tree, receivers, *groups, options.clamp));
 #else
     terms = nullptr;
 #endif

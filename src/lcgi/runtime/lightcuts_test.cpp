@@ -268,6 +268,36 @@ TEST(Lightcuts, StoredTermsServeTheNextFramesIntensities) {
             1e-5);
 }
 
+TEST(Lightcuts, ATermCacheHandedAnotherTreeOfTheSameSizeStartsAfresh) {
+  if (!StoredTermsBuilt()) GTEST_SKIP() << "this build keeps no terms (no cut reuse or F16C)";
+  // The sphere and the box tree of one VPL set: the same node count, the same receivers and
+  // group count, other nodes (and leaf orders, so other visibility columns). Terms stored for
+  // the one must not serve the other.
+  const Fixture& sphere = Room(TreeMetric::kSphere);
+  const Fixture& box = Room(TreeMetric::kBox);
+  ASSERT_EQ(sphere.tree.nodes.size(), box.tree.nodes.size());
+  const ReceiverGroups sphereGroups(sphere.room.receivers, sphere.vis);
+  const ReceiverGroups boxGroups(box.room.receivers, box.vis);
+  ASSERT_EQ(sphereGroups.groups(), boxGroups.groups());
+  const CutOptions o{.tau = 0.02f};
+  auto cuts = [&](const Fixture& f, const ReceiverGroups& groups, ExactTermCache* cache) {
+    std::vector<Rgb> out(f.room.receivers.size());
+    CutStats s;
+    ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, groups, o, out, &s, cache);
+    return std::pair(out, s);
+  };
+  ExactTermCache cache(64 << 20);
+  cuts(sphere, sphereGroups, &cache);
+  ASSERT_GT(cache.bytes(), 0u);
+  const auto [got, stats] = cuts(box, boxGroups, &cache);
+  EXPECT_EQ(stats.exactLightsStored, 0u);  // nothing of the sphere tree's read
+  EXPECT_LT(MaxRelativeDifference(got, cuts(box, boxGroups, nullptr).first), 1e-5);
+  // And back: the box tree's terms do not serve the sphere tree either.
+  const auto [again, againStats] = cuts(sphere, sphereGroups, &cache);
+  EXPECT_EQ(againStats.exactLightsStored, 0u);
+  EXPECT_LT(MaxRelativeDifference(again, cuts(sphere, sphereGroups, nullptr).first), 1e-5);
+}
+
 TEST(Lightcuts, AFullTermCacheStartsOverWhenTheCutsMoveOn) {
   if (!StoredTermsBuilt()) GTEST_SKIP() << "this build keeps no terms (no cut reuse or F16C)";
   const Fixture& f = Room(TreeMetric::kSphere);
