@@ -211,8 +211,19 @@ TEST(GiPipeline, AutoPicksByVplCount) {
   EXPECT_FALSE(at.usesBruteForce());
   EXPECT_EQ(at.options().cuts.bound, Bound::kSphere);
   EXPECT_EQ(at.Update(p.scene.lights), Irradiance(p, p.scene.lights, GiMethod::kLightcuts));
-  // The documented defaults (docs/cli.md): 4000 VPLs with AVX2 lanes, else 6000.
-  EXPECT_EQ(GiOptions{}.autoThreshold, std::string(lanes::kIsa) == "avx2" ? 4000u : 6000u);
+  // With stored terms the other threshold decides (where the build keeps terms).
+  o.autoThreshold = vpls + 1;
+  o.autoThresholdStoredTerms = vpls;
+  o.termCacheBytes = size_t{16} << 20;
+  EXPECT_EQ(GiPipeline(*p.tracer, p.pre, o).usesBruteForce(), !StoredTermsBuilt());
+  o.autoThreshold = vpls;
+  o.autoThresholdStoredTerms = vpls + 1;
+  EXPECT_EQ(GiPipeline(*p.tracer, p.pre, o).usesBruteForce(), StoredTermsBuilt());
+  // The documented defaults (docs/cli.md): 4000 VPLs with AVX2 lanes, else 6000; with stored
+  // terms Lightcuts at any count with AVX2 lanes, else 6000.
+  const bool avx2 = std::string(lanes::kIsa) == "avx2";
+  EXPECT_EQ(GiOptions{}.autoThreshold, avx2 ? 4000u : 6000u);
+  EXPECT_EQ(GiOptions{}.autoThresholdStoredTerms, avx2 ? 0u : 6000u);
 }
 
 // The clamp reaches both methods: the brute force equals an independent clamped double sum,

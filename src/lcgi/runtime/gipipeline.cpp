@@ -50,8 +50,11 @@ GiInputs::GiInputs(const Precomputed& pre, bool bruteForce, const CutOptions& cu
 namespace {
 
 bool UsesBruteForce(const Precomputed& pre, const GiOptions& options) {
+  const uint32_t threshold = options.termCacheBytes > 0 && StoredTermsBuilt()
+                                 ? options.autoThresholdStoredTerms
+                                 : options.autoThreshold;
   return options.method == GiMethod::kBruteForce ||
-         (options.method == GiMethod::kAuto && pre.vpls.size() < options.autoThreshold);
+         (options.method == GiMethod::kAuto && pre.vpls.size() < threshold);
 }
 
 // The options in use: --bound auto uses sphere bounds for Lightcuts.
