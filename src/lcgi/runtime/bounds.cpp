@@ -15,12 +15,7 @@ ClusterGeometry MakeClusterGeometry(const TreeNode& node) {
   g.axis = node.axis;
   g.cosHalfAngle = std::clamp(node.cosHalfAngle, -1.0f, 1.0f);
   g.sinHalfAngle = std::sqrt(std::max(0.0f, 1 - g.cosHalfAngle * g.cosHalfAngle));
-  if (node.cosHalfAngle >= 1.0f) {
-    // All lights share the normal `axis`: the smallest dot(axis, y) over the box.
-    g.behindOffset = 0;
-    for (int k = 0; k < 3; ++k)
-      g.behindOffset += std::min(g.axis[k] * g.lower[k], g.axis[k] * g.upper[k]);
-  }
+  g.sharedNormal = node.cosHalfAngle >= 1.0f;
   return g;
 }
 

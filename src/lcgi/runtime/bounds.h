@@ -35,9 +35,9 @@ struct alignas(64) ClusterGeometry {
   Vec3 upper;              ///< m
   float sinHalfAngle = 0;  ///< sin beta_C (>= 0)
   Vec3 axis;               ///< normal cone axis (unit)
-  /// Plane test: min over the box of dot(axis, y) when every light has normal == axis (the
-  /// receiver x is behind all lights when dot(axis, x) <= this), else -infinity. m.
-  float behindOffset = -kInfinity;
+  /// 1 when every light has normal == axis, so that the plane test behind the lights applies
+  /// (PlaneDistances), else 0.
+  uint32_t sharedNormal = 0;
 };
 static_assert(sizeof(ClusterGeometry) == 64);
 
@@ -70,7 +70,7 @@ PlaneReach<F> PlaneDistances(const ClusterGeometry& g, F px, F py, F pz, F nx, F
   const F lx = F(g.lower.x) - px, ly = F(g.lower.y) - py, lz = F(g.lower.z) - pz;
   const F ux = F(g.upper.x) - px, uy = F(g.upper.y) - py, uz = F(g.upper.z) - pz;
   const F front = Max(nx * ux, nx * lx) + Max(ny * uy, ny * ly) + Max(nz * uz, nz * lz);
-  if (!(g.behindOffset > -kInfinity)) return {front, F(kInfinity)};  // no shared normal
+  if (!g.sharedNormal) return {front, F(kInfinity)};
   const F mx(g.axis.x), my(g.axis.y), mz(g.axis.z);
   return {front, -(Min(mx * ux, mx * lx) + Min(my * uy, my * ly) + Min(mz * uz, mz * lz))};
 }
