@@ -219,6 +219,8 @@ TEST(GiPipeline, AutoPicksByVplCount) {
   o.autoThreshold = vpls;
   o.autoThresholdStoredTerms = vpls + 1;
   EXPECT_EQ(GiPipeline(*p.tracer, p.pre, o).usesBruteForce(), StoredTermsBuilt());
+  o.cuts.reuseCuts = false;  // no stored terms without cut reuse: autoThreshold decides
+  EXPECT_FALSE(GiPipeline(*p.tracer, p.pre, o).usesBruteForce());
   // The documented defaults (docs/cli.md): 4000 VPLs with AVX2 lanes, else 6000; with stored
   // terms Lightcuts at any count with AVX2 lanes, else 6000.
   const bool avx2 = std::string(lanes::kIsa) == "avx2";

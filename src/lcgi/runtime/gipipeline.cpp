@@ -50,9 +50,10 @@ GiInputs::GiInputs(const Precomputed& pre, bool bruteForce, const CutOptions& cu
 namespace {
 
 bool UsesBruteForce(const Precomputed& pre, const GiOptions& options) {
-  const uint32_t threshold = options.termCacheBytes > 0 && StoredTermsBuilt()
-                                 ? options.autoThresholdStoredTerms
-                                 : options.autoThreshold;
+  // Stored terms serve only the cut-reuse loop (ComputeIrradiance ignores them without it).
+  const bool storedTerms =
+      options.termCacheBytes > 0 && options.cuts.reuseCuts && StoredTermsBuilt();
+  const uint32_t threshold = storedTerms ? options.autoThresholdStoredTerms : options.autoThreshold;
   return options.method == GiMethod::kBruteForce ||
          (options.method == GiMethod::kAuto && pre.vpls.size() < threshold);
 }

@@ -47,13 +47,14 @@ struct GiOptions {
 #else
   uint32_t autoThreshold = 4000;
 #endif
-  /// kAuto with stored terms (termCacheBytes > 0 in a build that keeps them, StoredTermsBuilt):
-  /// this threshold instead. From the second frame on, an exactly summed cluster is a dot
-  /// product of its stored terms with the new intensities, and on AVX2 that made Lightcuts
-  /// faster than the brute force at every VPL count measured: process CPU ms of brute force /
-  /// cuts (median of 8 frames; `lcgi bench gi <scene> --vpls 300,617,1000,1900,4000 --frames 8
-  /// --no-scalar --bound sphere --term-cache 256`, Zen 1): colourful 295 VPLs 12.7 / 4.7 and
-  /// 15.7 / 6.5, 636 VPLs 25.4 / 9.2 and 28.7 / 11.1, 1913 VPLs 91.1 / 27.1 and 69.6 / 26.1,
+  /// kAuto with stored terms (termCacheBytes > 0 and cut reuse, in a build that keeps them,
+  /// StoredTermsBuilt): this threshold instead. From the second frame on, an exactly summed
+  /// cluster is a dot product of its stored terms with the new intensities, and on AVX2 that
+  /// made Lightcuts faster than the brute force at every VPL count measured: process CPU ms of
+  /// brute force / cuts (median of 8 frames; `lcgi bench gi <scene> --vpls
+  /// 300,617,1000,1900,4000 --frames 8 --no-scalar --bound sphere --term-cache 256`, Zen 1):
+  /// colourful 295 VPLs 12.7 / 4.7 and 15.7 / 6.5, 636 VPLs 25.4 / 9.2 and 28.7 / 11.1, 1913
+  /// VPLs 91.1 / 27.1 and 69.6 / 26.1,
   /// 3557 VPLs 150.2 / 86.2 and 141.9 / 64.0, 6513 VPLs 260.0 / 191.3 and 284.6 / 182.0;
   /// cornell 627 VPLs 23.9 / 9.8, 1941 VPLs 77.2 / 23.9; maze 625 VPLs 17.0 / 7.8, 1927 VPLs
   /// 33.9 / 13.7. The first frame, which stores, is slower than the brute force (colourful 295
