@@ -21,12 +21,24 @@ namespace {
 
 constexpr uint32_t kNone = 0xffffffffu;
 
+/// A pair of uniform numbers, the second drawn first: the order GCC gave the two draws when
+/// they were written as two calls in one argument list (an order C++ leaves unspecified), kept
+/// so that caches made before stay what the same seed makes.
+struct UniformPair {
+  explicit UniformPair(Rng& rng) : u2(rng.NextFloat()), u1(rng.NextFloat()) {}
+  float u2, u1;
+};
+
 /// A direction of emission of light l, distributed like its intensity.
 Vec3 SampleEmission(const Light& l, Rng& rng) {
-  if (l.type == LightType::kPoint) return UniformSphere(rng.NextFloat(), rng.NextFloat());
+  if (l.type == LightType::kPoint) {
+    const UniformPair u(rng);
+    return UniformSphere(u.u1, u.u2);
+  }
   const Frame f = Frame::FromZ(Normalize(l.direction));
   for (int tries = 0; tries < 32; ++tries) {
-    const Vec3 d = CosineHemisphere(rng.NextFloat(), rng.NextFloat());
+    const UniformPair u(rng);
+    const Vec3 d = CosineHemisphere(u.u1, u.u2);
     if (d.z >= l.cosCutoff) return f.ToWorld(d);
   }
   return f.z;
@@ -181,15 +193,21 @@ std::vector<DartSource> MakeDartSources(const RayTracer& tracer, const DartSourc
       Rng rng(Mix64(options.seed * 0x9e3779b97f4a7c15ull + k), 0x51ed27u);
       const size_t o = k / perOrigin;
       Vec3 org = origins[o];
-      Vec3 dir = o < scene.lights.size() ? SampleEmission(scene.lights[o], rng)
-                                         : UniformSphere(rng.NextFloat(), rng.NextFloat());
+      Vec3 dir;
+      if (o < scene.lights.size()) {
+        dir = SampleEmission(scene.lights[o], rng);
+      } else {
+        const UniformPair u(rng);
+        dir = UniformSphere(u.u1, u.u2);
+      }
       for (int b = 0; b < bounces; ++b) {
         SurfaceHit hit;
         if (!TraceSurface(tracer, org, dir, kInfinity, hit)) break;
         org = hit.position + hit.ng * eps;
         vertices[k * bounces + b] = {org, hit.ng};
         valid[k * bounces + b] = 1;
-        dir = Frame::FromZ(hit.ng).ToWorld(CosineHemisphere(rng.NextFloat(), rng.NextFloat()));
+        const UniformPair u(rng);
+        dir = Frame::FromZ(hit.ng).ToWorld(CosineHemisphere(u.u1, u.u2));
       }
     }
   });
