@@ -228,6 +228,33 @@ TEST(GiPipeline, AutoPicksByVplCount) {
   EXPECT_EQ(GiOptions{}.autoThresholdStoredTerms, avx2 ? 0u : 6000u);
 }
 
+// The term cache is used with cut reuse in a build that keeps terms, never by the brute force;
+// the second frame reads its terms, and the irradiance is the same as without it to the half
+// floats' rounding.
+TEST(GiPipeline, StoredTermsNeedACacheAndCutReuse) {
+  const Prepared& p = Prepare("cornell", 3000, 1500);
+  GiOptions o;
+  EXPECT_FALSE(UsesStoredTerms(o));  // no cache
+  o.termCacheBytes = size_t{16} << 20;
+  EXPECT_EQ(UsesStoredTerms(o), StoredTermsBuilt());
+  o.cuts.reuseCuts = false;
+  EXPECT_FALSE(UsesStoredTerms(o));
+  o.cuts.reuseCuts = true;
+  const std::vector<Rgb> reference = Irradiance(p, p.scene.lights, GiMethod::kLightcuts);
+  GiPipeline gi(*p.tracer, p.pre, o);
+  EXPECT_EQ(gi.usesStoredTerms(), StoredTermsBuilt());
+  gi.Update(p.scene.lights);
+  const std::vector<Rgb> e = gi.Update(p.scene.lights);  // the second frame reads the terms
+  EXPECT_EQ(gi.termCache().bytes() > 0, gi.usesStoredTerms());
+  ASSERT_EQ(e.size(), reference.size());
+  for (size_t j = 0; j < e.size(); ++j)
+    for (int c = 0; c < 3; ++c)
+      ASSERT_NEAR(e[j][c], reference[j][c], 2e-3f * reference[j][c] + 1e-7f) << j;
+  GiOptions brute = o;
+  brute.method = GiMethod::kBruteForce;
+  EXPECT_FALSE(GiPipeline(*p.tracer, p.pre, brute).usesStoredTerms());
+}
+
 // The clamp reaches both methods: the brute force equals an independent clamped double sum,
 // Lightcuts stays within tau of it, and the clamp removes energy only where M * G exceeds it.
 TEST(GiPipeline, ClampAppliesToBothMethods) {

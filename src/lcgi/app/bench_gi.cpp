@@ -150,12 +150,13 @@ int Run(const BenchGiArgs& args) {
       pre = std::move(cached.pre);
       read = cached.read;
     }
-    // Poses along the animation (or the static light).
+    // Poses along the animation, or the static light (no animation, or a pose given with
+    // --light-time or the --light-* overrides).
+    const bool path = scene.animation.enabled && !args.scene.lightTime;
     std::vector<std::vector<Light>> poses;
     for (int f = 0; f < args.frames; ++f)
-      poses.push_back(scene.animation.enabled
-                          ? LightsAt(scene, scene.animation.period * (f + 0.5f) / args.frames)
-                          : scene.lights);
+      poses.push_back(path ? LightsAt(scene, scene.animation.period * (f + 0.5f) / args.frames)
+                           : scene.lights);
     // Brute force reference, per pose.
     GiOptions bo;
     bo.method = GiMethod::kBruteForce;
@@ -191,6 +192,7 @@ int Run(const BenchGiArgs& args) {
         o.termCacheBytes = size_t{args.termCacheMb} << 20;
         GiPipeline cuts(tracer, pre, o);
         std::vector<double> vplMs, treeMs, cutMs, cutCpu, frameCpu, meanCut, errMean, errP99;
+        std::vector<double> vplCpu, shadowCpu, escapeCpu, cellsCpu, sites;
         double nodes = 0, exactLights = 0, groupNodes = 0, exactStored = 0, firstCuts = 0;
         int restarts = 0;
         size_t termBytes = 0;  // the most the term cache held after a frame
@@ -198,6 +200,11 @@ int Run(const BenchGiArgs& args) {
           GiFrameStats s;
           const std::vector<Rgb>& e = cuts.Update(poses[f], &s);
           vplMs.push_back(s.vplMs);
+          vplCpu.push_back(s.vplCpuMs);
+          shadowCpu.push_back(s.energy.shadowMs);
+          escapeCpu.push_back(s.energy.escapeMs);
+          cellsCpu.push_back(s.energy.cellsMs);
+          sites.push_back(s.energy.sites + s.energy.escapeSites + s.energy.hitSamples);
           treeMs.push_back(s.treeMs);
           cutMs.push_back(s.cutsMs);
           if (f == 0) firstCuts = s.cutsMs;
@@ -236,6 +243,11 @@ int Run(const BenchGiArgs& args) {
             {"pre_process", read ? "read" : "built"},
             {"threads", threads},
             {"vpl_update_ms", Median(vplMs)},
+            {"vpl_update_cpu_ms", Median(vplCpu)},
+            {"vpl_shadow_cpu_ms", Median(shadowCpu)},
+            {"vpl_escape_cpu_ms", Median(escapeCpu)},
+            {"vpl_cells_cpu_ms", Median(cellsCpu)},
+            {"voronoi_sites", Median(sites)},
             {"tree_refresh_ms", Median(treeMs)},
             {"cuts_ms", cutMedian},
             {"frame_ms", Median(vplMs) + Median(treeMs) + cutMedian},
@@ -248,7 +260,7 @@ int Run(const BenchGiArgs& args) {
             {"group_exact_lights", exactLights},
             {"group_exact_stored", exactStored},
             {"first_cuts_ms", firstCuts},
-            {"term_cache", args.termCacheMb > 0 && args.reuseCuts && StoredTermsBuilt()},
+            {"term_cache", cuts.usesStoredTerms()},
             {"term_cache_mb", static_cast<double>(termBytes) / (1 << 20)},
             {"term_cache_restarts", restarts},
             {"cuts_cpu_ms", cutCpuMedian},

@@ -47,13 +47,15 @@ GiInputs::GiInputs(const Precomputed& pre, bool bruteForce, const CutOptions& cu
   if (!bruteForce) groups = ReceiverGroups(pre.points, *visibility, ReadsInterleavedRows(cuts));
 }
 
+bool UsesStoredTerms(const GiOptions& options) {
+  return options.termCacheBytes > 0 && options.cuts.reuseCuts && StoredTermsBuilt();
+}
+
 namespace {
 
 bool UsesBruteForce(const Precomputed& pre, const GiOptions& options) {
-  // Stored terms serve only the cut-reuse loop (ComputeIrradiance ignores them without it).
-  const bool storedTerms =
-      options.termCacheBytes > 0 && options.cuts.reuseCuts && StoredTermsBuilt();
-  const uint32_t threshold = storedTerms ? options.autoThresholdStoredTerms : options.autoThreshold;
+  const uint32_t threshold =
+      UsesStoredTerms(options) ? options.autoThresholdStoredTerms : options.autoThreshold;
   return options.method == GiMethod::kBruteForce ||
          (options.method == GiMethod::kAuto && pre.vpls.size() < threshold);
 }
@@ -72,6 +74,7 @@ GiPipeline::GiPipeline(const RayTracer& tracer, const Precomputed& pre, const Gi
       pre_(pre),
       options_(Resolved(options)),
       brute_(UsesBruteForce(pre, options)),
+      storedTerms_(!brute_ && UsesStoredTerms(options)),
       in_(pre, brute_, options_.cuts),
       terms_(options_.termCacheBytes) {
   irradiance_.assign(pre.points.size(), Rgb{});
@@ -87,9 +90,10 @@ const std::vector<Rgb>& GiPipeline::Update(std::span<const Light> lights, GiFram
 
 void GiPipeline::UpdateLighting(std::span<const Light> lights, GiFrameStats* stats) {
   GiFrameStats local;
-  GiFrameStats& s = stats ? *stats : local;  // only the vpl and tree fields are written
+  GiFrameStats& s = stats ? *stats : local;  // only the vpl, energy and tree fields are written
   const StageTimer vpl;
-  power_ = ComputeVplPower(tracer_, *in_.vpls, lights, options_.energy);
+  s.energy = VplEnergyStats{};
+  power_ = ComputeVplPower(tracer_, *in_.vpls, lights, options_.energy, &s.energy);
   intensity_ = VplIntensities(*in_.vpls, power_);
   vpl.Stop(s.vplMs, s.vplCpuMs);
 
@@ -113,8 +117,7 @@ const std::vector<Rgb>& GiPipeline::ComputeIrradiance(GiFrameStats* stats) {
     BruteForceIrradiance(*in_.vpls, intensity_, pre_.points, *in_.visibility, irradiance_, brute);
   } else {
     lcgi::ComputeIrradiance(*in_.tree, lighting_, pre_.points, *in_.visibility, in_.groups,
-                            options_.cuts, irradiance_, &s.cuts,
-                            options_.termCacheBytes > 0 ? &terms_ : nullptr);
+                            options_.cuts, irradiance_, &s.cuts, storedTerms_ ? &terms_ : nullptr);
     s.meanCut = s.cuts.MeanCutSize();
   }
   cuts.Stop(s.cutsMs, s.cutsCpuMs);

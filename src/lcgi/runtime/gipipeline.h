@@ -47,11 +47,10 @@ struct GiOptions {
 #else
   uint32_t autoThreshold = 4000;
 #endif
-  /// kAuto with stored terms (termCacheBytes > 0 and cut reuse, in a build that keeps them,
-  /// StoredTermsBuilt): this threshold instead. From the second frame on, an exactly summed
-  /// cluster is a dot product of its stored terms with the new intensities, and on AVX2 that
-  /// made Lightcuts faster than the brute force at every VPL count measured: process CPU ms of
-  /// brute force / cuts (median of 8 frames; `lcgi bench gi <scene> --vpls
+  /// kAuto with stored terms (UsesStoredTerms): this threshold instead. From the second frame on,
+  /// an exactly summed cluster is a dot product of its stored terms with the new intensities, and
+  /// on AVX2 that made Lightcuts faster than the brute force at every VPL count measured: process
+  /// CPU ms of brute force / cuts (median of 8 frames; `lcgi bench gi <scene> --vpls
   /// 300,617,1000,1900,4000 --frames 8 --no-scalar --bound sphere --term-cache 256`, Zen 1):
   /// colourful 295 VPLs 12.7 / 4.7 and 15.7 / 6.5, 636 VPLs 25.4 / 9.2 and 28.7 / 11.1, 1913
   /// VPLs 91.1 / 27.1 and 69.6 / 26.1,
@@ -66,6 +65,11 @@ struct GiOptions {
 #endif
 };
 
+/// Whether Lightcuts with these options keeps and reads stored terms (ExactTermCache): a term
+/// cache, cut reuse (the only loop that reads it) and a build that keeps them
+/// (StoredTermsBuilt). The method is not checked.
+[[nodiscard]] bool UsesStoredTerms(const GiOptions& options);
+
 /// Where one frame's time went, ms, and what the cuts did.
 struct GiFrameStats {
   double vplMs = 0;    ///< VPL intensity update (shadow rays + Voronoi cells)
@@ -77,6 +81,7 @@ struct GiFrameStats {
   double vplCpuMs = 0, treeCpuMs = 0, cutsCpuMs = 0;
   bool bruteForce = false;
   CutStats cuts;
+  VplEnergyStats energy;  ///< what the VPL update did, with its stages' CPU time
 };
 
 /// What the run-time stage reads of a pre-process for one method and cut options: the VPLs,
@@ -122,6 +127,8 @@ class GiPipeline {
   [[nodiscard]] std::span<const Vpl> vpls() const { return *in_.vpls; }
   [[nodiscard]] const Precomputed& precomputed() const { return pre_; }
   [[nodiscard]] bool usesBruteForce() const { return brute_; }
+  /// Whether the cuts keep and read stored terms (false for the brute force).
+  [[nodiscard]] bool usesStoredTerms() const { return storedTerms_; }
   [[nodiscard]] const GiOptions& options() const { return options_; }
   /// The exactly summed clusters' terms kept so far.
   [[nodiscard]] const ExactTermCache& termCache() const { return terms_; }
@@ -131,6 +138,7 @@ class GiPipeline {
   const Precomputed& pre_;
   GiOptions options_;
   bool brute_ = false;
+  bool storedTerms_ = false;
   GiInputs in_;
   TreeLighting lighting_;
   ExactTermCache terms_;

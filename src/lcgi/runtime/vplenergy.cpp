@@ -350,19 +350,30 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
   if (escaped) *escaped = esc;
   local.assignMs = MsSince(clock);
   if (stats) {
-    stats->shadowMs += local.shadowMs;
-    stats->escapeMs += local.escapeMs;
-    stats->projectMs += local.projectMs;
-    stats->cellsMs += local.cellsMs;
-    stats->qhullMs += local.qhullMs;
-    stats->assignMs += local.assignMs;
-    stats->sites += static_cast<int>(numSites);
-    stats->escapeSites += static_cast<int>(numEscape);
-    stats->hitSamples += static_cast<int>(escapes.hit.size());
-    stats->methods.push_back(cells.method);
-    stats->slabs.push_back(cells.slabs);
+    local.sites = static_cast<int>(numSites);
+    local.escapeSites = static_cast<int>(numEscape);
+    local.hitSamples = static_cast<int>(escapes.hit.size());
+    local.methods.push_back(cells.method);
+    local.slabs.push_back(cells.slabs);
+    stats->Add(local);
   }
   return fraction;
+}
+
+void VplEnergyStats::Add(const VplEnergyStats& o) {
+  sites += o.sites;
+  escapeSites += o.escapeSites;
+  hitSamples += o.hitSamples;
+  emitted += o.emitted;
+  escaped += o.escaped;
+  methods.insert(methods.end(), o.methods.begin(), o.methods.end());
+  slabs.insert(slabs.end(), o.slabs.begin(), o.slabs.end());
+  shadowMs += o.shadowMs;
+  escapeMs += o.escapeMs;
+  projectMs += o.projectMs;
+  cellsMs += o.cellsMs;
+  qhullMs += o.qhullMs;
+  assignMs += o.assignMs;
 }
 
 std::vector<Rgb> ComputeVplPower(const RayTracer& tracer, std::span<const Vpl> vpls,
@@ -384,18 +395,7 @@ std::vector<Rgb> ComputeVplPower(const RayTracer& tracer, std::span<const Vpl> v
     for (size_t i = 0; i < vpls.size(); ++i)
       if (fraction[l][i] > 0) power[i] += emitted * static_cast<float>(fraction[l][i]);
     if (stats) {
-      stats->sites += perLight[l].sites;
-      stats->escapeSites += perLight[l].escapeSites;
-      stats->hitSamples += perLight[l].hitSamples;
-      stats->methods.insert(stats->methods.end(), perLight[l].methods.begin(),
-                            perLight[l].methods.end());
-      stats->slabs.insert(stats->slabs.end(), perLight[l].slabs.begin(), perLight[l].slabs.end());
-      stats->shadowMs += perLight[l].shadowMs;
-      stats->escapeMs += perLight[l].escapeMs;
-      stats->projectMs += perLight[l].projectMs;
-      stats->cellsMs += perLight[l].cellsMs;
-      stats->qhullMs += perLight[l].qhullMs;
-      stats->assignMs += perLight[l].assignMs;
+      stats->Add(perLight[l]);
       stats->emitted += emitted;
       stats->escaped += emitted * static_cast<float>(escaped[l]);
     }

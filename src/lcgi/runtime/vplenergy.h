@@ -82,6 +82,9 @@ struct VplEnergyStats {
   double cellsMs = 0;    ///< Voronoi cells and their areas (Qhull or clipping)
   double qhullMs = 0;    ///< of cellsMs: inside qh_new_qhull, summed over parallel runs
   double assignMs = 0;   ///< hit samples' cells given to their nearest VPL site
+
+  /// Adds o's counts, lists and times to these.
+  void Add(const VplEnergyStats& o);
 };
 
 /// The fraction of one light's power (0..1) that each VPL receives; fractions of the escape
