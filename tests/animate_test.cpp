@@ -21,8 +21,11 @@ using test::Lines;
 using test::ReadBytes;
 using test::RunCli;
 
-std::vector<std::string> Small() {
-  const fs::path cache = test::SharedCacheFile("animate_test_cornell_2000_300");
+// Small images over a shared pre-process of 2000 points and 300 VPLs. The pre-process depends on
+// the light's pose (its darts start at the lights), so a test that poses the light otherwise
+// names its own file: sharing one, the test that wrote last would set the others' VPLs.
+std::vector<std::string> Small(const std::string& cacheName = "animate_test_cornell_2000_300") {
+  const fs::path cache = test::SharedCacheFile(cacheName);
   return {"--points",     "2000",    "--vpls", "300",      "--cache",
           cache.string(), "--width", "64",     "--height", "48"};
 }
@@ -86,6 +89,30 @@ TEST(Animate, WritesTheFramesAndTheCsv) {
   ASSERT_EQ(f2.pixels.size(), ref.pixels.size());
   EXPECT_TRUE(f2.pixels == ref.pixels) << "frame 2 differs from render --light-time 1.5";
   EXPECT_FALSE(f0.pixels == f2.pixels) << "the light did not move";
+}
+
+// --light-time is where the animation starts when --start is not given; both at once are refused
+// in one line naming them, before anything is written.
+TEST(Animate, StartsAtTheLightTime) {
+  const fs::path dir = test::ScratchFolder();
+  const std::vector<std::string> small = Small("animate_test_cornell_2000_300_t2.5");
+  const CliResult r = RunCli(dir, Cat({"animate", "cornell", "--frames", "2", "--fps", "4",
+                                       "--light-time", "2.5", "-o", "frames/"},
+                                      small));
+  ASSERT_TRUE(r.exited && r.code == 0) << Describe(r) << r.err;
+  const auto lines = Lines(ReadBytes(dir / "frames" / "frames.csv"));
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_DOUBLE_EQ(std::stod(Split(lines[1])[1]), 2.5);
+  EXPECT_DOUBLE_EQ(std::stod(Split(lines[2])[1]), 2.75);
+
+  const CliResult both = RunCli(dir, Cat({"animate", "cornell", "--frames", "2", "--start", "1",
+                                          "--light-time", "2.5", "-o", "both/"},
+                                         small));
+  EXPECT_TRUE(both.exited && both.code != 0) << Describe(both);
+  EXPECT_EQ(Lines(both.err).size(), 1u) << both.err;
+  EXPECT_NE(both.err.find("--start"), std::string::npos) << both.err;
+  EXPECT_NE(both.err.find("--light-time"), std::string::npos) << both.err;
+  EXPECT_FALSE(fs::exists(dir / "both"));
 }
 
 TEST(Animate, WritesAVideoThroughFfmpeg) {

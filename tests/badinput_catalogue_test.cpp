@@ -345,6 +345,15 @@ std::vector<Case> Catalogue() {
                {"outdir"},
                [](const fs::path& dir) { fs::create_directories(dir / "outdir"); }});
   c.push_back({"CliInspectExtraOption", {}, {"inspect", "x.lcgi", "--bogus"}, {"--bogus"}});
+  c.push_back({"CliAnimateLightTimeNan",
+               {},
+               {"animate", "cornell", "--frames", "1", "--light-time", "nan", "-o", "frames/"},
+               {"--light-time"}});
+  c.push_back({"CliAnimateStartAndLightTime",
+               {},
+               {"animate", "cornell", "--frames", "1", "--start", "1", "--light-time", "2", "-o",
+                "frames/"},
+               {"--start", "--light-time"}});
   return c;
 }
 

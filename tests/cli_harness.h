@@ -36,8 +36,10 @@ struct CliResult {
 };
 
 /// A cache file shared by the tests of one build folder (the test processes reuse what the first
-/// one wrote; writes are atomic). It lives in the build folder and its name carries the cache
-/// format version, so a file left by another build or an older format is never read.
+/// one wrote; writes are atomic). The tests sharing one must make the same pre-process: the same
+/// scene, counts and light pose (the VPLs' darts start at the lights). It lives in the build folder
+/// and its name carries the cache format version, so a file left by another build or an older
+/// format is never read.
 inline fs::path SharedCacheFile(const std::string& name) {
   const fs::path dir = LCGI_TEST_WORK_DIR;
   fs::create_directories(dir);

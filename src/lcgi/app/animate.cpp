@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <unistd.h>
@@ -34,10 +35,10 @@ struct AnimateArgs {
   std::string csv;     ///< --csv; default <folder>/frames.csv or <video without extension>.csv
   int frames = 0;      ///< --frames, required
   double fps = 30;     ///< frames per second of animation time
-  double start = 0;    ///< --start: animation time of frame 0, s
-  int width = 1280;    ///< pixels
-  int height = 720;    ///< pixels
-  float exposure = 0;  ///< stops
+  std::optional<double> start;  ///< --start: animation time of frame 0, s (else --light-time or 0)
+  int width = 1280;             ///< pixels
+  int height = 720;             ///< pixels
+  float exposure = 0;           ///< stops
 };
 
 /// True when the output names a folder: it ends with '/', exists as one, or has no extension.
@@ -56,7 +57,10 @@ int Run(const AnimateArgs& a) {
     throw Error(std::string("--") + e.what());
   }
   if (!(a.fps > 0 && a.fps <= 1000)) throw Error("--fps: must be in (0, 1000]");
-  if (!std::isfinite(a.start)) throw Error("--start: must be a finite time in seconds");
+  const double start = a.start.value_or(PathStart(a.scene));
+  if (!std::isfinite(start))
+    throw Error(std::string(a.start ? "--start" : "--light-time") +
+                ": must be a finite time in seconds");
   if (!std::isfinite(a.exposure) || std::abs(a.exposure) > 64)
     throw Error("--exposure: must be in [-64, 64] stops");
   const bool folder = IsFolder(a.output);
@@ -104,7 +108,7 @@ int Run(const AnimateArgs& a) {
   write.exposure = a.exposure;
   try {
     for (int f = 0; f < a.frames; ++f) {
-      const double t = a.start + f / a.fps;
+      const double t = start + f / a.fps;
       const std::vector<Light> lights = MovingLights(scene, static_cast<float>(t));
       GiFrameStats s;
       gi.Update(lights, &s);
@@ -156,8 +160,9 @@ const Registrar kRegistrar{
            ->check(CLI::Range(1, 1000000));
        app.add_option("--fps", a->fps, "frames per second of animation time")
            ->capture_default_str();
-       app.add_option("--start", a->start, "animation time of the first frame, s")
-           ->capture_default_str();
+       app.add_option("--start", a->start,
+                      "animation time of the first frame, s (default: --light-time, else 0)")
+           ->excludes("--light-time");
        app.add_option("--csv", a->csv,
                       "per-frame timings (default: <folder>/frames.csv or <video>.csv)");
        app.add_option("--width", a->width, "image width, pixels")->capture_default_str();

@@ -74,7 +74,8 @@ int Run(const BenchFrameArgs& a) {
   using Clock = std::chrono::steady_clock;
   double giCpu = 0, renderCpu = 0;  // s, summed over the measured frames
   auto frame = [&](int f, GiFrameStats& s, RenderStats& r) {
-    const std::vector<Light> lights = MovingLights(scene, static_cast<float>(f * a.step));
+    const std::vector<Light> lights =
+        MovingLights(scene, PathStart(a.scene) + static_cast<float>(f * a.step));
     const double c0 = ProcessCpuSeconds();
     session.Update(lights, &s);
     const double c1 = ProcessCpuSeconds();

@@ -38,7 +38,8 @@ void AddSceneOptions(CLI::App& app, SceneArgs& args) {
   app.add_option("--light-intensity", args.lightIntensity, "first light's intensity R,G,B (W/sr)");
   app.add_option("--light-type", args.lightType, "first light's type")
       ->check(CLI::IsMember({"point", "spot"}));
-  app.add_option("--light-time", args.lightTime, "pose of the animated light at time T (s)");
+  app.add_option("--light-time", args.lightTime,
+                 "pose of the animated light at time T (s); where a moving light starts");
   app.add_option("--camera-pos", args.cameraPos, "camera position X,Y,Z");
   app.add_option("--camera-target", args.cameraTarget, "camera target X,Y,Z");
   app.add_option("--fov", args.fov, "vertical field of view, degrees")

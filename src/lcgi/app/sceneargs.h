@@ -25,6 +25,12 @@ void AddSceneOptions(CLI::App& app, SceneArgs& args);
 /// Parses "X,Y,Z" into three finite floats, or throws Error naming the option.
 [[nodiscard]] Vec3 ParseVec3(const std::string& text, const std::string& option);
 
+/// Where the commands that move the light along the scene's path start on it: --light-time,
+/// else 0 s.
+[[nodiscard]] inline float PathStart(const SceneArgs& args) {
+  return args.lightTime.value_or(0.0f);
+}
+
 /// Loads the scene and applies the overrides; throws Error naming the option on a bad value.
 [[nodiscard]] Scene LoadSceneFromArgs(const SceneArgs& args);
 

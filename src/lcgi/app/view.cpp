@@ -284,7 +284,9 @@ class Viewer {
     diagonal_ = std::max(1e-3f, b.Diagonal());
     lift_ = std::max(1e-5f, 1e-4f * diagonal_) * 10;
     if (HasOwnAnimation(scene)) {
-      // Start on the animation's path at t = 0 only when playing; the scene's pose otherwise.
+      // Start on the animation's path at --light-time (else 0) only when playing; the scene's
+      // pose otherwise (which is that point of the path when --light-time is given).
+      animTime_ = PathStart(args.scene);
       if (args.play) ApplyAnimation();
     }
     playing_ = args.play;
