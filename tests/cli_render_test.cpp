@@ -205,6 +205,29 @@ TEST(CliRender, BenchGiPrintsJsonLinesWithTheCutSwitches) {
   }
 }
 
+// Per-thread figures divide by the threads the run had: --threads 1 is one thread, not the
+// machine's cores (tbb::info::default_concurrency ignores the limit).
+TEST(CliRender, BenchesReportTheThreadLimit) {
+  const fs::path dir = test::ScratchFolder();
+  const Result gi = Lcgi(dir,
+                         "--threads 1 bench gi cornell --points 600 --vpls 300 --frames 1 "
+                         "--no-scalar --bound sphere");
+  ASSERT_EQ(gi.code, 0) << gi.err;
+  const std::vector<nlohmann::json> objects = JsonLines(gi.out);
+  ASSERT_EQ(objects.size(), 1u) << gi.out;
+  const nlohmann::json& j = objects[0];
+  EXPECT_EQ(j["threads"].get<int>(), 1) << j;
+  const double pairs = j["points"].get<double>() * j["vpls"].get<double>();
+  EXPECT_NEAR(j["brute_ns_per_pair"].get<double>(), j["brute_ms"].get<double>() * 1e6 / pairs,
+              1e-9 * j["brute_ns_per_pair"].get<double>())
+      << j;
+  const Result pre = Lcgi(dir,
+                          "--threads 1 bench precompute cornell --points 600 --vpls 300 "
+                          "--sample-rays 1000 --queries 1000 --repeat 1");
+  ASSERT_EQ(pre.code, 0) << pre.err;
+  for (const nlohmann::json& o : JsonLines(pre.out)) EXPECT_EQ(o["threads"].get<int>(), 1) << o;
+}
+
 TEST(CliRender, BenchGiCacheDirKeepsItsPreProcesses) {
   const fs::path dir = test::ScratchFolder();
   const std::string bench =

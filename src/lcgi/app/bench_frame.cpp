@@ -6,7 +6,6 @@
 // shared: the process CPU time of the GI update and of the render is reported too, with the frame
 // rate the CPU time allows on idle cores (threads / CPU time per frame; an upper estimate).
 #include <sys/resource.h>
-#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
@@ -20,6 +19,7 @@
 #include "lcgi/render/renderer.h"
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/util/error.h"
+#include "lcgi/util/threads.h"
 
 namespace lcgi::app {
 namespace {
@@ -108,8 +108,7 @@ int Run(const BenchFrameArgs& a) {
   const double cpu = ProcessCpuSeconds() - cpu0;
   const double median = Median(total);
   const bool brute = session.pipeline().usesBruteForce();
-  const int threads = static_cast<int>(
-      tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+  const int threads = WorkerThreads();
   const double cpuPerFrame = 1e3 * cpu / a.frames;  // ms
   PrintJsonLine({
       {"bench", "frame"},

@@ -9,8 +9,6 @@
 // group_nodes is the mean number of 16-wide node evaluations per group of 16 receivers (bound
 // and estimate), group_exact_lights the mean number of lights per group summed exactly (the
 // small clusters of CutOptions::exactLeaves, each light for the group's 16 receivers).
-#include <tbb/global_control.h>
-#include <tbb/info.h>
 
 #include <algorithm>
 #include <chrono>
@@ -35,6 +33,7 @@
 #include "lcgi/runtime/lightcuts.h"
 #include "lcgi/runtime/receivergroups.h"
 #include "lcgi/util/error.h"
+#include "lcgi/util/threads.h"
 
 namespace lcgi::app {
 namespace {
@@ -124,7 +123,7 @@ int Run(const BenchGiArgs& args) {
       else
         throw Error("--bound: '" + b + "' is not sphere or box");
   }
-  const int threads = tbb::info::default_concurrency();
+  const int threads = WorkerThreads();
   if (!args.cacheDir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(args.cacheDir, ec);

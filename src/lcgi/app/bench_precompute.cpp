@@ -22,7 +22,6 @@
 //   same way.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <time.h>
 
@@ -38,6 +37,7 @@
 #include "lcgi/precompute/visibilitycompression.h"
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/util/rng.h"
+#include "lcgi/util/threads.h"
 
 namespace lcgi::app {
 namespace {
@@ -147,7 +147,7 @@ double TimeRowQueries(const std::vector<Query>& queries, R&& row, uint64_t& true
 int Run(const Args& args) {
   const Scene scene = LoadSceneFromArgs(args.scene);
   const RayTracer tracer(scene);
-  const int threads = tbb::this_task_arena::max_concurrency();
+  const int threads = WorkerThreads();
   const nlohmann::json base = {
       {"bench", "precompute"}, {"scene", scene.name}, {"threads", threads}};
 

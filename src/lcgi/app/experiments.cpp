@@ -7,7 +7,6 @@
 // The sections (experiments_sections.h): §5.2.1 light-position sweep, §5.2.2 time vs VPL count
 // against the brute force, §5.2.3 sphere vs box bounds, §5.3 difference images, §5.4-5.5 point
 // and VPL densities, and the visibility's memory with the thesis' compression and CRoaring.
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -22,6 +21,7 @@
 #include "lcgi/app/command.h"
 #include "lcgi/app/experiments_sections.h"
 #include "lcgi/util/error.h"
+#include "lcgi/util/threads.h"
 
 #ifndef LCGI_SOURCE_DIR
 #define LCGI_SOURCE_DIR "."
@@ -110,7 +110,7 @@ int Run(const ExperimentArgs& args, const std::string& commandLine) {
   ctx.out = out;
   ctx.workspace = &workspace;
   ctx.plotter = &plotter;
-  ctx.threads = tbb::this_task_arena::max_concurrency();
+  ctx.threads = WorkerThreads();
   Log("writing to %s (%s run, %d threads); %s", out.c_str(), plan.quick ? "quick" : "full",
       ctx.threads, plotter.description().c_str());
 

@@ -2,9 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -16,6 +14,7 @@
 #include "lcgi/render/camera.h"
 #include "lcgi/util/error.h"
 #include "lcgi/util/rng.h"
+#include "lcgi/util/threads.h"
 #include "lcgi/util/ticks.h"
 
 namespace lcgi {
@@ -563,10 +562,7 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
         static_cast<double>(total - primary - shadow - indirectTicks) * secondsPerTick;
     stats->primaryRays = primaryRays;
     stats->shadowRays = shadowRays;
-    // The arena's threads, unless a tbb::global_control (lcgi --threads) allows fewer.
-    stats->threads = static_cast<int>(std::min<size_t>(
-        static_cast<size_t>(tbb::this_task_arena::max_concurrency()),
-        tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
+    stats->threads = WorkerThreads();
     auto seconds = [secondsPerTick](const std::vector<uint64_t>& ticks) {
       std::vector<float> out(ticks.size());
       for (size_t t = 0; t < ticks.size(); ++t)
