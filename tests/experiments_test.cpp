@@ -7,7 +7,9 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <map>
 #include <regex>
@@ -139,6 +141,41 @@ TEST_F(ExperimentsQuick, CsvTablesAreWellFormed) {
       counts,
       {"vpls", "tau", "cuts_cpu_ms", "brute_cpu_ms", "speedup", "mean_cut", "err_mean", "err_p99"},
       "vplcount.csv");
+  // §5.2.2's pose on the sweep's scene (maze in the quick plan) is the sweep's frame nearest the
+  // mean cut sizes of its first and last VPL sets (the sum of relative deviations; the CSV's
+  // rounding to 5 digits allows a near tie).
+  {
+    std::map<std::string, std::vector<size_t>> byRequested;
+    for (size_t r = 0; r < sweep.rows.size(); ++r)
+      byRequested[sweep.rows[r][sweep.Column("vpls_requested")]].push_back(r);
+    ASSERT_EQ(byRequested.size(), 2u);
+    std::vector<std::vector<size_t>> sets;
+    for (const auto& [requested, rows] : byRequested) sets.push_back(rows);
+    if (std::stod(byRequested.begin()->first) > std::stod(byRequested.rbegin()->first))
+      std::swap(sets[0], sets[1]);
+    ASSERT_EQ(sets[0].size(), sets[1].size());
+    std::vector<double> score(sets[0].size(), 0);
+    for (const std::vector<size_t>& rows : sets) {
+      double mean = 0;
+      for (size_t r : rows) mean += sweep.Number(r, "mean_cut") / static_cast<double>(rows.size());
+      for (size_t f = 0; f < rows.size(); ++f)
+        score[f] += std::abs(sweep.Number(rows[f], "mean_cut") / mean - 1);
+    }
+    const double best = *std::min_element(score.begin(), score.end());
+    const std::string sweepScene = sweep.rows[0][sweep.Column("scene")];
+    bool found = false;
+    for (size_t r = 0; r < counts.rows.size(); ++r) {
+      if (counts.rows[r][counts.Column("scene")] != sweepScene) continue;
+      found = true;
+      const double t = counts.Number(r, "pose_t_s");
+      size_t frame = SIZE_MAX;
+      for (size_t f = 0; f < sets[0].size(); ++f)
+        if (std::abs(sweep.Number(sets[0][f], "t_s") - t) < 1e-3) frame = f;
+      ASSERT_NE(frame, SIZE_MAX) << "pose t = " << t << " s is no frame of the sweep";
+      EXPECT_LE(score[frame], best + 1e-3) << "pose t = " << t << " s";
+    }
+    EXPECT_TRUE(found) << "vplcount.csv has no row of " << sweepScene;
+  }
   std::set<std::string> taus;
   for (size_t r = 0; r < counts.rows.size(); ++r) {
     taus.insert(counts.rows[r][counts.Column("tau")]);

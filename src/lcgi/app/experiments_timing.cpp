@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <initializer_list>
 #include <numeric>
 
 #include "lcgi/app/experiments_sections.h"
@@ -55,12 +57,21 @@ double Mean(const std::vector<double>& v) {
   return v.empty() ? 0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
 }
 
-/// Index of the value nearest the mean (the thesis' "average" configuration).
-size_t NearestToMean(const std::vector<double>& v) {
-  const double m = Mean(v);
+/// The index at which the series (of equal length) are nearest their means, by the sum of the
+/// relative deviations; the first such index. The thesis' "average" configuration, picked here
+/// by the mean cut size: the thesis picked by time, which the cut size follows, but times move
+/// between runs and machines and cut sizes do not, so the pose is the same in every run.
+size_t NearestToMeans(std::initializer_list<const std::vector<double>*> series) {
+  size_t n = SIZE_MAX;
+  for (const std::vector<double>* v : series) n = std::min(n, v->size());
   size_t best = 0;
-  for (size_t i = 1; i < v.size(); ++i)
-    if (std::abs(v[i] - m) < std::abs(v[best] - m)) best = i;
+  double bestScore = INFINITY;
+  for (size_t i = 0; i < n; ++i) {
+    double score = 0;
+    for (const std::vector<double>* v : series)
+      score += std::abs((*v)[i] / std::max(1e-9, Mean(*v)) - 1);
+    if (score < bestScore) bestScore = score, best = i;
+  }
   return best;
 }
 
@@ -109,15 +120,14 @@ float AveragePose(Context& ctx, const std::string& name) {
   const Plan& p = ctx.plan;
   auto pre = ctx.workspace->Pre(name, p.points, p.poseVpls);
   TimedPipeline cuts(*L->tracer, *pre, CutsOptions(0.02f, Bound::kSphere));
-  std::vector<double> ms;
+  std::vector<double> cut;
   std::vector<float> ts;
   for (int f = 0; f < p.poseFrames; ++f) {
     const float t = FrameTime(L->scene, f, p.poseFrames);
-    const FrameTimes ft = cuts.Update(PoseAt(L->scene, t));
-    ms.push_back(BestCuts(cuts, ft, p.sweepRepeats - 1).cpu);
+    cut.push_back(cuts.Update(PoseAt(L->scene, t)).meanCut);
     ts.push_back(t);
   }
-  const float t = ts[NearestToMean(ms)];
+  const float t = ts[NearestToMeans({&cut})];
   Log("%s: average light pose at t = %.2f s (of %d frames)", name.c_str(), t, p.poseFrames);
   return ctx.averagePose[name] = t;
 }
@@ -223,18 +233,13 @@ void RunSweep(Context& ctx) {
     ctx.Md("| mean over the frames | " + Ratio(Mean(b.cuts), Mean(a.cuts)) + " | - |");
     ctx.Md("| correlation of the two curves | " + Fixed(corr, 2) +
            " | \"approximately the same pattern\" |\n");
-    // The thesis' average pose: the frame nearest both means.
-    size_t best = 0;
-    double bestScore = INFINITY;
-    for (size_t i = 0; i < std::min(a.cuts.size(), b.cuts.size()); ++i) {
-      const double score = std::abs(a.cuts[i] / std::max(1e-9, ma) - 1) +
-                           std::abs(b.cuts[i] / std::max(1e-9, mb) - 1);
-      if (score < bestScore) bestScore = score, best = i;
-    }
+    // The thesis' average pose: the frame nearest both mean cut sizes.
+    const size_t best = NearestToMeans({&a.cut, &b.cut});
     ctx.averagePose[p.sweepScene] = static_cast<float>(a.t[best]);
-    ctx.Md("The frame nearest both mean times (t = " + Fixed(a.t[best], 2) +
-           " s; the thesis found t = 13.2 s) is the fixed pose of §5.2.2 on " + p.sweepScene +
-           ".\n");
+    ctx.Md("The frame nearest both mean cut sizes (t = " + Fixed(a.t[best], 2) +
+           " s; the thesis found t = 13.2 s, nearest its mean times) is the fixed pose of §5.2.2 "
+           "on " +
+           p.sweepScene + ".\n");
   }
 
   // Plots: Fig 5.3 (cuts time per frame, mean cut on the second axis) and the stages.
@@ -320,8 +325,12 @@ void RunVplCounts(Context& ctx) {
   const Plan& p = ctx.plan;
   ctx.Md("## §5.2.2 Time as a function of the number of VPLs (Figs 5.6-5.9)\n");
   ctx.Md(
-      "Per scene one light pose is fixed (the frame of a " + Num(p.poseFrames) +
-      "-frame sweep whose cuts time is nearest the mean, as the thesis chose its pose); for "
+      "Per scene one light pose is fixed: the frame of a sweep of the light (§5.2.1's on its "
+      "scene, else " +
+      Num(p.poseFrames) +
+      " frames) whose mean cut size is nearest the mean. The "
+      "thesis chose its pose by the cuts time, which follows the cut size; the cut size does not "
+      "depend on the machine, so the pose is the same in every run. For "
       "each VPL set the cuts run at each tau, the brute force (our vectorised AVX-512 or AVX2 sum, "
       "and once the scalar loop) on the same points and VPL intensities; times are the best "
       "CPU time of " +
