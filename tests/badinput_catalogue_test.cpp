@@ -345,6 +345,21 @@ std::vector<Case> Catalogue() {
                {"outdir"},
                [](const fs::path& dir) { fs::create_directories(dir / "outdir"); }});
   c.push_back({"CliInspectExtraOption", {}, {"inspect", "x.lcgi", "--bogus"}, {"--bogus"}});
+  // NaN passed CLI::Range and CLI::PositiveNumber (every comparison with NaN is false): --fov nan
+  // aborted in Embree, --tau nan and the spacings were refused by the library without the option.
+  c.push_back({"CliFovNan", {}, Render({"--fov", "nan"}), {"--fov", "nan"}});
+  c.push_back({"CliTauNan", {}, Render({"--gi", "--tau", "nan"}), {"--tau", "nan"}});
+  c.push_back({"CliPointSpacingNan",
+               {},
+               Render({"--gi", "--point-spacing", "nan"}),
+               {"--point-spacing", "nan"}});
+  c.push_back(
+      {"CliVplSpacingInf", {}, Render({"--gi", "--vpl-spacing", "inf"}), {"--vpl-spacing", "inf"}});
+  // A tiny spacing asked for some 1e60 points: the dart thrower ran until the test's timeout.
+  c.push_back({"CliPointSpacingTiny",
+               {},
+               Render({"--gi", "--point-spacing", "1e-30"}),
+               {"point spacing", "1e-30"}});
   c.push_back({"CliAnimateLightTimeNan",
                {},
                {"animate", "cornell", "--frames", "1", "--light-time", "nan", "-o", "frames/"},

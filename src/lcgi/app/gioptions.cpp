@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "lcgi/app/validators.h"
 #include "lcgi/precompute/cache.h"
 #include "lcgi/precompute/cachedprecompute.h"
 #include "lcgi/util/error.h"
@@ -17,16 +18,16 @@ namespace lcgi::app {
 void AddPrecomputeOptions(CLI::App& app, PrecomputeOptions& o, const std::string& seedName) {
   app.add_option("--points", o.points, "target number of points (when no spacing)")
       ->capture_default_str()
-      ->check(CLI::Range(1u, 50000000u));
+      ->check(CLI::Range(1u, kMaxPoints));
   app.add_option("--vpls", o.vpls, "target number of VPLs (when no spacing)")
       ->capture_default_str()
-      ->check(CLI::Range(1u, 10000000u));
+      ->check(CLI::Range(1u, kMaxVpls));
   app.add_option("--point-spacing", o.pointSpacing,
                  "base Poisson-disc radius of the points, m (overrides --points)")
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive("m"));
   app.add_option("--vpl-spacing", o.vplSpacing,
                  "base Poisson-disc radius of the VPLs, m (overrides --vpls)")
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive("m"));
   app.add_option(seedName, o.seed, "random seed of the pre-process")->capture_default_str();
 }
 
@@ -38,7 +39,7 @@ void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch) {
   AddPrecomputeOptions(app, args.pre, "--pre-seed");
   app.add_option("--tau", args.gi.cuts.tau, "Lightcuts relative error threshold")
       ->capture_default_str()
-      ->check(CLI::Range(0.0f, 10.0f));
+      ->check(FiniteRange(0, 10));
   app.add_option("--max-cut", args.gi.cuts.maxCut, "largest cut size")
       ->capture_default_str()
       ->check(CLI::Range(1u, 10000000u));

@@ -106,7 +106,7 @@ int Run(const RenderArgs& a) {
   }
   if (!std::isfinite(a.exposure) || std::abs(a.exposure) > 64)
     throw Error("--exposure: " + std::to_string(a.exposure) + " is not in [-64, 64] stops");
-  if (!(a.tolerance >= 0)) throw Error("--tolerance: must not be negative");
+  if (!(a.tolerance >= 0)) throw Error("--tolerance: must be a number >= 0");
   CheckImagePath(a.output);
   std::optional<Image> reference;
   if (!a.compare.empty()) reference = ReadImage(a.compare);

@@ -4,6 +4,7 @@
 #include <sstream>
 #include <vector>
 
+#include "lcgi/app/validators.h"
 #include "lcgi/scene/sceneloader.h"
 #include "lcgi/util/error.h"
 
@@ -43,7 +44,7 @@ void AddSceneOptions(CLI::App& app, SceneArgs& args) {
   app.add_option("--camera-pos", args.cameraPos, "camera position X,Y,Z");
   app.add_option("--camera-target", args.cameraTarget, "camera target X,Y,Z");
   app.add_option("--fov", args.fov, "vertical field of view, degrees")
-      ->check(CLI::Range(1.0f, 179.0f));
+      ->check(FiniteRange(1, 179, "degrees"));
 }
 
 Scene LoadSceneFromArgs(const SceneArgs& args) {

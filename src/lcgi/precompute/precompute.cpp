@@ -144,6 +144,22 @@ Precomputed Precompute(const Scene& scene, const RayTracer& tracer,
     throw Error("precompute: give a point count or a point spacing");
   if (options.vplSpacing == 0 && options.vpls == 0)
     throw Error("precompute: give a VPL count or a VPL spacing");
+  // A spacing gives about 0.7 A / s^2 points on A m^2 of surface (ThrowDarts): refused before
+  // the darts when that is more than the most allowed (a tiny spacing would throw for ever).
+  const double area = SurfaceArea(scene);
+  const auto checkCount = [area](float s, uint32_t most, const char* name, const char* what) {
+    const double expected = 0.7 * area / (double{s} * s);
+    if (s > 0 && expected > most) {
+      char text[256];
+      std::snprintf(text, sizeof text,
+                    "precompute: a %s of %g m gives about %.3g %s on the scene's %.3g m^2 of "
+                    "surface, more than %u; use a larger spacing",
+                    name, double{s}, expected, what, area, most);
+      throw Error(text);
+    }
+  };
+  checkCount(options.pointSpacing, kMaxPoints, "point spacing", "points");
+  checkCount(options.vplSpacing, kMaxVpls, "VPL spacing", "VPLs");
 
   Precomputed pre;
   pre.sceneHash = scene.GeometryHash();

@@ -14,6 +14,10 @@
 
 namespace lcgi {
 
+/// The most points and VPLs a pre-process makes (a spacing that would give more is refused).
+inline constexpr uint32_t kMaxPoints = 50000000;
+inline constexpr uint32_t kMaxVpls = 10000000;
+
 /// Everything the pre-process depends on besides the scene geometry.
 struct PrecomputeOptions {
   uint32_t points = 20000;       ///< target point count, used when pointSpacing == 0
