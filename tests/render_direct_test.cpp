@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <optional>
 
 #include "lcgi/render/renderer.h"
@@ -473,6 +474,33 @@ TEST(RenderDirect, BadOptionsThrow) {
   o.spp = 1;
   o.tileSize = 12;
   EXPECT_THROW((void)renderer.Render(scene.camera, {}, o), Error);
+}
+
+// A camera that makes no image is an Error, not rays with NaN directions (a NaN field of view
+// aborted in Embree's packet traversal).
+TEST(RenderDirect, BadCamerasThrow) {
+  const Scene scene = PlaneScene();
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 16;
+  o.height = 16;
+  EXPECT_NO_THROW((void)renderer.Render(scene.camera, {}, o));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (float fov : {nan, 0.0f, 180.0f, -10.0f, std::numeric_limits<float>::infinity()}) {
+    Camera c = scene.camera;
+    c.fovYDeg = fov;
+    EXPECT_THROW((void)renderer.Render(c, {}, o), Error) << fov;
+  }
+  Camera c = scene.camera;
+  c.position.y = nan;
+  EXPECT_THROW((void)renderer.Render(c, {}, o), Error);
+  c = scene.camera;
+  c.target = c.position;
+  EXPECT_THROW((void)renderer.Render(c, {}, o), Error);
+  c = scene.camera;
+  c.up = c.target - c.position;
+  EXPECT_THROW((void)renderer.Render(c, {}, o), Error);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "lcgi/scene/scene.h"
+#include "lcgi/util/error.h"
 
 namespace lcgi {
 
@@ -20,11 +21,21 @@ struct PinholeCamera {
   float tanHalfY = 0;  ///< tan(fovY / 2)
   float aspect = 1;    ///< width / height
 
+  /// Throws Error for a camera that makes no image: a non-finite position, target or up, a
+  /// field of view outside (0, 180) degrees, the target at the position or up along the view.
   [[nodiscard]] static PinholeCamera From(const Camera& camera, int width, int height) {
+    if (!IsFinite(camera.position) || !IsFinite(camera.target) || !IsFinite(camera.up))
+      throw Error("camera: position, target and up must be finite");
+    if (!(camera.fovYDeg > 0 && camera.fovYDeg < 180))
+      throw Error("camera: the field of view must be in (0, 180) degrees");
+    if (!(width > 0 && height > 0)) throw Error("camera: the image must have a size");
     PinholeCamera c;
     c.origin = camera.position;
     c.forward = Normalize(camera.target - camera.position);
-    c.right = Normalize(Cross(c.forward, camera.up));
+    const Vec3 side = Cross(c.forward, Normalize(camera.up));
+    if (!(Length(side) > 1e-6f))
+      throw Error("camera: the target must differ from the position and up from the view");
+    c.right = Normalize(side);
     c.up = Cross(c.right, c.forward);
     c.tanHalfY = std::tan(0.5f * camera.fovYDeg * kPi / 180.0f);
     c.aspect = static_cast<float>(width) / static_cast<float>(height);
