@@ -176,6 +176,17 @@ std::vector<Case> Catalogue() {
           "lights": [{"type": "spot", "position": [1, 1, 1], "direction": [0, -1, 0],
                       "intensity": 1, "cutoff_deg": 120}]})",
                         {"bad.json", "lights[0].cutoff_deg"}));
+  // Beyond Embree's reach (ray origins past about 1.8e18 abort in an assertion) or float's.
+  c.push_back(SceneCase("JsonLightFarAway",
+                        R"({"shapes": [{"type": "box", "min": [0, 0, 0], "max": [1, 1, 1]}],
+          "lights": [{"type": "point", "position": [1e30, 1, 1], "intensity": 1}]})",
+                        {"bad.json", "lights[0].position", "1e15"}));
+  c.push_back(SceneCase("JsonLightTooIntense",
+                        R"({"shapes": [{"type": "box", "min": [0, 0, 0], "max": [1, 1, 1]}],
+          "lights": [{"type": "point", "position": [1, 1, 1], "intensity": 1e38}]})",
+                        {"bad.json", "lights[0].intensity"}));
+  c.push_back(SceneCase("JsonScaledBeyondReach", Room(R"(, "transform": {"scale": 1e30})"),
+                        {"bad.json", "vertex", "1e15"}));
   c.push_back(SceneCase("JsonLightWithoutType",
                         R"({"shapes": [{"type": "box", "min": [0, 0, 0], "max": [1, 1, 1]}],
                             "lights": [{"position": [1, 1, 1], "intensity": 1}]})",
@@ -348,6 +359,7 @@ std::vector<Case> Catalogue() {
   // NaN passed CLI::Range and CLI::PositiveNumber (every comparison with NaN is false): --fov nan
   // aborted in Embree, --tau nan and the spacings were refused by the library without the option.
   c.push_back({"CliFovNan", {}, Render({"--fov", "nan"}), {"--fov", "nan"}});
+  c.push_back({"CliLightPosFarAway", {}, Render({"--light-pos", "1e30,0,0"}), {"--light-pos"}});
   c.push_back({"CliTauNan", {}, Render({"--gi", "--tau", "nan"}), {"--tau", "nan"}});
   c.push_back({"CliPointSpacingNan",
                {},

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -152,6 +153,18 @@ TEST(GiPipeline, TwoLightsGiveTheSumOfEachAlone) {
   for (size_t j = 0; j < eab.size(); ++j)
     for (int c = 0; c < 3; ++c)
       EXPECT_NEAR(eab[j][c], ea[j][c] + eb[j][c], 1e-4 * (1 + ea[j][c] + eb[j][c]));
+}
+
+// Lights that cannot be traced are refused before any ray: one beyond kMaxCoordinate aborted
+// in Embree's single-ray traversal.
+TEST(GiPipeline, UnusableLightsThrow) {
+  const Prepared& p = Prepare("cornell", 3000, 1500);
+  std::vector<Light> far = p.scene.lights, bright = far, nan = far;
+  far[0].position.x = 1e30f;
+  bright[0].intensity = Rgb{1e38f};
+  nan[0].position.z = std::numeric_limits<float>::quiet_NaN();
+  for (const std::vector<Light>* l : {&far, &bright, &nan})
+    EXPECT_THROW((void)Irradiance(p, *l, GiMethod::kBruteForce), Error);
 }
 
 TEST(GiPipeline, ATinyLightStepChangesTheResultByATinyAmount) {

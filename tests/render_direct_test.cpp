@@ -476,6 +476,29 @@ TEST(RenderDirect, BadOptionsThrow) {
   EXPECT_THROW((void)renderer.Render(scene.camera, {}, o), Error);
 }
 
+// Lights the library cannot trace are an Error for the renderer too (not only for the scene
+// loader): a light beyond kMaxCoordinate aborted in Embree.
+TEST(RenderDirect, BadLightsThrow) {
+  const Scene scene = PlaneScene();
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  RenderOptions o;
+  o.width = 8;
+  o.height = 8;
+  Light good;
+  good.position = {0.2f, 0.3f, 1.0f};
+  Light l = good;
+  EXPECT_NO_THROW((void)renderer.Render(scene.camera, {&l, 1}, o));
+  l.position.x = 1e30f;
+  EXPECT_THROW((void)renderer.Render(scene.camera, {&l, 1}, o), Error);
+  l = good;
+  l.intensity = Rgb{1e38f};
+  EXPECT_THROW((void)renderer.Render(scene.camera, {&l, 1}, o), Error);
+  l = good;
+  l.position.y = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW((void)renderer.Render(scene.camera, {&l, 1}, o), Error);
+}
+
 // A camera that makes no image is an Error, not rays with NaN directions (a NaN field of view
 // aborted in Embree's packet traversal).
 TEST(RenderDirect, BadCamerasThrow) {

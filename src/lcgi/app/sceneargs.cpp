@@ -58,7 +58,14 @@ Scene LoadSceneFromArgs(const SceneArgs& args) {
                              !args.lightIntensity.empty() || !args.lightType.empty();
   if (overrideLight && scene.lights.empty()) scene.lights.push_back(Light{});
   if (overrideLight) scene.animation.enabled = false;  // an explicit pose wins over the path
-  if (!args.lightPos.empty()) scene.lights[0].position = ParseVec3(args.lightPos, "--light-pos");
+  // Positions within the reach Scene::Validate allows, named by their option here.
+  const auto position = [](const std::string& text, const std::string& option) {
+    const Vec3 p = ParseVec3(text, option);
+    if (MaxComponent(Max(p, -p)) > kMaxCoordinate)
+      throw Error(option + ": coordinates must be within 1e15 m of the origin");
+    return p;
+  };
+  if (!args.lightPos.empty()) scene.lights[0].position = position(args.lightPos, "--light-pos");
   if (!args.lightDir.empty()) {
     const Vec3 d = ParseVec3(args.lightDir, "--light-dir");
     if (LengthSquared(d) == 0) throw Error("--light-dir: the direction must not be zero");
@@ -67,15 +74,18 @@ Scene LoadSceneFromArgs(const SceneArgs& args) {
   if (!args.lightIntensity.empty()) {
     const Vec3 i = ParseVec3(args.lightIntensity, "--light-intensity");
     if (MinComponent(i) < 0) throw Error("--light-intensity: intensities must not be negative");
+    if (MaxComponent(i) > kMaxIntensity)
+      throw Error("--light-intensity: intensities must be at most 1e30 W/sr");
     scene.lights[0].intensity = Rgb{i.x, i.y, i.z};
   }
   if (!args.lightType.empty())
     scene.lights[0].type = args.lightType == "spot" ? LightType::kSpot : LightType::kPoint;
-  if (!args.cameraPos.empty()) scene.camera.position = ParseVec3(args.cameraPos, "--camera-pos");
+  if (!args.cameraPos.empty()) scene.camera.position = position(args.cameraPos, "--camera-pos");
   if (!args.cameraTarget.empty())
-    scene.camera.target = ParseVec3(args.cameraTarget, "--camera-target");
+    scene.camera.target = position(args.cameraTarget, "--camera-target");
   if (args.fov) scene.camera.fovYDeg = *args.fov;
-  if (LengthSquared(scene.camera.target - scene.camera.position) == 0)
+  if ((!args.cameraPos.empty() || !args.cameraTarget.empty()) &&
+      LengthSquared(scene.camera.target - scene.camera.position) == 0)
     throw Error("--camera-target: the camera looks at its own position");
   scene.Validate();
   return scene;

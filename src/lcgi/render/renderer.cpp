@@ -475,6 +475,7 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
                           const RenderOptions& options, const IndirectLight* indirect,
                           RenderStats* stats, RayCapture* capture) const {
   ValidateRenderOptions(options);
+  ValidateLights(lights, "Renderer");
   const auto wallStart = std::chrono::steady_clock::now();
   const uint64_t tickStart = Ticks();
   if (image.width != options.width || image.height != options.height)

@@ -89,6 +89,7 @@ const std::vector<Rgb>& GiPipeline::Update(std::span<const Light> lights, GiFram
 }
 
 void GiPipeline::UpdateLighting(std::span<const Light> lights, GiFrameStats* stats) {
+  ValidateLights(lights, "GiPipeline");
   GiFrameStats local;
   GiFrameStats& s = stats ? *stats : local;  // only the vpl, energy and tree fields are written
   const StageTimer vpl;

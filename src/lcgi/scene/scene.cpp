@@ -57,12 +57,24 @@ uint64_t Scene::GeometryHash() const {
   return h;
 }
 
+namespace {
+/// |x|, |y|, |z| at most kMaxCoordinate (false for NaN).
+bool WithinReach(Vec3 p) {
+  return std::abs(p.x) <= kMaxCoordinate && std::abs(p.y) <= kMaxCoordinate &&
+         std::abs(p.z) <= kMaxCoordinate;
+}
+constexpr const char* kReach = "1e15 m of the origin in x, y and z";
+}  // namespace
+
 void Scene::Validate() const {
   const std::string where = name.empty() ? std::string("scene") : name;
   if (triangles.empty()) throw Error(where + ": the scene has no triangles");
-  for (size_t i = 0; i < positions.size(); ++i)
+  for (size_t i = 0; i < positions.size(); ++i) {
     if (!IsFinite(positions[i]))
       throw Error(where + ": vertex " + std::to_string(i) + " is not finite (NaN or infinity)");
+    if (!WithinReach(positions[i]))
+      throw Error(where + ": vertex " + std::to_string(i) + " lies beyond " + kReach);
+  }
   for (size_t i = 0; i < triangles.size(); ++i) {
     for (uint32_t v : triangles[i].v)
       if (v >= positions.size())
@@ -75,13 +87,26 @@ void Scene::Validate() const {
     for (int c = 0; c < 3; ++c)
       if (!(m.albedo[c] >= 0 && m.albedo[c] <= 1))
         throw Error(where + ": material '" + m.name + "': albedo must be in [0, 1]");
+  if (!IsFinite(camera.position) || !WithinReach(camera.position))
+    throw Error(where + ": camera.position: must be finite and within " + kReach);
+  if (!IsFinite(camera.target) || !WithinReach(camera.target))
+    throw Error(where + ": camera.target: must be finite and within " + kReach);
+  if (LengthSquared(camera.target - camera.position) == 0)
+    throw Error(where + ": camera: the camera looks at its own position");
+  if (animation.enabled && !(WithinReach(animation.from) && WithinReach(animation.to)))
+    throw Error(where + ": animation: the light's path must be finite and within " + kReach);
+  ValidateLights(lights, where);
+}
+
+void ValidateLights(std::span<const Light> lights, const std::string& where) {
   for (size_t i = 0; i < lights.size(); ++i) {
     const Light& l = lights[i];
     const std::string field = where + ": lights[" + std::to_string(i) + "]";
     if (!IsFinite(l.position)) throw Error(field + ".position: not finite");
+    if (!WithinReach(l.position)) throw Error(field + ".position: lies beyond " + kReach);
     for (int c = 0; c < 3; ++c)
-      if (!(l.intensity[c] >= 0) || !std::isfinite(l.intensity[c]))
-        throw Error(field + ".intensity: must be finite and non-negative");
+      if (!(l.intensity[c] >= 0 && l.intensity[c] <= kMaxIntensity))
+        throw Error(field + ".intensity: must be finite, non-negative and at most 1e30 W/sr");
     if (l.type == LightType::kSpot && !(std::abs(Length(l.direction) - 1) < 1e-3f))
       throw Error(field + ".direction: must be a non-zero vector");
   }

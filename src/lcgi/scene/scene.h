@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,14 @@ struct Triangle {
 };
 
 enum class LightType : uint8_t { kPoint, kSpot };
+
+/// The largest |coordinate| of a vertex, light or camera, m: Embree refuses rays whose origin
+/// lies beyond about 1.8e18 (an assertion that aborts), and squared distances overflow float
+/// near 1.8e19.
+inline constexpr float kMaxCoordinate = 1e15f;
+/// The largest intensity of a light, W/sr: its power 4 pi I and the VPLs' sums of it stay
+/// finite in float.
+inline constexpr float kMaxIntensity = 1e30f;
 
 /// A real light. Point: I(w) = intensity. Spot: I(w) = intensity * max(0, dot(w, direction))
 /// (the thesis' 180-degree cosine fall-off), optionally cut off outside a narrower cone.
@@ -91,10 +100,15 @@ struct Scene {
   /// 64-bit hash of everything that affects the pre-process: geometry, materials (not lights,
   /// not the camera).
   [[nodiscard]] uint64_t GeometryHash() const;
-  /// Checks the scene is usable (finite positions, valid indices, albedo in range,
-  /// non-negative intensities); throws Error naming the first problem.
+  /// Checks the scene is usable (finite positions within kMaxCoordinate, valid indices, albedo
+  /// in range, usable lights: ValidateLights); throws Error naming the first problem.
   void Validate() const;
 };
+
+/// Throws Error naming `where`, the light ("lights[1]") and the field when a light cannot be
+/// rendered: a position that is not finite or beyond kMaxCoordinate, an intensity that is
+/// negative, not finite or above kMaxIntensity, a spot without a unit direction.
+void ValidateLights(std::span<const Light> lights, const std::string& where);
 
 /// The pose of the animated light at time t (seconds); the other lights unchanged.
 [[nodiscard]] std::vector<Light> LightsAt(const Scene& scene, float t);
