@@ -624,13 +624,15 @@ class GroupCutter {
         const uint32_t i = first + 16 * c, range = ChunkRange(i, e.begin, e.end);
         uint16_t m[4];
         uint16_t* out[4];
+        uint32_t any = 0;
         for (uint32_t k = 0; k < 4; ++k) {
-          m[k] = ChunkMask(i, p, k, range);
+          any |= m[k] = ChunkMask(i, p, k, range);
           const bool kept = m[k] != 0;  // as SumStored marked it in seen
           out[k] = kept ? next[p + k] : sink;
           next[p + k] += kept ? 16 : 0;
         }
-        AccumulateLights16<true>(lights_, i, m, q, o_.clamp, out);
+        // None of the four sees a light of the chunk: nothing to add and nothing stored.
+        if (any) AccumulateLights16<true>(lights_, i, m, q, o_.clamp, out);
       }
       for (uint32_t k = 0; k < 4; ++k) {
         const Rgb sum = q.Sum(k);
