@@ -155,6 +155,40 @@ TEST(GiPipeline, TwoLightsGiveTheSumOfEachAlone) {
       EXPECT_NEAR(eab[j][c], ea[j][c] + eb[j][c], 1e-4 * (1 + ea[j][c] + eb[j][c]));
 }
 
+// The indirect light does not depend on the unit of length: the Cornell box scaled by 2^-20
+// (2 micrometres wide; a power of two, so that every coordinate scales exactly) has as many
+// points and VPLs, and 2^40 times the irradiance. The ray offset had a floor of 1e-5 m, five
+// times this box, and every shadow ray missed its target.
+TEST(GiPipeline, ScaledSceneScalesTheIrradiance) {
+  const Prepared& p = Prepare("cornell", 3000, 1500);
+  const float s = 0x1p-20f;
+  Scene small = p.scene;
+  for (Vec3& v : small.positions) v = v * s;
+  for (Light& l : small.lights) l.position = l.position * s;
+  small.camera.position = small.camera.position * s;
+  small.camera.target = small.camera.target * s;
+  small.animation.from = small.animation.from * s;
+  small.animation.to = small.animation.to * s;
+  const RayTracer tracer(small);
+  PrecomputeOptions o;
+  o.points = 3000;
+  o.vpls = 1500;
+  const Precomputed pre = Precompute(small, tracer, o);
+  ASSERT_EQ(pre.points.size(), p.pre.points.size());
+  ASSERT_EQ(pre.vpls.size(), p.pre.vpls.size());
+  GiOptions go;
+  go.method = GiMethod::kBruteForce;
+  GiPipeline big(*p.tracer, p.pre, go), tiny(tracer, pre, go);
+  const std::vector<Rgb> e = big.Update(p.scene.lights), es = tiny.Update(small.lights);
+  double total = 0, scaled = 0;
+  for (size_t j = 0; j < e.size(); ++j) {
+    total += e[j].Luminance();
+    scaled += es[j].Luminance() * (double{s} * s);
+  }
+  ASSERT_GT(total, 0);
+  EXPECT_NEAR(scaled / total, 1, 1e-3);
+}
+
 // Lights that cannot be traced are refused before any ray: one beyond kMaxCoordinate aborted
 // in Embree's single-ray traversal.
 TEST(GiPipeline, UnusableLightsThrow) {

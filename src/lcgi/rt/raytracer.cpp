@@ -137,7 +137,12 @@ void RayTracer::Raw::Occluded1M(Ray* rays, unsigned count) const {
 
 float RayEpsilon(const Scene& scene) {
   const Bounds3 b = scene.Bounds();
-  return std::max(1e-5f, 1e-4f * b.Diagonal());
+  if (b.Empty()) return 1e-5f;
+  // 8 float ulps of the largest coordinate: enough to leave the surface wherever the scene
+  // lies, and no floor in metres, so that a scene a few micrometres wide is traced as one a
+  // few metres wide (the offset scales with the scene).
+  const float reach = MaxComponent(Max(Max(b.lower, -b.lower), Max(b.upper, -b.upper)));
+  return std::max(1e-4f * b.Diagonal(), 8 * 0x1p-23f * reach);
 }
 
 }  // namespace lcgi

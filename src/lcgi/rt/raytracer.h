@@ -104,7 +104,8 @@ class RayTracer {
 };
 
 /// Offset for secondary rays leaving a surface at p: a distance relative to the scene's scale
-/// (1e-4 of the bounding box diagonal, at least 1e-5). Walks all vertices: call it once.
+/// (1e-4 of the bounding box diagonal, at least 8 float ulps of the largest coordinate).
+/// Walks all vertices: call it once.
 [[nodiscard]] float RayEpsilon(const Scene& scene);
 
 }  // namespace lcgi
