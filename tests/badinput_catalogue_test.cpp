@@ -4,6 +4,7 @@
 // signal: no crash), nothing on stdout, and nothing overwritten: the -o output file exists
 // beforehand with known bytes and must keep them, the input files must keep theirs, and no
 // temporary file may be left behind.
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -135,8 +136,45 @@ Case CacheCase(std::string name, std::function<std::string(std::string)> edit,
           [edit](const fs::path& dir) { WriteBytes(dir / "bad.lcgi", edit(ValidCache())); }};
 }
 
+/// Set-up that makes a FIFO (a named pipe) in the case's folder: reading one blocks for ever.
+std::function<void(const fs::path&)> Fifo(const std::string& name) {
+  return [name](const fs::path& dir) { ASSERT_EQ(::mkfifo((dir / name).c_str(), 0600), 0); };
+}
+
 std::vector<Case> Catalogue() {
   std::vector<Case> c;
+  // ---- files that are not regular files: a FIFO blocked, a device never ended ---------------
+  c.push_back({"MeshIsADevice",
+               {{"bad.json", RoomWithMesh("/dev/zero")}},
+               Precompute(),
+               {"bad.json", "meshes[0].file", "/dev/zero", "device"}});
+  c.push_back({"MeshIsAFifo",
+               {{"bad.json", RoomWithMesh("pipe.obj")}},
+               Precompute(),
+               {"bad.json", "meshes[0].file", "pipe.obj", "FIFO"},
+               Fifo("pipe.obj")});
+  c.push_back({"MeshMaterialLibraryIsAFifo",
+               {{"bad.json", RoomWithMesh("t.obj")},
+                {"t.obj", "mtllib pipe.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"}},
+               Precompute(),
+               {"bad.json", "meshes[0].file", "pipe.mtl", "FIFO"},
+               Fifo("pipe.mtl")});
+  c.push_back(SceneCase("SceneExtendsADevice", R"({"extends": "/dev/zero"})",
+                        {"bad.json", "extends", "/dev/zero", "device"}));
+  c.push_back(
+      {"CacheIsAFifo", {}, {"inspect", "pipe.lcgi"}, {"pipe.lcgi", "FIFO"}, Fifo("pipe.lcgi")});
+  c.push_back({"CliScriptIsAFolder",
+               {},
+               {"view", "cornell", "--points", "300", "--vpls", "60", "--width", "32", "--height",
+                "32", "--script", "scripts", "--frames", "1"},
+               {"scripts", "folder"},
+               [](const fs::path& dir) { fs::create_directories(dir / "scripts"); }});
+  // A GLB whose JSON chunk claims 4 GB: assimp allocated it before reading.
+  {
+    std::string glb = std::string("glTF\x02\0\0\0\x1c\0\0\0\xff\xff\xff\xffJSON", 20) + "{}      ";
+    c.push_back(
+        MeshCase("MeshGlbChunkPastTheEnd", "m.glb", glb, {"not a valid GLB file", "4294967295"}));
+  }
   // ---- scene JSON ---------------------------------------------------------------------------
   c.push_back(
       SceneCase("JsonMalformed", R"({"shapes": [)", {"bad.json", "malformed JSON", "line"}));
@@ -258,11 +296,12 @@ std::vector<Case> Catalogue() {
                {"bad.json", "meshes[0].file", "nope.ply", "/nonexistent", "--mesh-dir"}});
 
   // ---- cache files (lcgi inspect) -----------------------------------------------------------
-  c.push_back({"CacheMissing", {}, {"inspect", "bad.lcgi"}, {"bad.lcgi", "cannot open"}});
-  c.push_back(
-      {"CacheIsAFolder", {}, {"inspect", "bad.lcgi"}, {"bad.lcgi"}, [](const fs::path& dir) {
-         fs::create_directories(dir / "bad.lcgi");
-       }});
+  c.push_back({"CacheMissing", {}, {"inspect", "bad.lcgi"}, {"bad.lcgi", "not found"}});
+  c.push_back({"CacheIsAFolder",
+               {},
+               {"inspect", "bad.lcgi"},
+               {"bad.lcgi", "folder"},
+               [](const fs::path& dir) { fs::create_directories(dir / "bad.lcgi"); }});
   c.push_back(CacheCase("CacheEmpty", [](std::string) { return std::string(); }, {"truncated"}));
   c.push_back(CacheCase("CacheShorterThanHeader", [](std::string b) { return b.substr(0, 10); },
                         {"truncated"}));
@@ -359,6 +398,16 @@ std::vector<Case> Catalogue() {
   // NaN passed CLI::Range and CLI::PositiveNumber (every comparison with NaN is false): --fov nan
   // aborted in Embree, --tau nan and the spacings were refused by the library without the option.
   c.push_back({"CliFovNan", {}, Render({"--fov", "nan"}), {"--fov", "nan"}});
+  // An empty entry of a list was dropped (the benchmark measured less than asked, or nothing).
+  c.push_back({"CliBenchListTrailingComma",
+               {},
+               {"bench", "gi", "cornell", "--points", "300", "--frames", "1", "--vpls", "60,"},
+               {"--vpls", "60,"}});
+  c.push_back({"CliBenchBoundEmpty",
+               {},
+               {"bench", "gi", "cornell", "--points", "300", "--frames", "1", "--bound", ""},
+               {"--bound"}});
+  c.push_back({"CliLightPosEmpty", {}, Render({"--light-pos", ""}), {"--light-pos", "empty"}});
   c.push_back({"CliLightPosFarAway", {}, Render({"--light-pos", "1e30,0,0"}), {"--light-pos"}});
   c.push_back({"CliTauNan", {}, Render({"--gi", "--tau", "nan"}), {"--tau", "nan"}});
   c.push_back({"CliPointSpacingNan",
@@ -392,7 +441,9 @@ std::map<std::string, std::string> Snapshot(const fs::path& dir) {
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
     const std::string name = fs::relative(e.path(), dir).string();
     if (name.ends_with(".out") || name.ends_with(".err")) continue;  // the run's own output
-    files[name] = e.is_directory() ? std::string("<dir>") : ReadBytes(e.path());
+    files[name] = e.is_directory() ? std::string("<dir>")
+                  : e.is_fifo()    ? std::string("<fifo>")  // reading it would block
+                                   : ReadBytes(e.path());
   }
   return files;
 }

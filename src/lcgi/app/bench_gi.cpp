@@ -24,6 +24,7 @@
 #include "lcgi/app/bench.h"
 #include "lcgi/app/gioptions.h"
 #include "lcgi/app/sceneargs.h"
+#include "lcgi/app/validators.h"
 #include "lcgi/precompute/cachedprecompute.h"
 #include "lcgi/precompute/precompute.h"
 #include "lcgi/rt/raytracer.h"
@@ -58,9 +59,7 @@ struct BenchGiArgs {
 template <class T>
 std::vector<T> ParseList(const std::string& text, const std::string& option, double lo, double hi) {
   std::vector<T> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
+  for (const std::string& item : SplitList(text, option)) {
     std::stringstream is(item);
     double v = 0;
     if (!(is >> v) || !is.eof()) throw Error(option + ": '" + item + "' is not a number");
@@ -73,7 +72,6 @@ std::vector<T> ParseList(const std::string& text, const std::string& option, dou
     }
     out.push_back(static_cast<T>(v));
   }
-  if (out.empty()) throw Error(option + ": empty list");
   return out;
 }
 
@@ -113,16 +111,9 @@ int Run(const BenchGiArgs& args) {
   const RayTracer tracer(scene);
   const auto vplCounts = ParseList<uint32_t>(args.vpls, "--vpls", 1, 1e7);
   const auto taus = ParseList<float>(args.tau, "--tau", 0, 10);
-  std::vector<std::string> bounds;
-  {
-    std::stringstream ss(args.bounds);
-    std::string b;
-    while (std::getline(ss, b, ','))
-      if (b == "sphere" || b == "box")
-        bounds.push_back(b);
-      else
-        throw Error("--bound: '" + b + "' is not sphere or box");
-  }
+  const std::vector<std::string> bounds = SplitList(args.bounds, "--bound");
+  for (const std::string& b : bounds)
+    if (b != "sphere" && b != "box") throw Error("--bound: '" + b + "' is not sphere or box");
   const int threads = WorkerThreads();
   if (!args.cacheDir.empty()) {
     std::error_code ec;

@@ -20,6 +20,7 @@
 
 #include "lcgi/app/command.h"
 #include "lcgi/app/experiments_sections.h"
+#include "lcgi/app/validators.h"
 #include "lcgi/util/error.h"
 #include "lcgi/util/threads.h"
 
@@ -85,9 +86,8 @@ int Run(const ExperimentArgs& args, const std::string& commandLine) {
   plan.LimitVpls(args.maxVpls);
   std::set<std::string> wanted;
   {
-    std::stringstream ss(args.sections);
     const std::set<std::string> known{"5.2.1", "5.2.2", "5.2.3", "5.3", "5.4", "memory"};
-    for (std::string s; std::getline(ss, s, ',');) {
+    for (const std::string& s : SplitList(args.sections, "--sections")) {
       if (!known.count(s))
         throw Error("--sections: '" + s + "' is not one of 5.2.1, 5.2.2, 5.2.3, 5.3, 5.4, memory");
       wanted.insert(s);

@@ -12,9 +12,7 @@ namespace lcgi::app {
 
 Vec3 ParseVec3(const std::string& text, const std::string& option) {
   std::vector<float> values;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
+  for (const std::string& item : SplitList(text, option)) {
     try {
       size_t used = 0;
       const float v = std::stof(item, &used);
@@ -34,15 +32,17 @@ void AddSceneOptions(CLI::App& app, SceneArgs& args) {
   app.add_option("scene", args.scene, "built-in scene name or JSON scene file")
       ->capture_default_str();
   app.add_option("--mesh-dir", args.meshDir, "folder with the Stanford meshes (or $LCGI_MESH_DIR)");
-  app.add_option("--light-pos", args.lightPos, "first light's position X,Y,Z");
-  app.add_option("--light-dir", args.lightDir, "first light's direction X,Y,Z (spot axis)");
-  app.add_option("--light-intensity", args.lightIntensity, "first light's intensity R,G,B (W/sr)");
+  app.add_option("--light-pos", args.lightPos, "first light's position X,Y,Z")->check(NonEmpty());
+  app.add_option("--light-dir", args.lightDir, "first light's direction X,Y,Z (spot axis)")
+      ->check(NonEmpty());
+  app.add_option("--light-intensity", args.lightIntensity, "first light's intensity R,G,B (W/sr)")
+      ->check(NonEmpty());
   app.add_option("--light-type", args.lightType, "first light's type")
       ->check(CLI::IsMember({"point", "spot"}));
   app.add_option("--light-time", args.lightTime,
                  "pose of the animated light at time T (s); where a moving light starts");
-  app.add_option("--camera-pos", args.cameraPos, "camera position X,Y,Z");
-  app.add_option("--camera-target", args.cameraTarget, "camera target X,Y,Z");
+  app.add_option("--camera-pos", args.cameraPos, "camera position X,Y,Z")->check(NonEmpty());
+  app.add_option("--camera-target", args.cameraTarget, "camera target X,Y,Z")->check(NonEmpty());
   app.add_option("--fov", args.fov, "vertical field of view, degrees")
       ->check(FiniteRange(1, 179, "degrees"));
 }

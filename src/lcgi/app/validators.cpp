@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "lcgi/util/error.h"
+
 namespace lcgi::app {
 namespace {
 
@@ -41,6 +43,24 @@ CLI::Validator FinitePositive(const std::string& unit) {
         return "Value " + text + " is not " + what;
       },
       "POSITIVE");
+}
+
+CLI::Validator NonEmpty() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string { return text.empty() ? "must not be empty" : ""; }, "");
+}
+
+std::vector<std::string> SplitList(const std::string& text, const std::string& option) {
+  if (text.empty()) throw Error(option + ": empty list");
+  std::vector<std::string> items;
+  size_t start = 0;
+  for (;;) {
+    const size_t comma = text.find(',', start);
+    items.push_back(text.substr(start, comma == std::string::npos ? comma : comma - start));
+    if (items.back().empty()) throw Error(option + ": an empty entry in '" + text + "'");
+    if (comma == std::string::npos) return items;
+    start = comma + 1;
+  }
 }
 
 }  // namespace lcgi::app

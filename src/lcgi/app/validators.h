@@ -1,10 +1,12 @@
-// Option checks for CLI11 that refuse NaN: CLI::Range and CLI::PositiveNumber compare with <
-// and >, which are false for NaN, so "--fov nan" passed them.
+// Checks of option values: CLI11 validators that refuse NaN (CLI::Range and
+// CLI::PositiveNumber compare with < and >, which are false for NaN, so "--fov nan" passed
+// them) and empty values, and the split of comma-separated lists.
 #pragma once
 
 #include <CLI/CLI.hpp>
 
 #include <string>
+#include <vector>
 
 namespace lcgi::app {
 
@@ -13,5 +15,13 @@ namespace lcgi::app {
 
 /// A finite number > 0.
 [[nodiscard]] CLI::Validator FinitePositive(const std::string& unit = "");
+
+/// A value that is not the empty string (an option whose empty value would read as not given).
+[[nodiscard]] CLI::Validator NonEmpty();
+
+/// The entries of a comma-separated option value; Error naming the option for an empty value
+/// or an empty entry ("60,", "a,,b": std::getline would drop a trailing one unseen).
+[[nodiscard]] std::vector<std::string> SplitList(const std::string& text,
+                                                 const std::string& option);
 
 }  // namespace lcgi::app

@@ -6,11 +6,13 @@
 #include <sstream>
 
 #include "lcgi/util/error.h"
+#include "lcgi/util/files.h"
 
 namespace lcgi::app {
 
 std::vector<ScriptEvent> ReadScript(const std::string& path,
                                     const std::function<int(std::string_view)>& keyCode) {
+  RequireRegularFile(path, "script file");
   std::ifstream in(path);
   if (!in) throw Error(path + ": cannot read the script");
   std::vector<ScriptEvent> events;

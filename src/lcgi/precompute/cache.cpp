@@ -323,6 +323,7 @@ void SaveCache(const std::string& path, const Precomputed& pre, const CacheSaveO
 }
 
 Precomputed LoadCache(const std::string& path, const CacheLoadOptions& options, CacheInfo* info) {
+  RequireRegularFile(path, "cache file");
   std::ifstream file(path, std::ios::binary);
   if (!file) throw Error(path + ": cannot open the cache file (" + std::strerror(errno) + ")");
   std::error_code ec;

@@ -184,7 +184,7 @@ TEST(Cache, RefusesBadFilesEachWithItsOwnMessage) {
   params.parameterHash = pre.parameters.Hash() + 1;
   refused(good, "other pre-process parameters", params);
   // Missing.
-  refused(dir / "missing.lcgi", "cannot open");
+  refused(dir / "missing.lcgi", "not found");
   // Trailing bytes.
   b = bytes;
   b.push_back(0);

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <string>
 
+#include "lcgi/scene/glbcheck.h"
 #include "lcgi/scene/objcheck.h"
 #include "lcgi/scene/plycheck.h"
 #include "lcgi/util/error.h"
@@ -134,13 +135,12 @@ void CheckFaceIndices(const aiScene& scene, const std::string& path) {
 }  // namespace
 
 MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw Error(path + ": mesh file not found");
-  if (std::filesystem::is_directory(path, ec)) throw Error(path + ": is a folder, not a mesh file");
+  RequireRegularFile(path, "mesh file");
   // assimp's PLY reader runs off its buffer on a broken header or a short body, its MTL reader
-  // on a texture before the first material (SIGSEGV): PLY files, by name or by content, and
-  // the material libraries of any other file that names one (assimp picks its OBJ reader by
-  // content too) are checked first. Only a PLY file is read whole for it.
+  // on a texture before the first material (SIGSEGV), its GLB reader allocates what a chunk
+  // header claims: GLB and PLY files, by name or by content, and the material libraries of
+  // any other file that names one (assimp picks its OBJ reader by content too) are checked
+  // first. Only a PLY file is read whole for it (of a GLB file, the chunk headers).
   {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw Error(path + ": cannot open the mesh file");
@@ -149,7 +149,10 @@ MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
     const std::string_view start(head, static_cast<size_t>(in.gcount()));
     in.clear();
     in.seekg(0);
-    if (LowerCaseExtension(path) == ".ply" || LooksLikePly(start)) {
+    if (LowerCaseExtension(path) == ".glb" || LooksLikeGlb(start)) {
+      std::error_code size;
+      CheckGlbStructure(in, std::filesystem::file_size(path, size), path);
+    } else if (LowerCaseExtension(path) == ".ply" || LooksLikePly(start)) {
       const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
       CheckPlyStructure(bytes, path);
     } else if (const std::string libraries = MaterialLibraryLines(in); !libraries.empty()) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "lcgi/util/error.h"
+#include "lcgi/util/files.h"
 
 namespace lcgi {
 
@@ -154,7 +155,10 @@ void CheckObjMaterialLibraries(std::string_view obj, const std::string& objPath)
   if (objPath.size() >= 3) candidates.insert(objPath.substr(0, objPath.size() - 3) + "mtl");
   for (const fs::path& mtl : candidates) {
     std::error_code ec;
-    if (!fs::is_regular_file(mtl, ec)) continue;
+    // assimp reads no file where there is none, and fails on a folder with its own error; a
+    // FIFO or a device would block it or never end.
+    if (!fs::exists(mtl, ec) || fs::is_directory(mtl, ec)) continue;
+    RequireRegularFile(mtl.string(), "material library");
     std::ifstream in(mtl, std::ios::binary);
     if (!in) continue;
     const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};

@@ -18,6 +18,7 @@
 #include "lcgi/scene/shapes.h"
 #include "lcgi/scene/transform.h"
 #include "lcgi/util/error.h"
+#include "lcgi/util/files.h"
 
 #ifndef LCGI_DEFAULT_MESH_DIR
 #define LCGI_DEFAULT_MESH_DIR "../shared/meshes"
@@ -257,6 +258,11 @@ class SceneBuilder {
     if (!fs::exists(p, ec))
       r_.Fail("extends", "'" + base + "' is neither a built-in scene nor a file (looked for " +
                              p.string() + ")");
+    try {
+      RequireRegularFile(p.string(), "scene file");  // a FIFO or a device would never end
+    } catch (const Error& e) {
+      r_.Fail("extends", e.what());
+    }
     return LoadSceneFile(p.string(), options_, depth_ + 1);
   }
 
@@ -661,8 +667,7 @@ Scene ParseSceneJson(std::string_view text, const std::string& label, const std:
 }
 
 Scene LoadSceneFile(const std::string& path, const SceneLoadOptions& options, int depth) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw Error(path + ": scene file not found");
+  RequireRegularFile(path, "scene file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open the scene file");
   std::ostringstream text;

@@ -34,7 +34,7 @@ std::vector<std::string> BuiltinSceneNames() {
 Scene LoadScene(const std::string& nameOrPath, const SceneLoadOptions& options) {
   if (FindBuiltinScene(nameOrPath)) return LoadBuiltinScene(nameOrPath, options);
   std::error_code ec;
-  if (std::filesystem::is_regular_file(nameOrPath, ec)) return LoadSceneFile(nameOrPath, options);
+  if (std::filesystem::exists(nameOrPath, ec)) return LoadSceneFile(nameOrPath, options);
   std::string names;
   for (const std::string& n : BuiltinSceneNames()) names += (names.empty() ? "" : ", ") + n;
   if (nameOrPath.find('/') != std::string::npos || nameOrPath.find('.') != std::string::npos)
