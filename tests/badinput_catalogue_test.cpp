@@ -398,6 +398,8 @@ std::vector<Case> Catalogue() {
   // NaN passed CLI::Range and CLI::PositiveNumber (every comparison with NaN is false): --fov nan
   // aborted in Embree, --tau nan and the spacings were refused by the library without the option.
   c.push_back({"CliFovNan", {}, Render({"--fov", "nan"}), {"--fov", "nan"}});
+  c.push_back({"CliBenchUnknown", {}, {"bench", "foo"}, {"foo"}});
+  c.push_back({"CliBenchMissing", {}, {"bench"}, {"bench", "gi", "rays"}});
   // An empty entry of a list was dropped (the benchmark measured less than asked, or nothing).
   c.push_back({"CliBenchListTrailingComma",
                {},
