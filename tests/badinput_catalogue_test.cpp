@@ -225,6 +225,9 @@ std::vector<Case> Catalogue() {
                         {"bad.json", "lights[0].intensity"}));
   c.push_back(SceneCase("JsonScaledBeyondReach", Room(R"(, "transform": {"scale": 1e30})"),
                         {"bad.json", "vertex", "1e15"}));
+  // A 100k-character key: its message was as long, after 16 s of edit distances for 10 MB.
+  c.push_back(SceneCase("JsonHugeUnknownKey", Room(", \"" + std::string(100000, 'k') + "\": 1"),
+                        {"bad.json", "unknown key", "kkk...'"}));
   c.push_back(SceneCase("JsonLightWithoutType",
                         R"({"shapes": [{"type": "box", "min": [0, 0, 0], "max": [1, 1, 1]}],
                             "lights": [{"position": [1, 1, 1], "intensity": 1}]})",
@@ -466,6 +469,7 @@ TEST_P(BadInput, RefusedInOneLineWithoutCrashOrOverwrite) {
   const std::vector<std::string> lines = test::Lines(r.err);
   ASSERT_EQ(lines.size(), 1u) << "stderr:\n" << r.err;
   EXPECT_TRUE(lines[0].starts_with("lcgi: ")) << lines[0];
+  EXPECT_LT(lines[0].size(), 1000u) << "a message of " << lines[0].size() << " characters";
   for (const std::string& needle : c.needles)
     EXPECT_NE(lines[0].find(needle), std::string::npos)
         << "'" << needle << "' not in: " << lines[0];

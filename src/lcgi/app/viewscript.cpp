@@ -30,7 +30,7 @@ std::vector<ScriptEvent> ReadScript(const std::string& path,
       std::string name;
       if (!(line >> name)) throw Error(where + "'" + command + "' needs a key name");
       const int code = keyCode(name);
-      if (code < 0) throw Error(where + "unknown key '" + name + "'");
+      if (code < 0) throw Error(where + "unknown key '" + Shown(name) + "'");
       return code;
     };
     auto count = [&](const char* what) {
@@ -67,12 +67,12 @@ std::vector<ScriptEvent> ReadScript(const std::string& path,
     } else if (command == "quit") {
       e.kind = K::kQuit;
     } else {
-      throw Error(where + "unknown command '" + command +
+      throw Error(where + "unknown command '" + Shown(command) +
                   "' (key, down, up, hold, drag, wait, sleep, screenshot, capture, quit)");
     }
     std::string rest;
     if (e.kind != K::kScreenshot && e.kind != K::kCapture && (line >> rest))
-      throw Error(where + "unexpected '" + rest + "' after '" + command + "'");
+      throw Error(where + "unexpected '" + Shown(rest) + "' after '" + command + "'");
     events.push_back(std::move(e));
   }
   return events;

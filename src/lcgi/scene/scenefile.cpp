@@ -99,15 +99,16 @@ class Reader {
       std::string best;
       size_t bestDistance = std::string::npos;
       for (const std::string& a : allowed) {
+        if (key.size() > 2 * a.size() + 8) continue;  // no near miss (a 10 MB key took 16 s)
         const size_t d = EditDistance(key, a);
         if (d < bestDistance) bestDistance = d, best = a;
       }
-      std::string what = "unknown key '" + key + "'";
+      std::string what = "unknown key '" + Shown(key) + "'";
       if (!best.empty() && bestDistance <= std::max<size_t>(2, best.size() / 3))
         what += " (did you mean '" + best + "'?)";
       else
         what += " (valid keys: " + ListNames(allowed) + ")";
-      Fail(Join(field, key), what);
+      Fail(Join(field, Shown(key)), what);
     }
   }
 
