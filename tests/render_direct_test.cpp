@@ -459,7 +459,10 @@ TEST(RenderDirect, CaptureHoldsTheTracedRays) {
   EXPECT_EQ(capture.primary.rays.size(), capture.primary.valid.size());
 }
 
-TEST(RenderDirect, BadOptionsThrow) {
+// Bad options are an Error, and so are lights and cameras the library cannot trace (for the
+// renderer too, not only for the scene loader): a light at 1e30 m and a NaN field of view
+// aborted in Embree's traversal.
+TEST(RenderDirect, BadOptionsLightsAndCamerasThrow) {
   const Scene scene = PlaneScene();
   const RayTracer tracer(scene);
   const Renderer renderer(tracer);
@@ -474,17 +477,9 @@ TEST(RenderDirect, BadOptionsThrow) {
   o.spp = 1;
   o.tileSize = 12;
   EXPECT_THROW((void)renderer.Render(scene.camera, {}, o), Error);
-}
-
-// Lights the library cannot trace are an Error for the renderer too (not only for the scene
-// loader): a light beyond kMaxCoordinate aborted in Embree.
-TEST(RenderDirect, BadLightsThrow) {
-  const Scene scene = PlaneScene();
-  const RayTracer tracer(scene);
-  const Renderer renderer(tracer);
-  RenderOptions o;
-  o.width = 8;
-  o.height = 8;
+  o.tileSize = RenderOptions{}.tileSize;
+  o.height = 16;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
   Light good;
   good.position = {0.2f, 0.3f, 1.0f};
   Light l = good;
@@ -495,21 +490,9 @@ TEST(RenderDirect, BadLightsThrow) {
   l.intensity = Rgb{1e38f};
   EXPECT_THROW((void)renderer.Render(scene.camera, {&l, 1}, o), Error);
   l = good;
-  l.position.y = std::numeric_limits<float>::quiet_NaN();
+  l.position.y = nan;
   EXPECT_THROW((void)renderer.Render(scene.camera, {&l, 1}, o), Error);
-}
 
-// A camera that makes no image is an Error, not rays with NaN directions (a NaN field of view
-// aborted in Embree's packet traversal).
-TEST(RenderDirect, BadCamerasThrow) {
-  const Scene scene = PlaneScene();
-  const RayTracer tracer(scene);
-  const Renderer renderer(tracer);
-  RenderOptions o;
-  o.width = 16;
-  o.height = 16;
-  EXPECT_NO_THROW((void)renderer.Render(scene.camera, {}, o));
-  const float nan = std::numeric_limits<float>::quiet_NaN();
   for (float fov : {nan, 0.0f, 180.0f, -10.0f, std::numeric_limits<float>::infinity()}) {
     Camera c = scene.camera;
     c.fovYDeg = fov;
