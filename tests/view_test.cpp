@@ -296,5 +296,22 @@ TEST(View, FramesLimitClosesTheWindowAndSpaceAnimates) {
   EXPECT_GT(MeanAbsDiff(a, b), 0.005 * MeanLuminance(a));
 }
 
+// Brightening a light stops at kMaxIntensity: 400 presses of + (1.25^400 = 1e38) made the next
+// frame's GiPipeline refuse the light and the viewer stop with its Error.
+TEST(View, BrighteningStopsAtTheLargestIntensity) {
+  if (!OnPath("xvfb-run")) GTEST_SKIP() << "xvfb-run is not installed";
+  const fs::path dir = test::ScratchFolder();
+  std::string script;
+  for (int i = 0; i < 400; ++i) script += "key +\n";
+  test::WriteBytes(dir / "script.txt", script + "wait 2\nscreenshot bright.png\nquit\n");
+  std::vector<std::string> args = {"cornell", "--width",  "32",        "--height",
+                                   "32",      "--script", "script.txt"};
+  for (const std::string& a : SmallGi()) args.push_back(a);
+  const CliResult r = RunViewer(dir, args);
+  ASSERT_TRUE(r.exited) << "signal " << r.signal;
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_TRUE(fs::exists(dir / "bright.png"));
+}
+
 }  // namespace
 }  // namespace lcgi

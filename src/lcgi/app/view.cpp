@@ -519,7 +519,12 @@ class Viewer {
       case SDLK_EQUALS:
       case SDLK_PLUS:
       case SDLK_KP_PLUS:
-        if (light) light->intensity = light->intensity * 1.25f, lightsDirty_ = true;
+        // Up to kMaxIntensity, beyond which ValidateLights refuses the light (held down, the
+        // key reaches it in some ten seconds).
+        if (light &&
+            std::max({light->intensity.r, light->intensity.g, light->intensity.b}) * 1.25f <=
+                kMaxIntensity)
+          light->intensity = light->intensity * 1.25f, lightsDirty_ = true;
         break;
       case SDLK_MINUS:
       case SDLK_KP_MINUS:
