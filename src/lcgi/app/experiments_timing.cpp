@@ -63,13 +63,17 @@ double Mean(const std::vector<double>& v) {
 /// between runs and machines and cut sizes do not, so the pose is the same in every run.
 size_t NearestToMeans(std::initializer_list<const std::vector<double>*> series) {
   size_t n = SIZE_MAX;
-  for (const std::vector<double>* v : series) n = std::min(n, v->size());
+  std::vector<double> means;
+  for (const std::vector<double>* v : series) {
+    n = std::min(n, v->size());
+    means.push_back(std::max(1e-9, Mean(*v)));
+  }
   size_t best = 0;
   double bestScore = INFINITY;
   for (size_t i = 0; i < n; ++i) {
     double score = 0;
-    for (const std::vector<double>* v : series)
-      score += std::abs((*v)[i] / std::max(1e-9, Mean(*v)) - 1);
+    size_t k = 0;
+    for (const std::vector<double>* v : series) score += std::abs((*v)[i] / means[k++] - 1);
     if (score < bestScore) bestScore = score, best = i;
   }
   return best;

@@ -61,8 +61,7 @@ Scene LoadSceneFromArgs(const SceneArgs& args) {
   // Positions within the reach Scene::Validate allows, named by their option here.
   const auto position = [](const std::string& text, const std::string& option) {
     const Vec3 p = ParseVec3(text, option);
-    if (MaxComponent(Max(p, -p)) > kMaxCoordinate)
-      throw Error(option + ": coordinates must be within 1e15 m of the origin");
+    if (!WithinReach(p)) throw Error(option + ": coordinates must be within 1e15 m of the origin");
     return p;
   };
   if (!args.lightPos.empty()) scene.lights[0].position = position(args.lightPos, "--light-pos");

@@ -58,11 +58,6 @@ uint64_t Scene::GeometryHash() const {
 }
 
 namespace {
-/// |x|, |y|, |z| at most kMaxCoordinate (false for NaN).
-bool WithinReach(Vec3 p) {
-  return std::abs(p.x) <= kMaxCoordinate && std::abs(p.y) <= kMaxCoordinate &&
-         std::abs(p.z) <= kMaxCoordinate;
-}
 constexpr const char* kReach = "1e15 m of the origin in x, y and z";
 }  // namespace
 
@@ -87,9 +82,9 @@ void Scene::Validate() const {
     for (int c = 0; c < 3; ++c)
       if (!(m.albedo[c] >= 0 && m.albedo[c] <= 1))
         throw Error(where + ": material '" + m.name + "': albedo must be in [0, 1]");
-  if (!IsFinite(camera.position) || !WithinReach(camera.position))
+  if (!WithinReach(camera.position))
     throw Error(where + ": camera.position: must be finite and within " + kReach);
-  if (!IsFinite(camera.target) || !WithinReach(camera.target))
+  if (!WithinReach(camera.target))
     throw Error(where + ": camera.target: must be finite and within " + kReach);
   if (LengthSquared(camera.target - camera.position) == 0)
     throw Error(where + ": camera: the camera looks at its own position");

@@ -1,6 +1,7 @@
 // The scene model: one static triangle soup with materials, a camera and dynamic real lights.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -34,6 +35,12 @@ inline constexpr float kMaxCoordinate = 1e15f;
 /// The largest intensity of a light, W/sr: its power 4 pi I and the VPLs' sums of it stay
 /// finite in float.
 inline constexpr float kMaxIntensity = 1e30f;
+
+/// |x|, |y|, |z| at most kMaxCoordinate (false for NaN and infinities).
+inline bool WithinReach(Vec3 p) {
+  return std::abs(p.x) <= kMaxCoordinate && std::abs(p.y) <= kMaxCoordinate &&
+         std::abs(p.z) <= kMaxCoordinate;
+}
 
 /// A real light. Point: I(w) = intensity. Spot: I(w) = intensity * max(0, dot(w, direction))
 /// (the thesis' 180-degree cosine fall-off), optionally cut off outside a narrower cone.
