@@ -275,6 +275,49 @@ TEST(GiPipeline, AutoPicksByVplCount) {
   EXPECT_EQ(GiOptions{}.autoThresholdStoredTerms, avx2 ? 0u : 6000u);
 }
 
+// --bound auto with calibration (the default): the first frame uses the thresholds' method, the
+// second the other one, then the faster is kept; every frame's result is that of its method
+// chosen directly, and the frame's stats name it.
+TEST(GiPipeline, AutoTimesBothMethodsAndKeepsOne) {
+  const Prepared& p = Prepare("cornell", 3000, 1500);
+  GiOptions o;
+  o.method = GiMethod::kAuto;
+  o.autoProbeInterval = 3;
+  GiPipeline pipeline(*p.tracer, p.pre, o);
+  const bool prior = pipeline.usesBruteForce();
+  std::string used;
+  for (int f = 0; f < 8; ++f) {
+    std::vector<Light> lights = p.scene.lights;
+    lights[0].position.x += 0.02f * static_cast<float>(f);
+    GiFrameStats s;
+    const std::vector<Rgb> e = pipeline.Update(lights, &s);
+    EXPECT_EQ(s.bruteForce, pipeline.usesBruteForce());
+    EXPECT_EQ(s.meanCut > 0, !s.bruteForce);
+    const GiMethod method = s.bruteForce ? GiMethod::kBruteForce : GiMethod::kLightcuts;
+    EXPECT_EQ(e, Irradiance(p, lights, method)) << "frame " << f;
+    used += s.bruteForce ? 'b' : 'l';
+  }
+  EXPECT_EQ(used[0] == 'b', prior);
+  EXPECT_NE(used[0], used[1]);  // the other method timed
+  // From the third frame on the kept one, with the other timed again three frames after the
+  // choice (frame 5, counting from 0): kept, kept, kept, other, and then the new choice.
+  const AutoMethod& a = pipeline.autoMethod();
+  EXPECT_GT(a.time(true), 0.0);
+  EXPECT_GT(a.time(false), 0.0);
+  EXPECT_EQ(used[2], used[3]);
+  EXPECT_EQ(used[3], used[4]);
+  EXPECT_NE(used[4], used[5]);
+  EXPECT_EQ(used[7] == 'b', a.keptBrute());
+  // Without calibration every frame uses the thresholds' method.
+  o.autoCalibrate = false;
+  GiPipeline fixed(*p.tracer, p.pre, o);
+  for (int f = 0; f < 3; ++f) {
+    GiFrameStats s;
+    fixed.Update(p.scene.lights, &s);
+    EXPECT_EQ(s.bruteForce, prior);
+  }
+}
+
 // The term cache is used with cut reuse in a build that keeps terms, never by the brute force;
 // the second frame reads its terms, and the irradiance is the same as without it to the half
 // floats' rounding.

@@ -151,6 +151,9 @@ const Registrar kRegistrar{
        // Off by default: every frame is then the image `render --light-time` makes (stored
        // terms are half floats: a frame that reads them differs in the last bits).
        a->gi.termCacheMb = 0;
+       // --bound auto keeps the thresholds' method for every frame, for the same reason (timing
+       // both methods would switch between them).
+       a->gi.gi.autoCalibrate = false;
        AddGiOptions(app, a->gi, /*withSwitch=*/false);
        app.add_option("-o,--output", a->output,
                       "a video (.mp4, .mkv, .mov, .avi; needs ffmpeg) or a folder for PNG frames")

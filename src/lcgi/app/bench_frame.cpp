@@ -90,6 +90,7 @@ int Run(const BenchFrameArgs& a) {
     giCpu = renderCpu = 0;
   }
   std::vector<double> total, vpl, tree, cuts, render, cut;
+  int bruteFrames = 0;  // --bound auto chooses per frame
   const double cpu0 = ProcessCpuSeconds();
   const auto start = Clock::now();
   for (int f = 1; f <= a.frames; ++f) {
@@ -102,12 +103,13 @@ int Run(const BenchFrameArgs& a) {
     tree.push_back(s.treeMs);
     cuts.push_back(s.cutsMs);
     render.push_back(r.totalSeconds * 1e3);
-    cut.push_back(s.meanCut);
+    if (!s.bruteForce) cut.push_back(s.meanCut);
+    bruteFrames += s.bruteForce;
   }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   const double cpu = ProcessCpuSeconds() - cpu0;
   const double median = Median(total);
-  const bool brute = session.pipeline().usesBruteForce();
+  const bool brute = session.pipeline().usesBruteForce();  // the last frame's
   const int threads = WorkerThreads();
   const double cpuPerFrame = 1e3 * cpu / a.frames;  // ms
   PrintJsonLine({
@@ -119,6 +121,8 @@ int Run(const BenchFrameArgs& a) {
       {"points", pre.points.size()},
       {"vpls", pre.vpls.size()},
       {"method", brute ? "brute" : (a.gi.bound == "auto" ? "sphere" : a.gi.bound)},
+      {"bound", a.gi.bound},
+      {"brute_frames", bruteFrames},
       {"tau", a.gi.gi.cuts.tau},
       {"threads", threads},
       {"light_moves", true},

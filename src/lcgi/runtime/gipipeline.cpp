@@ -67,6 +67,10 @@ GiOptions Resolved(const GiOptions& options) {
   return o;
 }
 
+bool Calibrates(const GiOptions& options) {
+  return options.method == GiMethod::kAuto && options.autoCalibrate;
+}
+
 }  // namespace
 
 GiPipeline::GiPipeline(const RayTracer& tracer, const Precomputed& pre, const GiOptions& options)
@@ -74,8 +78,11 @@ GiPipeline::GiPipeline(const RayTracer& tracer, const Precomputed& pre, const Gi
       pre_(pre),
       options_(Resolved(options)),
       brute_(UsesBruteForce(pre, options)),
-      storedTerms_(!brute_ && UsesStoredTerms(options)),
-      in_(pre, brute_, options_.cuts),
+      storedTerms_((!brute_ || Calibrates(options)) && UsesStoredTerms(options)),
+      auto_(brute_, {.calibrate = Calibrates(options),
+                     .lightcutsWarmup = storedTerms_ ? 1u : 0u,
+                     .probeInterval = options.autoProbeInterval}),
+      in_(pre, brute_ && !Calibrates(options), options_.cuts),
       terms_(options_.termCacheBytes) {
   irradiance_.assign(pre.points.size(), Rgb{});
 }
@@ -92,6 +99,7 @@ void GiPipeline::UpdateLighting(std::span<const Light> lights, GiFrameStats* sta
   ValidateLights(lights, "GiPipeline");
   GiFrameStats local;
   GiFrameStats& s = stats ? *stats : local;  // only the vpl, energy and tree fields are written
+  if (options_.method == GiMethod::kAuto) brute_ = auto_.BeginFrame();
   const StageTimer vpl;
   s.energy = VplEnergyStats{};
   power_ = ComputeVplPower(tracer_, *in_.vpls, lights, options_.energy, &s.energy);
@@ -101,6 +109,7 @@ void GiPipeline::UpdateLighting(std::span<const Light> lights, GiFrameStats* sta
   const StageTimer tree;
   if (!brute_) RefreshTree(*in_.tree, *in_.vpls, intensity_, lighting_);
   tree.Stop(s.treeMs, s.treeCpuMs);
+  treeCpuMs_ = s.treeCpuMs;
 }
 
 const std::vector<Rgb>& GiPipeline::ComputeIrradiance(GiFrameStats* stats) {
@@ -122,6 +131,7 @@ const std::vector<Rgb>& GiPipeline::ComputeIrradiance(GiFrameStats* stats) {
     s.meanCut = s.cuts.MeanCutSize();
   }
   cuts.Stop(s.cutsMs, s.cutsCpuMs);
+  if (options_.method == GiMethod::kAuto) auto_.Report(s.cutsCpuMs + (brute_ ? 0 : treeCpuMs_));
   return irradiance_;
 }
 

@@ -7,6 +7,7 @@
 
 #include "lcgi/precompute/precompute.h"
 #include "lcgi/rt/raytracer.h"
+#include "lcgi/runtime/automethod.h"
 #include "lcgi/runtime/bounds.h"
 #include "lcgi/runtime/lightcuts.h"
 #include "lcgi/runtime/receivergroups.h"
@@ -20,7 +21,9 @@ namespace lcgi {
 enum class GiMethod : uint8_t {
   kLightcuts,   ///< Lightcuts with CutOptions::bound (sphere or box)
   kBruteForce,  ///< the exact sum over every visible VPL (vectorised)
-  kAuto,        ///< brute force below autoThreshold VPLs, Lightcuts (sphere) above
+  /// the faster of the brute force and Lightcuts (sphere) on this machine: at first the
+  /// thresholds' choice, then both timed (GiOptions::autoCalibrate)
+  kAuto,
 };
 
 /// Options of the run-time stage.
@@ -63,6 +66,15 @@ struct GiOptions {
 #else
   uint32_t autoThresholdStoredTerms = autoThreshold;
 #endif
+  /// kAuto: the thresholds above choose the first frames' method; then the other method runs
+  /// for a frame (Lightcuts for two with stored terms: the first stores them) and the one whose
+  /// tree refresh and cuts (or brute force) took less process CPU time is kept, the other timed
+  /// again every autoProbeInterval frames (AutoMethod). The thresholds were measured on two
+  /// machines and were wrong on a third (Zen 3: at 6.5k VPLs the brute force took 0.8x the
+  /// time of Lightcuts). Both methods' inputs are kept (the receiver groups: about the
+  /// visibility's memory again). false: the thresholds alone, the same method every frame.
+  bool autoCalibrate = true;
+  uint32_t autoProbeInterval = 64;  ///< frames; 0: the other method is timed once only
 };
 
 /// Whether Lightcuts with these options keeps and reads stored terms (ExactTermCache): a term
@@ -126,9 +138,13 @@ class GiPipeline {
   /// The VPLs in the leaf order of the tree in use.
   [[nodiscard]] std::span<const Vpl> vpls() const { return *in_.vpls; }
   [[nodiscard]] const Precomputed& precomputed() const { return pre_; }
+  /// Whether the last UpdateLighting chose the brute force (before the first: the first
+  /// frame's method). Changes from frame to frame only with GiMethod::kAuto (autoCalibrate).
   [[nodiscard]] bool usesBruteForce() const { return brute_; }
-  /// Whether the cuts keep and read stored terms (false for the brute force).
-  [[nodiscard]] bool usesStoredTerms() const { return storedTerms_; }
+  /// Whether the cuts keep and read stored terms (false while the brute force is in use).
+  [[nodiscard]] bool usesStoredTerms() const { return storedTerms_ && !brute_; }
+  /// GiMethod::kAuto's choice and timings so far.
+  [[nodiscard]] const AutoMethod& autoMethod() const { return auto_; }
   [[nodiscard]] const GiOptions& options() const { return options_; }
   /// The exactly summed clusters' terms kept so far.
   [[nodiscard]] const ExactTermCache& termCache() const { return terms_; }
@@ -137,8 +153,10 @@ class GiPipeline {
   const RayTracer& tracer_;
   const Precomputed& pre_;
   GiOptions options_;
-  bool brute_ = false;
-  bool storedTerms_ = false;
+  bool brute_ = false;        // this frame's method
+  bool storedTerms_ = false;  // Lightcuts, when in use, keeps terms
+  AutoMethod auto_;
+  double treeCpuMs_ = 0;  // this frame's tree refresh
   GiInputs in_;
   TreeLighting lighting_;
   ExactTermCache terms_;
