@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -289,6 +290,24 @@ TEST(Bounds, SixteenLanesMatchScalar) {
       EXPECT_LT(truth, 1e-9) << "case " << i;
     else
       EXPECT_GE(bound, truth) << "case " << i;
+#if !defined(__AVX512F__)
+    // AVX2: the cut loop takes the bounds 8 lanes at a time; the same instructions per lane,
+    // so the same bits as 16 wide.
+    using lanes::F8;
+    for (int h = 0; h < 2; ++h) {
+      alignas(32) float s8[8], b8[8];
+      const auto half = [&](const float* v) { return F8(_mm256_loadu_ps(v + 8 * h)); };
+      _mm256_store_ps(
+          s8,
+          bounds::Sphere<F8>(c.g, half(px), half(py), half(pz), half(nx), half(ny), half(nz)).v);
+      _mm256_store_ps(
+          b8, bounds::Box<F8>(c.g, half(px), half(py), half(pz), half(nx), half(ny), half(nz)).v);
+      for (int k = 0; k < 8; ++k) {
+        EXPECT_EQ(std::bit_cast<uint32_t>(s8[k]), std::bit_cast<uint32_t>(s[8 * h + k]));
+        EXPECT_EQ(std::bit_cast<uint32_t>(b8[k]), std::bit_cast<uint32_t>(b[8 * h + k]));
+      }
+    }
+#endif
   }
 }
 #endif

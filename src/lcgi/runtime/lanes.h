@@ -258,6 +258,53 @@ inline F16 SignOf(F16 a) {
   return {_mm256_or_ps(_mm256_and_ps(a.lo, sign), one),
           _mm256_or_ps(_mm256_and_ps(a.hi, sign), one)};
 }
+/// Eight lanes, one AVX2 register: half of F16, for maths whose temporaries would not fit the
+/// registers sixteen wide (two registers per value).
+struct M8 {
+  __m256 m;
+  friend M8 operator|(M8 a, M8 b) { return {_mm256_or_ps(a.m, b.m)}; }
+  friend M8 operator&(M8 a, M8 b) { return {_mm256_and_ps(a.m, b.m)}; }
+};
+struct F8 {
+  __m256 v;
+  F8() = default;
+  F8(__m256 x) : v(x) {}                 // NOLINT: implicit on purpose
+  F8(float s) : v(_mm256_set1_ps(s)) {}  // NOLINT: broadcasts, as F16
+  friend F8 operator+(F8 a, F8 b) { return _mm256_add_ps(a.v, b.v); }
+  friend F8 operator-(F8 a, F8 b) { return _mm256_sub_ps(a.v, b.v); }
+  friend F8 operator*(F8 a, F8 b) { return _mm256_mul_ps(a.v, b.v); }
+  friend F8 operator-(F8 a) { return _mm256_sub_ps(_mm256_setzero_ps(), a.v); }
+  friend M8 operator<(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OQ)}; }
+  friend M8 operator<=(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
+  friend M8 operator>(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
+  friend M8 operator>=(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GE_OQ)}; }
+};
+inline F8 Max(F8 a, F8 b) {
+  return _mm256_max_ps(a.v, b.v);
+}
+inline F8 Min(F8 a, F8 b) {
+  return _mm256_min_ps(a.v, b.v);
+}
+inline F8 Abs(F8 a) {
+  return _mm256_and_ps(a.v, _mm256_castsi256_ps(_mm256_set1_epi32(INT32_MAX)));
+}
+inline F8 Select(M8 m, F8 a, F8 b) {
+  return _mm256_blendv_ps(b.v, a.v, m.m);
+}
+inline F8 Rcp(F8 a) {
+  return detail::Rcp8(a.v);
+}
+inline F8 Rsqrt(F8 a) {
+  return detail::Rsqrt8(a.v);
+}
+inline F8 SqrtFast(F8 a) {
+  return a * Rsqrt(Max(a, F8(1e-30f)));
+}
+inline F8 SignOf(F8 a) {
+  const __m256 sign = _mm256_castsi256_ps(_mm256_set1_epi32(INT32_MIN));
+  return _mm256_or_ps(_mm256_and_ps(a.v, sign), _mm256_set1_ps(1.0f));
+}
+
 /// The sum of the sixteen lanes.
 inline float Sum16(F16 v) {
   return detail::Sum8(_mm256_add_ps(v.lo, v.hi));

@@ -440,8 +440,7 @@ class GroupCutter {
       AddFinal(mg, n.intensity);
       return;
     }
-    F16 bound = o_.bound == Bound::kSphere ? bounds::Sphere<F16>(n.geometry, X, Y, Z, NX, NY, NZ)
-                                           : bounds::Box<F16>(n.geometry, X, Y, Z, NX, NY, NZ);
+    F16 bound = GroupBound(n.geometry);
     if (o_.clamp > 0) bound = lanes::Min(bound, F16(o_.clamp));
     bound = lanes::Select(M16::FromBits(vis), bound * n.luminance, F16(0.0f));
     // Key: the bound relative to each receiver's current estimate, its kQuorum-th largest over
@@ -479,6 +478,24 @@ class GroupCutter {
         _mm_prefetch(line + 64, _MM_HINT_T0);
       }
     }
+  }
+
+  // The cluster bound of M G for the 16 receivers.
+  [[nodiscard]] F16 GroupBound(const ClusterGeometry& g) const {
+#if defined(__AVX512F__)
+    return o_.bound == Bound::kSphere ? bounds::Sphere<F16>(g, X, Y, Z, NX, NY, NZ)
+                                      : bounds::Box<F16>(g, X, Y, Z, NX, NY, NZ);
+#else
+    // AVX2: each half of 8 lanes on its own (sixteen lanes take two registers per value and
+    // the bound's temporaries spill to the stack).
+    using lanes::F8;
+    const auto half = [&](F8 x, F8 y, F8 z, F8 nx, F8 ny, F8 nz) {
+      return o_.bound == Bound::kSphere ? bounds::Sphere<F8>(g, x, y, z, nx, ny, nz).v
+                                        : bounds::Box<F8>(g, x, y, z, nx, ny, nz).v;
+    };
+    return {half(X.lo, Y.lo, Z.lo, NX.lo, NY.lo, NZ.lo),
+            half(X.hi, Y.hi, Z.hi, NX.hi, NY.hi, NZ.hi)};
+#endif
   }
 
   // An exact node of the cut (a light, or a cluster with a zero bound) with M G = mg.
