@@ -19,7 +19,10 @@ namespace lcgi {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr int kMaxVertices = 64;  // a cell with more vertices than this is degenerate input
+// Vertices of a cell, at most: a site's cell can border many small cells (a VPL next to the
+// silhouette samples of the VPL update: cornell at 300 VPLs had a cell of more than 64) and more
+// than this is degenerate input.
+constexpr int kMaxVertices = 256;
 // Half-side of the initial square in the gnomonic plane: cells up to atan(8) = 83 degrees from
 // their site along the axes.
 constexpr double kGnomonicHalfSide = 8;
@@ -49,7 +52,7 @@ inline bool AnyAbove(const double* x, const double* y, int m, double a, double b
 #endif
 
 // A convex polygon in the local coordinates of a site (counter-clockwise), clipped in place.
-// Two vertex buffers of 64 vertices: 2 KiB, on the stack of each worker.
+// Two vertex buffers of kMaxVertices vertices: 8 KiB, on the stack of each worker.
 class CellPolygon {
  public:
   void Square(double x0, double y0, double x1, double y1) {

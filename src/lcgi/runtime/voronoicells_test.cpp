@@ -106,6 +106,43 @@ TEST(VoronoiCells, SphereOneSidedSitesFallBackToQhull) {
   for (size_t k = 0; k < sites.size(); ++k) EXPECT_EQ(c.area[k], q.area[k]);
 }
 
+// A site ringed by many close neighbours has a cell of as many sides: the VPL update's VPL
+// sites next to its fine silhouette samples (cornell at 300 VPLs had a cell of more than 64,
+// which fell back to Qhull and took the VPL update from 7 ms to 50). 150 sites irregularly
+// spaced on a circle about the site (every bisector then bounds its cell), random sites
+// farther out.
+TEST(VoronoiCells, ManySidedCellsAreClipped) {
+  Rng rng(5);
+  constexpr int kRing = 150;
+  std::vector<Vec3> sphere = {{0, 0, 1}};
+  std::vector<Point2> disc = {{0, 0}};
+  for (int k = 0; k < kRing; ++k) {
+    const double phi = 2 * kPiD * (k + 0.3 * rng.NextFloat()) / kRing;
+    const double theta = 15 * kPiD / 180, r = 0.3;
+    sphere.push_back(Vec3(static_cast<float>(std::sin(theta) * std::cos(phi)),
+                          static_cast<float>(std::sin(theta) * std::sin(phi)),
+                          static_cast<float>(std::cos(theta))));
+    disc.push_back({r * std::cos(phi), r * std::sin(phi)});
+  }
+  while (sphere.size() < 2000) {
+    const Vec3 d = UniformSphere(rng);
+    if (d.z < std::cos(25 * kPiD / 180)) sphere.push_back(d);
+  }
+  while (disc.size() < 2000) {
+    const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
+    if (x * x + y * y <= 0.81 && x * x + y * y > 0.16) disc.push_back({x, y});
+  }
+  const VoronoiAreas cs = SphereVoronoiAreas(sphere, Clipping());
+  ExpectSameCells(cs, SphereVoronoiAreas(sphere), 4 * kPiD);
+  const VoronoiAreas cd = DiscVoronoiAreas(disc, 0.9, Clipping());
+  ExpectSameCells(cd, DiscVoronoiAreas(disc, 0.9), kPiD * 0.81);
+  // The ringed cells are polygons of 150 sides about the circles their bisectors touch, of
+  // radius 7.5 degrees and 0.15.
+  const double cap = 2 * kPiD * (1 - std::cos(7.5 * kPiD / 180));
+  EXPECT_NEAR(cs.area[0], cap, 1e-3 * cap);
+  EXPECT_NEAR(cd.area[0], kPiD * 0.15 * 0.15, 1e-3 * kPiD * 0.15 * 0.15);
+}
+
 TEST(VoronoiCells, DiscEqualsQhull) {
   Rng rng(41);
   std::vector<Point2> uniform, mixed;
