@@ -141,6 +141,22 @@ std::function<void(const fs::path&)> Fifo(const std::string& name) {
   return [name](const fs::path& dir) { ASSERT_EQ(::mkfifo((dir / name).c_str(), 0600), 0); };
 }
 
+// Albedo textures: a missing one, one that is not an image (the mesh, material and texture
+// named).
+void AddTextureCases(std::vector<Case>& c) {
+  for (const auto& [name, file] : {std::pair{"MeshTextureMissing", "gone.png"},
+                                   std::pair{"MeshTextureNotAnImage", "junk.png"}})
+    c.push_back({name,
+                 {{"bad.json", RoomWithMesh("tex.obj")},
+                  {"tex.obj",
+                   "mtllib tex.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\n"
+                   "vt 0 1\nf 1/1 2/2 3/3\n"},
+                  {"tex.mtl", std::string("newmtl m\nKd 1 1 1\nmap_Kd ") + file + "\n"},
+                  {"junk.png", "not a PNG"}},
+                 Precompute(),
+                 {"bad.json", "meshes[0].file", "tex.obj", "material 'm'", file}});
+}
+
 std::vector<Case> Catalogue() {
   std::vector<Case> c;
   // ---- files that are not regular files: a FIFO blocked, a device never ended ---------------
@@ -276,6 +292,7 @@ std::vector<Case> Catalogue() {
                 {"bad.mtl", "newmtl m\nKd 2 0 0\n"}},
                Precompute(),
                {"bad.json", "meshes[0].file", "mtl.obj", "Kd"}});
+  AddTextureCases(c);
   c.push_back(MeshCase("MeshEmptyPly", "empty.ply", "", {}));
   c.push_back(MeshCase("MeshTruncatedAsciiPly", "trunc.ply",
                        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float "

@@ -50,6 +50,7 @@ struct SurfaceHit {
   Vec3 ng;        ///< unit geometric normal on the ray's side
   Vec3 n;         ///< unit shading normal on the ray's side
   uint32_t triangle = kNoHit;
+  float u = 0, v = 0;  ///< barycentrics (Embree's)
 };
 
 bool TraceSurface(const RayTracer& tracer, Vec3 org, Vec3 dir, float tfar, SurfaceHit& out) {
@@ -72,6 +73,7 @@ bool TraceSurface(const RayTracer& tracer, Vec3 org, Vec3 dir, float tfar, Surfa
   out.ng = ng * side;
   out.n = scene.ShadingNormal(t, u, v) * side;
   out.triangle = t;
+  out.u = u, out.v = v;
   return true;
 }
 
@@ -280,7 +282,7 @@ PoissonSet ThrowDarts(const RayTracer& tracer, std::span<const DartSource> sourc
         }
         c.point.position = hit.position;
         c.point.normal = hit.n;
-        c.point.albedo = scene.materials[scene.triangles[hit.triangle].material].albedo;
+        c.point.albedo = scene.Albedo(hit.triangle, hit.u, hit.v);
         c.ng = hit.ng;
         c.state = Candidate::kCandidate;
       }

@@ -19,7 +19,8 @@
 #include "lcgi/util/error.h"
 #include "lcgi/util/files.h"
 
-// stb's single-file libraries: implementations local to this file (static), warnings off.
+// stb's single-file libraries, warnings off: the writer local to this file (static), the reader's
+// implementation in scene/texture.cpp.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-function"
 #pragma GCC diagnostic ignored "-Wmissing-field-initializers"
@@ -27,24 +28,11 @@
 #pragma GCC diagnostic ignored "-Wunused-but-set-variable"
 #define STB_IMAGE_WRITE_STATIC
 #define STB_IMAGE_WRITE_IMPLEMENTATION
-#include <stb_image_write.h>
-#define STB_IMAGE_STATIC
-#define STB_IMAGE_IMPLEMENTATION
-#define STBI_ONLY_PNG
 #include <stb_image.h>
+#include <stb_image_write.h>
 #pragma GCC diagnostic pop
 
 namespace lcgi {
-
-float LinearToSrgb(float linear) {
-  const float v = std::clamp(linear, 0.0f, 1.0f);
-  return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1 / 2.4f) - 0.055f;
-}
-
-float SrgbToLinear(float encoded) {
-  const float v = std::clamp(encoded, 0.0f, 1.0f);
-  return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
-}
 
 double RelativeL1(const Image& a, const Image& b) {
   double diff = 0, ref = 0;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "lcgi/util/math.h"
+#include "lcgi/util/srgb.h"
 
 namespace lcgi {
 
@@ -55,10 +56,5 @@ void CheckImagePath(const std::string& path);
 /// The relative L1 difference sum |a - b| / sum |b| over all pixels and channels (a and b of one
 /// size): 0 for two black images, infinity for a black b and a not black a.
 [[nodiscard]] double RelativeL1(const Image& a, const Image& b);
-
-/// The sRGB opto-electronic transfer function (IEC 61966-2-1) of a linear value in [0, 1].
-[[nodiscard]] float LinearToSrgb(float linear);
-/// The inverse of LinearToSrgb, for a value in [0, 1].
-[[nodiscard]] float SrgbToLinear(float encoded);
 
 }  // namespace lcgi

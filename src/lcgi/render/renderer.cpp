@@ -202,7 +202,8 @@ void UnpackHits(const FrameContext& f, TileWork& w, int lanes) {
     w.nx[i] = n.x, w.ny[i] = n.y, w.nz[i] = n.z;
     const Material* m = &f.scene.materials[info.material & ~Renderer::kSmooth];
     w.material[i] = m;
-    w.ar[i] = m->albedo.r, w.ag[i] = m->albedo.g, w.ab[i] = m->albedo.b;
+    const Rgb rho = m->albedoTexture ? f.scene.TexturedAlbedo(*m, t, r.u[l], r.v[l]) : m->albedo;
+    w.ar[i] = rho.r, w.ag[i] = rho.g, w.ab[i] = rho.b;
     w.anySpecular |= !m->specular.IsBlack();
     const Rgb e = f.direct ? m->emission : Rgb{};
     w.lr[i] = e.r, w.lg[i] = e.g, w.lb[i] = e.b;

@@ -3,10 +3,14 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <algorithm>
 #include <assimp/Importer.hpp>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
+#include <memory>
 #include <string>
 
 #include "lcgi/scene/glbcheck.h"
@@ -27,7 +31,57 @@ bool GetColour(const aiMaterial& m, const char* key, unsigned type, unsigned ind
   return true;
 }
 
-Material ConvertMaterial(const aiMaterial& m, const std::string& path, unsigned index) {
+/// The file's textures by name ("*0" for the first embedded one), each decoded once.
+using TextureCache = std::map<std::string, std::shared_ptr<const Texture>>;
+
+/// The diffuse texture of material m (MTL map_Kd, glTF baseColorTexture), or none: an embedded
+/// image, or a file beside the mesh file (a Windows path's backslashes read as slashes when the
+/// file is not there as named). Throws Error naming the mesh file and the material.
+std::shared_ptr<const Texture> DiffuseTexture(const aiScene& scene, const aiMaterial& m,
+                                              const std::string& path, const std::string& where,
+                                              TextureCache& cache) {
+  aiString file;
+  if (m.GetTexture(aiTextureType_DIFFUSE, 0, &file) != AI_SUCCESS &&
+      m.GetTexture(aiTextureType_BASE_COLOR, 0, &file) != AI_SUCCESS)
+    return nullptr;
+  const std::string name = file.C_Str();
+  if (name.empty()) return nullptr;
+  if (const auto it = cache.find(name); it != cache.end()) return it->second;
+  std::shared_ptr<const Texture> texture;
+  try {
+    if (const aiTexture* embedded = scene.GetEmbeddedTexture(name.c_str())) {
+      const std::string label = path + " (embedded texture " + name + ")";
+      if (!embedded->pcData) throw Error(label + ": the texture has no data");
+      // An image file's bytes (glTF, GLB, FBX); raw texels (mHeight > 0) come only from formats
+      // lcgi is not meant for.
+      if (embedded->mHeight != 0) throw Error(label + ": raw embedded texels are not read");
+      texture = DecodeTexture(
+          {reinterpret_cast<const uint8_t*>(embedded->pcData), embedded->mWidth}, label);
+    } else {
+      namespace fs = std::filesystem;
+      const fs::path folder = fs::path(path).parent_path();
+      fs::path file = folder / name;
+      if (!fs::exists(file) && name.find('\\') != std::string::npos) {
+        std::string slashed = name;
+        std::replace(slashed.begin(), slashed.end(), '\\', '/');
+        if (fs::exists(folder / slashed)) file = folder / slashed;
+      }
+      texture = LoadTexture(file.string());
+    }
+  } catch (const Error& e) {
+    throw Error(where + e.what());
+  }
+  uint64_t texels = 0;
+  for (const auto& [key, t] : cache) texels += uint64_t(t->width) * t->height;
+  if (texels + uint64_t(texture->width) * texture->height > kMaxFileTexels)
+    throw Error(where + name + ": the file's textures hold more than " +
+                std::to_string(kMaxFileTexels) + " texels together");
+  cache.emplace(name, texture);
+  return texture;
+}
+
+Material ConvertMaterial(const aiScene& scene, const aiMaterial& m, const std::string& path,
+                         unsigned index, TextureCache& textures) {
   Material out;
   aiString name;
   out.name = m.Get(AI_MATKEY_NAME, name) == AI_SUCCESS && name.length > 0
@@ -55,6 +109,7 @@ Material ConvertMaterial(const aiMaterial& m, const std::string& path, unsigned 
     throw Error(where + "shininess (Ns) must be finite and non-negative");
   // Specular without an exponent means nothing; treat as no specular.
   if (out.shininess == 0) out.specular = Rgb{};
+  out.albedoTexture = DiffuseTexture(scene, m, path, where, textures);
   return out;
 }
 
@@ -84,6 +139,17 @@ void AppendNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& par
         if (!IsFinite(n)) n = Vec3{0, 0, 0};  // the scene falls back to the face normal
       }
       out.mesh.normals.push_back(n);
+    }
+    // Texture coordinates (channel 0) once any mesh of the file has them.
+    if (mesh.HasTextureCoords(0) || !out.mesh.uvs.empty()) {
+      out.mesh.uvs.resize(base);
+      for (unsigned i = 0; i < mesh.mNumVertices; ++i) {
+        const aiVector3D c = mesh.HasTextureCoords(0) ? mesh.mTextureCoords[0][i] : aiVector3D();
+        if (!std::isfinite(c.x) || !std::isfinite(c.y))
+          throw Error(path + ": a texture coordinate of mesh '" + std::string(mesh.mName.C_Str()) +
+                      "' is not a finite number (NaN or infinity)");
+        out.mesh.uvs.push_back({c.x, c.y});
+      }
     }
     for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
       const aiFace& face = mesh.mFaces[f];
@@ -183,16 +249,18 @@ MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
   scene = importer.ApplyPostProcessing(flags);
   if (incomplete(scene)) throw unreadable();
   MeshFile out;
+  TextureCache textures;
   for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
     const aiMaterial& m = *scene->mMaterials[i];
     aiString name;
     // assimp's stand-in where the file has no material: "DefaultMaterial" or no name (PLY).
     const bool placeholder = m.Get(AI_MATKEY_NAME, name) != AI_SUCCESS || name.length == 0 ||
                              std::string(name.C_Str()) == AI_DEFAULT_MATERIAL_NAME;
-    out.materials.push_back(ConvertMaterial(m, path, i));
+    out.materials.push_back(ConvertMaterial(*scene, m, path, i, textures));
     out.isDefault.push_back(placeholder);
   }
   AppendNode(*scene, *scene->mRootNode, aiMatrix4x4(), path, options.smoothingAngleDeg, out);
+  if (!out.mesh.uvs.empty()) out.mesh.uvs.resize(out.mesh.positions.size());
   if (out.mesh.triangles.empty()) throw Error(path + ": the mesh file holds no triangles");
   if (out.materials.empty()) {
     out.materials.push_back(Material{});

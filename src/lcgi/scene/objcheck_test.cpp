@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "lcgi/render/image.h"
 #include "lcgi/scene/meshes.h"
 #include "lcgi/util/error.h"
 #include "scratch.h"
@@ -60,13 +61,17 @@ TEST(ObjCheck, TexturesBeforeTheFirstMaterialAreRefusedNamingTheLibrary) {
           << statement;
     }
   }
-  // After a newmtl the same statements are a material's textures (lcgi ignores textures).
+  // After a newmtl the same statements are a material's textures (lcgi reads map_Kd only).
   Write(obj, std::string("mtllib m.mtl\nusemtl a\n") + kTriangle);
   Write(mtl, "newmtl a\nmap_Kd x.png\nbump x.png\nKd 0.5 0.25 0.5\n");
+  WriteImage((dir / "x.png").string(), Image(2, 2));
   const MeshFile mesh = LoadMeshFile(obj.string());
   ASSERT_EQ(mesh.mesh.slots.size(), 1u);
-  EXPECT_EQ(mesh.materials.at(mesh.mesh.slots[0]).name, "a");
-  EXPECT_FLOAT_EQ(mesh.materials.at(mesh.mesh.slots[0]).albedo.g, 0.25f);
+  const Material& a = mesh.materials.at(mesh.mesh.slots[0]);
+  EXPECT_EQ(a.name, "a");
+  EXPECT_FLOAT_EQ(a.albedo.g, 0.25f);
+  ASSERT_TRUE(a.albedoTexture);
+  EXPECT_EQ(a.albedoTexture->width, 2);
 }
 
 TEST(ObjCheck, EveryLibraryAssimpWouldReadIsChecked) {

@@ -1,5 +1,6 @@
 #include "lcgi/scene/scene.h"
 
+#include <cmath>
 #include <cstring>
 #include <string>
 
@@ -36,14 +37,14 @@ float Scene::TriangleArea(uint32_t t) const {
   return 0.5f * Length(Cross(p1 - p0, p2 - p0));
 }
 
-namespace {
-uint64_t HashBytes(uint64_t h, const void* data, size_t size) {
-  // FNV-1a over the bytes, then a SplitMix finaliser per chunk of 8 for better avalanche.
-  const auto* bytes = static_cast<const unsigned char*>(data);
-  for (size_t i = 0; i < size; ++i) h = (h ^ bytes[i]) * 0x100000001b3ull;
-  return Mix64(h);
+Rgb Scene::TexturedAlbedo(const Material& m, uint32_t t, float u, float v) const {
+  if (uvs.empty()) return m.albedo * m.albedoTexture->Sample({});
+  const Triangle& tri = triangles[t];
+  const TexCoord a = uvs[tri.v[0]], b = uvs[tri.v[1]], c = uvs[tri.v[2]];
+  const float w = 1 - u - v;
+  return m.albedo *
+         m.albedoTexture->Sample({w * a.s + u * b.s + v * c.s, w * a.t + u * b.t + v * c.t});
 }
-}  // namespace
 
 uint64_t Scene::GeometryHash() const {
   uint64_t h = 0xcbf29ce484222325ull;
@@ -53,7 +54,11 @@ uint64_t Scene::GeometryHash() const {
   for (const Material& m : materials) {
     const float values[] = {m.albedo.r, m.albedo.g, m.albedo.b};
     h = HashBytes(h, values, sizeof(values));
+    // Textures and texture coordinates only where there are any: the hashes of scenes without
+    // stay what they were (their caches stay valid).
+    if (m.albedoTexture) h = HashBytes(h, &m.albedoTexture->hash, sizeof(uint64_t));
   }
+  if (!uvs.empty()) h = HashBytes(h, uvs.data(), uvs.size() * sizeof(TexCoord));
   return h;
 }
 
@@ -78,10 +83,22 @@ void Scene::Validate() const {
     if (triangles[i].material >= materials.size())
       throw Error(where + ": triangle " + std::to_string(i) + " has no material");
   }
-  for (const Material& m : materials)
+  for (const Material& m : materials) {
     for (int c = 0; c < 3; ++c)
       if (!(m.albedo[c] >= 0 && m.albedo[c] <= 1))
         throw Error(where + ": material '" + m.name + "': albedo must be in [0, 1]");
+    const Texture* tex = m.albedoTexture.get();
+    if (tex && (tex->width <= 0 || tex->height <= 0 ||
+                tex->srgb.size() != size_t{3} * tex->width * tex->height))
+      throw Error(where + ": material '" + m.name + "': its texture has no texels");
+  }
+  if (!uvs.empty() && uvs.size() != positions.size())
+    throw Error(where + ": " + std::to_string(uvs.size()) + " texture coordinates for " +
+                std::to_string(positions.size()) + " vertices");
+  for (size_t i = 0; i < uvs.size(); ++i)
+    if (!std::isfinite(uvs[i].s) || !std::isfinite(uvs[i].t))
+      throw Error(where + ": the texture coordinates of vertex " + std::to_string(i) +
+                  " are not finite");
   if (!WithinReach(camera.position))
     throw Error(where + ": camera.position: must be finite and within " + kReach);
   if (!WithinReach(camera.target))

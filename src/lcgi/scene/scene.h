@@ -3,17 +3,22 @@
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "lcgi/scene/texture.h"
 #include "lcgi/util/math.h"
 
 namespace lcgi {
 
 /// Arauna-style material: Lambertian diffuse, optional Phong specular and emission.
 struct Material {
-  Rgb albedo{0.8f};     ///< diffuse reflectance rho in [0, 1], RGB (MTL Kd)
+  Rgb albedo{0.8f};  ///< diffuse reflectance rho in [0, 1], RGB (MTL Kd)
+  /// Diffuse texture (MTL map_Kd, glTF baseColorTexture), or none: the reflectance at a point is
+  /// then albedo times the texture at its texture coordinates (Scene::Albedo).
+  std::shared_ptr<const Texture> albedoTexture;
   Rgb specular{0.0f};   ///< Phong specular reflectance in [0, 1] (MTL Ks); 0 = none
   float shininess = 0;  ///< Phong exponent (MTL Ns)
   Rgb emission{0.0f};   ///< emitted radiance, W/(m^2 sr), RGB (MTL Ke)
@@ -90,6 +95,7 @@ struct Scene {
   std::string name;             ///< scene name or file, for messages
   std::vector<Vec3> positions;  ///< vertex positions
   std::vector<Vec3> normals;    ///< per-vertex shading normals; empty = flat shading
+  std::vector<TexCoord> uvs;    ///< per-vertex texture coordinates; empty = none (all 0)
   std::vector<Triangle> triangles;
   std::vector<Material> materials;
   std::vector<Light> lights;
@@ -102,6 +108,13 @@ struct Scene {
   /// Shading normal of triangle t at barycentrics (u, v) (Embree convention: p = (1-u-v) p0 +
   /// u p1 + v p2), facing the same side as the geometric normal.
   [[nodiscard]] Vec3 ShadingNormal(uint32_t t, float u, float v) const;
+  /// Diffuse reflectance of triangle t at barycentrics (u, v): its material's albedo, times the
+  /// material's texture at the interpolated texture coordinates where it has one.
+  [[nodiscard]] Rgb Albedo(uint32_t t, float u, float v) const {
+    const Material& m = materials[triangles[t].material];
+    return m.albedoTexture ? TexturedAlbedo(m, t, u, v) : m.albedo;
+  }
+  [[nodiscard]] Rgb TexturedAlbedo(const Material& m, uint32_t t, float u, float v) const;
   /// Surface area of triangle t, m^2.
   [[nodiscard]] float TriangleArea(uint32_t t) const;
   /// 64-bit hash of everything that affects the pre-process: geometry, materials (not lights,

@@ -356,6 +356,12 @@ class SceneBuilder {
     scene_.positions.insert(scene_.positions.end(), mesh.positions.begin(), mesh.positions.end());
     scene_.normals.insert(scene_.normals.end(), mesh.normals.begin(), mesh.normals.end());
     scene_.normals.resize(scene_.positions.size());
+    // Texture coordinates once any mesh has them (0 for the vertices of those without).
+    if (!mesh.uvs.empty() || !scene_.uvs.empty()) {
+      scene_.uvs.resize(base);
+      scene_.uvs.insert(scene_.uvs.end(), mesh.uvs.begin(), mesh.uvs.end());
+      scene_.uvs.resize(scene_.positions.size());
+    }
     for (size_t i = 0; i < mesh.triangles.size(); ++i) {
       Triangle t;
       for (int k = 0; k < 3; ++k) t.v[k] = base + mesh.triangles[i][k];

@@ -76,6 +76,8 @@ void TriMesh::GenerateSmoothNormals(size_t firstTriangle, float maxAngleDeg) {
   // Per corner: the sum over the faces within the angle; equal sums share a vertex.
   std::vector<Vec3> newPositions(positions.begin(), positions.begin() + firstVertex);
   std::vector<Vec3> newNormals(normals.begin(), normals.begin() + firstVertex);
+  const bool withUvs = !uvs.empty();
+  std::vector<TexCoord> newUvs(uvs.begin(), uvs.begin() + (withUvs ? firstVertex : 0));
   std::map<std::tuple<uint32_t, float, float, float>, uint32_t> made;
   for (size_t i = 0; i < count; ++i) {
     auto& t = triangles[firstTriangle + i];
@@ -90,12 +92,14 @@ void TriMesh::GenerateSmoothNormals(size_t firstTriangle, float maxAngleDeg) {
       if (inserted) {
         newPositions.push_back(positions[v]);
         newNormals.push_back(n);
+        if (withUvs) newUvs.push_back(uvs[v]);
       }
       v = it->second;
     }
   }
   positions = std::move(newPositions);
   normals = std::move(newNormals);
+  uvs = std::move(newUvs);
 }
 
 TriMesh MakeBox(Vec3 lower, Vec3 upper, bool inward, uint8_t omitFaces) {

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "lcgi/scene/texture.h"
 #include "lcgi/scene/transform.h"
 #include "lcgi/util/math.h"
 
@@ -16,6 +17,7 @@ namespace lcgi {
 struct TriMesh {
   std::vector<Vec3> positions;
   std::vector<Vec3> normals;  ///< one unit normal per position
+  std::vector<TexCoord> uvs;  ///< one per position, or empty (no texture coordinates)
   std::vector<std::array<uint32_t, 3>> triangles;
   std::vector<uint32_t> slots;  ///< per-triangle material slot of the mesh file; empty = all 0
 

@@ -1,6 +1,7 @@
 // Deterministic random numbers: PCG32 (O'Neill 2014) and a stateless hash for per-item streams.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 namespace lcgi {
@@ -11,6 +12,14 @@ constexpr uint64_t Mix64(uint64_t z) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
   return z ^ (z >> 31);
+}
+
+/// FNV-1a over the bytes, continuing from h, then the SplitMix finaliser (content hashes of the
+/// scene for the cache).
+inline uint64_t HashBytes(uint64_t h, const void* data, size_t size) {
+  const auto* bytes = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < size; ++i) h = (h ^ bytes[i]) * 0x100000001b3ull;
+  return Mix64(h);
 }
 
 /// PCG32 (XSH RR): small, fast, statistically good; one stream per seed/sequence pair.
