@@ -418,6 +418,10 @@ std::vector<Case> Catalogue() {
   // NaN passed CLI::Range and CLI::PositiveNumber (every comparison with NaN is false): --fov nan
   // aborted in Embree, --tau nan and the spacings were refused by the library without the option.
   c.push_back({"CliFovNan", {}, Render({"--fov", "nan"}), {"--fov", "nan"}});
+  // CLI11 read "-1" into the unsigned seeds as 2^64 - 1.
+  c.push_back({"CliSeedNegative", {}, Render({"--seed", "-1"}), {"--seed", "-1"}});
+  c.push_back(
+      {"CliPreSeedNegative", {}, Render({"--gi", "--pre-seed", "-1"}), {"--pre-seed", "-1"}});
   c.push_back({"CliBenchUnknown", {}, {"bench", "foo"}, {"foo"}});
   c.push_back({"CliBenchMissing", {}, {"bench"}, {"bench", "gi", "rays"}});
   // An empty entry of a list was dropped (the benchmark measured less than asked, or nothing).

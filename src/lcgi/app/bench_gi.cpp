@@ -286,7 +286,9 @@ const BenchRegistrar kRegistrar{
        app.add_option("--frames", args->frames, "light poses measured per configuration")
            ->capture_default_str()
            ->check(CLI::Range(1, 1000));
-       app.add_option("--seed", args->seed, "pre-process seed")->capture_default_str();
+       app.add_option("--seed", args->seed, "pre-process seed")
+           ->capture_default_str()
+           ->check(Unsigned());
        app.add_flag("!--no-scalar", args->scalar, "skip the scalar brute-force baseline");
        AddCutSwitches(app, args->reuseCuts, args->visibilityBound);
        AddTermCacheOption(app, args->termCacheMb);

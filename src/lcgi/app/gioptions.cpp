@@ -28,7 +28,9 @@ void AddPrecomputeOptions(CLI::App& app, PrecomputeOptions& o, const std::string
   app.add_option("--vpl-spacing", o.vplSpacing,
                  "base Poisson-disc radius of the VPLs, m (overrides --vpls)")
       ->check(FinitePositive("m"));
-  app.add_option(seedName, o.seed, "random seed of the pre-process")->capture_default_str();
+  app.add_option(seedName, o.seed, "random seed of the pre-process")
+      ->capture_default_str()
+      ->check(Unsigned());
 }
 
 void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch) {

@@ -10,6 +10,7 @@
 #include "lcgi/app/command.h"
 #include "lcgi/app/gioptions.h"
 #include "lcgi/app/sceneargs.h"
+#include "lcgi/app/validators.h"
 #include "lcgi/render/image.h"
 #include "lcgi/render/renderer.h"
 #include "lcgi/rt/raytracer.h"
@@ -68,7 +69,9 @@ void AddOptions(CLI::App& app, RenderArgs& a) {
   app.add_option("--height", a.height, "image height, pixels (1..16384)")->capture_default_str();
   app.add_option("--spp", a.spp, "samples per pixel, stratified and jittered (1..65536)")
       ->capture_default_str();
-  app.add_option("--seed", a.seed, "seed of the sample jitter")->capture_default_str();
+  app.add_option("--seed", a.seed, "seed of the sample jitter")
+      ->capture_default_str()
+      ->check(Unsigned());
   CLI::Option* direct =
       app.add_flag("--direct-only", a.directOnly, "emission and direct light only");
   app.add_flag("--indirect-only", a.indirectOnly, "indirect light only")->excludes(direct);

@@ -34,6 +34,15 @@ CLI::Validator FiniteRange(double lo, double hi, const std::string& unit) {
       "FLOAT in " + range);
 }
 
+CLI::Validator Unsigned() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        if (!text.empty() && text.find_first_not_of("0123456789") == std::string::npos) return {};
+        return "Value " + text + " is not a whole number >= 0";
+      },
+      "UINT");
+}
+
 CLI::Validator FinitePositive(const std::string& unit) {
   const std::string what = "a finite number > 0" + (unit.empty() ? "" : " " + unit);
   return CLI::Validator(

@@ -16,6 +16,10 @@ namespace lcgi::app {
 /// A finite number > 0.
 [[nodiscard]] CLI::Validator FinitePositive(const std::string& unit = "");
 
+/// A whole number >= 0 written without a sign (CLI11 reads "-1" into an unsigned option as
+/// 2^64 - 1, and 2^32 + 1 into a 32-bit one as 1).
+[[nodiscard]] CLI::Validator Unsigned();
+
 /// A value that is not the empty string (an option whose empty value would read as not given).
 [[nodiscard]] CLI::Validator NonEmpty();
 
