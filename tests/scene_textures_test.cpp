@@ -171,6 +171,11 @@ TEST(Textures, MissingTextureIsAnErrorNamingTheMeshAndTheMaterial) {
     EXPECT_NE(m.find("material 'tex'"), std::string::npos) << m;
     EXPECT_NE(m.find("gone.png: texture file not found"), std::string::npos) << m;
   }
+  // Given a material of its own, the mesh's textures are not read.
+  const Scene s = LoadScene(test::WriteFile(
+      dir / "own.json", R"({"meshes": [{"file": "quad.obj", "material": {"albedo": 0.5}}]})"));
+  for (const Material& m : s.materials) EXPECT_FALSE(m.albedoTexture);
+  EXPECT_EQ(s.materials[s.triangles[0].material].albedo, Rgb(0.5f));
 }
 
 std::string Base64(const std::vector<uint8_t>& bytes) {

@@ -81,7 +81,7 @@ std::shared_ptr<const Texture> DiffuseTexture(const aiScene& scene, const aiMate
 }
 
 Material ConvertMaterial(const aiScene& scene, const aiMaterial& m, const std::string& path,
-                         unsigned index, TextureCache& textures) {
+                         unsigned index, TextureCache* textures) {
   Material out;
   aiString name;
   out.name = m.Get(AI_MATKEY_NAME, name) == AI_SUCCESS && name.length > 0
@@ -109,7 +109,7 @@ Material ConvertMaterial(const aiScene& scene, const aiMaterial& m, const std::s
     throw Error(where + "shininess (Ns) must be finite and non-negative");
   // Specular without an exponent means nothing; treat as no specular.
   if (out.shininess == 0) out.specular = Rgb{};
-  out.albedoTexture = DiffuseTexture(scene, m, path, where, textures);
+  if (textures) out.albedoTexture = DiffuseTexture(scene, m, path, where, *textures);
   return out;
 }
 
@@ -256,7 +256,8 @@ MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
     // assimp's stand-in where the file has no material: "DefaultMaterial" or no name (PLY).
     const bool placeholder = m.Get(AI_MATKEY_NAME, name) != AI_SUCCESS || name.length == 0 ||
                              std::string(name.C_Str()) == AI_DEFAULT_MATERIAL_NAME;
-    out.materials.push_back(ConvertMaterial(*scene, m, path, i, textures));
+    out.materials.push_back(
+        ConvertMaterial(*scene, m, path, i, options.textures ? &textures : nullptr));
     out.isDefault.push_back(placeholder);
   }
   AppendNode(*scene, *scene->mRootNode, aiMatrix4x4(), path, options.smoothingAngleDeg, out);

@@ -13,6 +13,8 @@ struct MeshLoadOptions {
   /// Where the file has no normals, smooth normals are generated across edges whose faces
   /// differ by less than this angle (degrees); sharper edges stay creased.
   float smoothingAngleDeg = 80;
+  /// Read the materials' diffuse textures (false: the materials' colours alone).
+  bool textures = true;
 };
 
 /// The triangles of a mesh file with its materials; TriMesh::slots index `materials`.

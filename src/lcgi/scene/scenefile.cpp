@@ -395,6 +395,9 @@ class SceneBuilder {
     const std::string fileField = Join(field, "file");
     const std::string file = r_.String(r_.Require(j, field, "file"), fileField);
     MeshLoadOptions meshOptions;
+    // A mesh given its material does not use the file's: their textures are not read (a way
+    // past a model whose texture files are missing).
+    meshOptions.textures = Reader::Find(j, "material") == nullptr;
     if (const Json* a = Reader::Find(j, "smoothing_angle_deg"))
       meshOptions.smoothingAngleDeg =
           r_.Number(*a, Join(field, "smoothing_angle_deg"), 0, 180, "in [0, 180]");
