@@ -140,21 +140,6 @@ TEST(SceneFiles, PlyGetsSmoothNormals) {
   EXPECT_EQ(s.materials[s.triangles[0].material].albedo, Material{}.albedo);  // no colour in file
 }
 
-std::string Base64(const std::vector<uint8_t>& bytes) {
-  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (size_t i = 0; i < bytes.size(); i += 3) {
-    uint32_t v = bytes[i] << 16;
-    if (i + 1 < bytes.size()) v |= bytes[i + 1] << 8;
-    if (i + 2 < bytes.size()) v |= bytes[i + 2];
-    out += k[(v >> 18) & 63];
-    out += k[(v >> 12) & 63];
-    out += i + 1 < bytes.size() ? k[(v >> 6) & 63] : '=';
-    out += i + 2 < bytes.size() ? k[v & 63] : '=';
-  }
-  return out;
-}
-
 TEST(SceneFiles, GltfWithEmbeddedBuffer) {
   // A quad: 6 uint16 indices (12 bytes), then 4 float positions (48 bytes).
   std::vector<uint8_t> buffer;
@@ -172,7 +157,7 @@ TEST(SceneFiles, GltfWithEmbeddedBuffer) {
     "meshes": [{"primitives": [{"attributes": {"POSITION": 1}, "indices": 0, "material": 0}]}],
     "materials": [{"name": "paint", "pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.4, 0.6, 1]}}],
     "buffers": [{"byteLength": 60, "uri": "data:application/octet-stream;base64,)" +
-                           Base64(buffer) + R"("}],
+                           test::Base64(buffer) + R"("}],
     "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 12, "target": 34963},
                     {"buffer": 0, "byteOffset": 12, "byteLength": 48, "target": 34962}],
     "accessors": [{"bufferView": 0, "componentType": 5123, "count": 6, "type": "SCALAR"},

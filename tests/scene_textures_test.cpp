@@ -178,21 +178,6 @@ TEST(Textures, MissingTextureIsAnErrorNamingTheMeshAndTheMaterial) {
   EXPECT_EQ(s.materials[s.triangles[0].material].albedo, Rgb(0.5f));
 }
 
-std::string Base64(const std::vector<uint8_t>& bytes) {
-  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (size_t i = 0; i < bytes.size(); i += 3) {
-    uint32_t v = bytes[i] << 16;
-    if (i + 1 < bytes.size()) v |= bytes[i + 1] << 8;
-    if (i + 2 < bytes.size()) v |= bytes[i + 2];
-    out += k[(v >> 18) & 63];
-    out += k[(v >> 12) & 63];
-    out += i + 1 < bytes.size() ? k[(v >> 6) & 63] : '=';
-    out += i + 2 < bytes.size() ? k[v & 63] : '=';
-  }
-  return out;
-}
-
 // glTF: the base colour factor times the base colour texture, an image embedded as a data URI
 // (assimp hands it over as an embedded texture). glTF's texture coordinates have t = 0 at the
 // image's top.
@@ -225,9 +210,9 @@ TEST(Textures, GltfBaseColourTextureEmbedded) {
         "baseColorFactor": [0.5, 1, 1, 1], "baseColorTexture": {"index": 0}}}],
     "textures": [{"source": 0}],
     "images": [{"uri": "data:image/png;base64,)" +
-                           Base64(image) + R"("}],
+                           test::Base64(image) + R"("}],
     "buffers": [{"byteLength": 92, "uri": "data:application/octet-stream;base64,)" +
-                           Base64(buffer) + R"("}],
+                           test::Base64(buffer) + R"("}],
     "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 12, "target": 34963},
                     {"buffer": 0, "byteOffset": 12, "byteLength": 48, "target": 34962},
                     {"buffer": 0, "byteOffset": 60, "byteLength": 32, "target": 34962}],
