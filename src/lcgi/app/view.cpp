@@ -738,6 +738,14 @@ class Viewer {
     while (video_->frames() < due);
   }
 
+  // The frame's method: "brute", "sphere", "box"; with --bound auto the one it took.
+  [[nodiscard]] std::string Method(const GiFrameStats& s) const {
+    const std::string used = s.bruteForce             ? "brute"
+                             : gi_->bound() == "auto" ? "sphere"
+                                                      : gi_->bound();
+    return gi_->bound() == "auto" ? "auto: " + used : used;
+  }
+
   [[nodiscard]] std::string StatusLine() const {
     const GiFrameStats& s = gi_->stats();
     const char* terms = terms_ == LightingTerms::kDirectOnly     ? "direct"
@@ -748,7 +756,7 @@ class Viewer {
                   "%.1f fps | vpl %.1f tree %.1f cuts %.1f render %.1f ms | cut %.1f | %s tau "
                   "%g | %s %s | light %d/%zu%s%s",
                   frameMs_ > 0 ? 1e3 / frameMs_ : 0.0, s.vplMs, s.treeMs, s.cutsMs, renderMs_,
-                  s.meanCut, s.bruteForce ? "brute" : gi_->bound().c_str(), gi_->tau(), terms,
+                  s.meanCut, Method(s).c_str(), gi_->tau(), terms,
                   gi_->lookup() == Lookup::kNearest ? "nearest" : "interp", selected_ + 1,
                   lights_.size(), playing_ ? " | playing" : "", renderedHalf_ ? " | half" : "");
     return line;
