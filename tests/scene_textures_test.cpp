@@ -153,6 +153,12 @@ TEST(Textures, ObjMapKdTimesKdIsTheAlbedo) {
   WriteHalves(dir / "halves.png", 64, 64, kBlue, kRed);
   EXPECT_NE(LoadQuad(dir, "newmtl tex\nKd 0.5 1 1\nmap_Kd halves.png\n").GeometryHash(), h);
   EXPECT_NE(LoadQuad(dir, "newmtl tex\nKd 0.5 1 1\n").GeometryHash(), h);
+  // Texture coordinates without a texture do not change the hash (a cache made before lcgi
+  // read them stays valid).
+  Scene plain = LoadQuad(dir, "newmtl tex\nKd 0.5 1 1\n");
+  const uint64_t withUvs = plain.GeometryHash();
+  plain.uvs.clear();
+  EXPECT_EQ(plain.GeometryHash(), withUvs);
   // A Windows path in the MTL file finds the file too.
   fs::create_directories(dir / "maps");
   WriteHalves(dir / "maps" / "h.png", 64, 64, kRed, kBlue);

@@ -51,14 +51,16 @@ uint64_t Scene::GeometryHash() const {
   h = HashBytes(h, positions.data(), positions.size() * sizeof(Vec3));
   h = HashBytes(h, normals.data(), normals.size() * sizeof(Vec3));
   h = HashBytes(h, triangles.data(), triangles.size() * sizeof(Triangle));
+  bool textured = false;
   for (const Material& m : materials) {
     const float values[] = {m.albedo.r, m.albedo.g, m.albedo.b};
     h = HashBytes(h, values, sizeof(values));
-    // Textures and texture coordinates only where there are any: the hashes of scenes without
-    // stay what they were (their caches stay valid).
+    // Textures and texture coordinates only where a texture is used: the hashes of scenes
+    // without stay what they were (their caches stay valid), texture coordinates or not.
     if (m.albedoTexture) h = HashBytes(h, &m.albedoTexture->hash, sizeof(uint64_t));
+    textured |= m.albedoTexture != nullptr;
   }
-  if (!uvs.empty()) h = HashBytes(h, uvs.data(), uvs.size() * sizeof(TexCoord));
+  if (textured) h = HashBytes(h, uvs.data(), uvs.size() * sizeof(TexCoord));
   return h;
 }
 
