@@ -202,7 +202,7 @@ void UnpackHits(const FrameContext& f, TileWork& w, int lanes) {
     w.nx[i] = n.x, w.ny[i] = n.y, w.nz[i] = n.z;
     const Material* m = &f.scene.materials[info.material & ~Renderer::kSmooth];
     w.material[i] = m;
-    const Rgb rho = m->albedoTexture ? f.scene.TexturedAlbedo(*m, t, r.u[l], r.v[l]) : m->albedo;
+    const Rgb rho = f.scene.Albedo(*m, t, r.u[l], r.v[l]);
     w.ar[i] = rho.r, w.ag[i] = rho.g, w.ab[i] = rho.b;
     w.anySpecular |= !m->specular.IsBlack();
     const Rgb e = f.direct ? m->emission : Rgb{};

@@ -261,7 +261,6 @@ MeshFile LoadMeshFile(const std::string& path, const MeshLoadOptions& options) {
     out.isDefault.push_back(placeholder);
   }
   AppendNode(*scene, *scene->mRootNode, aiMatrix4x4(), path, options.smoothingAngleDeg, out);
-  if (!out.mesh.uvs.empty()) out.mesh.uvs.resize(out.mesh.positions.size());
   if (out.mesh.triangles.empty()) throw Error(path + ": the mesh file holds no triangles");
   if (out.materials.empty()) {
     out.materials.push_back(Material{});

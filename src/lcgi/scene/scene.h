@@ -111,9 +111,13 @@ struct Scene {
   /// Diffuse reflectance of triangle t at barycentrics (u, v): its material's albedo, times the
   /// material's texture at the interpolated texture coordinates where it has one.
   [[nodiscard]] Rgb Albedo(uint32_t t, float u, float v) const {
-    const Material& m = materials[triangles[t].material];
+    return Albedo(materials[triangles[t].material], t, u, v);
+  }
+  /// The same with triangle t's material m at hand (the renderer keeps it per triangle).
+  [[nodiscard]] Rgb Albedo(const Material& m, uint32_t t, float u, float v) const {
     return m.albedoTexture ? TexturedAlbedo(m, t, u, v) : m.albedo;
   }
+  /// Albedo's textured case (m has a texture).
   [[nodiscard]] Rgb TexturedAlbedo(const Material& m, uint32_t t, float u, float v) const;
   /// Surface area of triangle t, m^2.
   [[nodiscard]] float TriangleArea(uint32_t t) const;
