@@ -120,7 +120,7 @@ int Run(const BenchFrameArgs& a) {
       {"frames", a.frames},
       {"points", pre.points.size()},
       {"vpls", pre.vpls.size()},
-      {"method", brute ? "brute" : (a.gi.bound == "auto" ? "sphere" : a.gi.bound)},
+      {"method", FrameMethod(a.gi.bound, brute)},
       {"bound", a.gi.bound},
       {"brute_frames", bruteFrames},
       {"tau", a.gi.gi.cuts.tau},

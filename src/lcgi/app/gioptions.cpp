@@ -90,6 +90,11 @@ float ResolveClamp(const std::string& clamp, float vplSpacing) {
   return std::strtof(clamp.c_str(), nullptr);
 }
 
+std::string FrameMethod(const std::string& bound, bool bruteForce) {
+  if (bruteForce) return "brute";
+  return bound == "auto" ? "sphere" : bound;
+}
+
 GiOptions ResolveGiOptions(const GiArgs& args, const Precomputed& pre) {
   GiOptions o = args.gi;
   o.cuts.clamp = ResolveClamp(args.clamp, pre.parameters.vplSpacing);

@@ -48,6 +48,10 @@ void AddTermCacheOption(CLI::App& app, uint32_t& megabytes);
 /// The M * G clamp --clamp asks for with VPLs of this spacing (m): 0 = off.
 [[nodiscard]] float ResolveClamp(const std::string& clamp, float vplSpacing);
 
+/// The method a frame of --bound `bound` took, for logs and benchmarks: "brute", "sphere" or
+/// "box" (auto takes sphere bounds when it takes Lightcuts).
+[[nodiscard]] std::string FrameMethod(const std::string& bound, bool bruteForce);
+
 /// The run-time options the GI options ask for over this pre-process: args.gi with the method
 /// of --bound, the bytes of --term-cache and the clamp of --clamp (for pre's VPL spacing).
 [[nodiscard]] GiOptions ResolveGiOptions(const GiArgs& args, const Precomputed& pre);

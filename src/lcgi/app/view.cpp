@@ -740,9 +740,7 @@ class Viewer {
 
   // The frame's method: "brute", "sphere", "box"; with --bound auto the one it took.
   [[nodiscard]] std::string Method(const GiFrameStats& s) const {
-    const std::string used = s.bruteForce             ? "brute"
-                             : gi_->bound() == "auto" ? "sphere"
-                                                      : gi_->bound();
+    const std::string used = FrameMethod(gi_->bound(), s.bruteForce);
     return gi_->bound() == "auto" ? "auto: " + used : used;
   }
 
