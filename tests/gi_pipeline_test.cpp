@@ -17,6 +17,7 @@
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/runtime/gipipeline.h"
 #include "lcgi/runtime/lanes.h"
+#include "lcgi/runtime/lightcuts.h"
 #include "lcgi/scene/sceneloader.h"
 #include "lcgi/util/error.h"
 #include "scene_testutil.h"
@@ -139,6 +140,28 @@ TEST_P(LightcutsVsBruteForce, WithinTauAndFallingWithTau) {
 
 INSTANTIATE_TEST_SUITE_P(Scenes, LightcutsVsBruteForce,
                          ::testing::Values("cornell", "maze", "colourful"));
+
+// GiOptions::temporalCuts: over a moving light each frame's cuts start from the last frame's
+// and every frame stays within the error targets against that frame's brute force.
+TEST(GiPipeline, TemporalCutsStayWithinTauAsTheLightMoves) {
+  if (!CutReuseBuilt()) GTEST_SKIP() << "this build has no cut reuse (no 16-wide lanes)";
+  for (const std::string name : {"cornell", "maze"}) {
+    const Prepared& p = Prepare(name, 3000, 1500);
+    GiOptions o;
+    o.temporalCuts = true;
+    GiPipeline pipeline(*p.tracer, p.pre, o);
+    std::vector<Light> lights = p.scene.lights;
+    for (int frame = 0; frame < 6; ++frame) {
+      GiFrameStats stats;
+      const std::vector<Rgb> got = pipeline.Update(lights, &stats);
+      EXPECT_EQ(stats.cuts.startNodes > 0, frame > 0) << name << " frame " << frame;
+      const ErrorStats s = RelativeErrors(got, Irradiance(p, lights, GiMethod::kBruteForce));
+      EXPECT_LE(s.mean, 0.015) << name << " frame " << frame;
+      EXPECT_LE(s.p99, 0.05) << name << " frame " << frame;
+      lights[0].position += Vec3{0.03f, -0.02f, 0.02f};
+    }
+  }
+}
 
 TEST(GiPipeline, TwoLightsGiveTheSumOfEachAlone) {
   const Prepared& p = Prepare("cornell", 3000, 1500);

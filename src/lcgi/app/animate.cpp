@@ -155,6 +155,8 @@ const Registrar kRegistrar{
        // both methods would switch between them).
        a->gi.gi.autoCalibrate = false;
        AddGiOptions(app, a->gi, /*withSwitch=*/false);
+       // Off by default for the same reason (each frame's cuts would start from the last's).
+       AddTemporalCutsOption(app, a->gi.gi.temporalCuts);
        app.add_option("-o,--output", a->output,
                       "a video (.mp4, .mkv, .mov, .avi; needs ffmpeg) or a folder for PNG frames")
            ->required();

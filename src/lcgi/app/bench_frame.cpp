@@ -123,6 +123,7 @@ int Run(const BenchFrameArgs& a) {
       {"method", FrameMethod(a.gi.bound, brute)},
       {"bound", a.gi.bound},
       {"brute_frames", bruteFrames},
+      {"temporal_cuts", a.gi.gi.temporalCuts},
       {"tau", a.gi.gi.cuts.tau},
       {"threads", threads},
       {"light_moves", true},
@@ -153,6 +154,8 @@ const BenchRegistrar kRegistrar{
        auto a = std::make_shared<BenchFrameArgs>();
        AddSceneOptions(app, a->scene);
        AddGiOptions(app, a->gi, /*withSwitch=*/false);
+       a->gi.gi.temporalCuts = true;
+       AddTemporalCutsOption(app, a->gi.gi.temporalCuts);
        app.add_option("--width", a->width, "image width, pixels")->capture_default_str();
        app.add_option("--height", a->height, "image height, pixels")->capture_default_str();
        app.add_option("--frames", a->frames, "measured frames")

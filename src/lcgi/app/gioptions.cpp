@@ -76,6 +76,13 @@ void AddTermCacheOption(CLI::App& app, uint32_t& megabytes) {
       ->check(CLI::Range(0u, 1u << 20));
 }
 
+void AddTemporalCutsOption(CLI::App& app, bool& temporalCuts) {
+  app.add_flag("--temporal-cuts,!--no-temporal-cuts", temporalCuts,
+               "start each group of points' cut from its cut of the last frame (faster while the "
+               "light moves; a frame then depends on the frames before)")
+      ->capture_default_str();
+}
+
 void AddCutSwitches(CLI::App& app, bool& reuseCuts, bool& visibilityBound) {
   app.add_flag("!--no-cut-reuse", reuseCuts,
                "every point refines its own cut from the root (no cut shared by 16 neighbours)");

@@ -44,6 +44,9 @@ void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch = true);
 void AddCutSwitches(CLI::App& app, bool& reuseCuts, bool& visibilityBound);
 /// Adds --term-cache MB.
 void AddTermCacheOption(CLI::App& app, uint32_t& megabytes);
+/// Adds --temporal-cuts / --no-temporal-cuts (GiOptions::temporalCuts; the default is the
+/// caller's), for the commands that compute many frames.
+void AddTemporalCutsOption(CLI::App& app, bool& temporalCuts);
 
 /// The M * G clamp --clamp asks for with VPLs of this spacing (m): 0 = off.
 [[nodiscard]] float ResolveClamp(const std::string& clamp, float vplSpacing);

@@ -864,6 +864,8 @@ int Run(const ViewArgs&) {
 void AddOptions(CLI::App& app, ViewArgs& a) {
   AddSceneOptions(app, a.scene);
   AddGiOptions(app, a.gi, /*withSwitch=*/false);
+  a.gi.gi.temporalCuts = true;
+  AddTemporalCutsOption(app, a.gi.gi.temporalCuts);
   app.add_option("--width", a.width, "window width, pixels")->capture_default_str();
   app.add_option("--height", a.height, "window height, pixels")->capture_default_str();
   app.add_option("--exposure", a.exposure, "display exposure, stops")->capture_default_str();

@@ -127,7 +127,8 @@ const std::vector<Rgb>& GiPipeline::ComputeIrradiance(GiFrameStats* stats) {
     BruteForceIrradiance(*in_.vpls, intensity_, pre_.points, *in_.visibility, irradiance_, brute);
   } else {
     lcgi::ComputeIrradiance(*in_.tree, lighting_, pre_.points, *in_.visibility, in_.groups,
-                            options_.cuts, irradiance_, &s.cuts, storedTerms_ ? &terms_ : nullptr);
+                            options_.cuts, irradiance_, &s.cuts, storedTerms_ ? &terms_ : nullptr,
+                            options_.temporalCuts ? &history_ : nullptr);
     s.meanCut = s.cuts.MeanCutSize();
   }
   cuts.Stop(s.cutsMs, s.cutsCpuMs);

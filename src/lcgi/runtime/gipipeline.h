@@ -37,6 +37,12 @@ struct GiOptions {
   /// with the new intensities (2.5x faster cuts there); about 160 MB for 20k points and 6.5k
   /// VPLs.
   size_t termCacheBytes = 0;
+  /// Lightcuts with cut reuse: each receiver group starts its shared cut from its cut of the last
+  /// frame (CutHistory) instead of the tree's root, which skips most evaluations of the cut's
+  /// ancestors while the lights move a little (colourful, 65k VPLs, a moving light: cuts 86 ->
+  /// 60 ms). A frame's result then depends on the frames before (within the same error bound);
+  /// false: on its lights alone.
+  bool temporalCuts = false;
   /// kAuto: below this many VPLs the vectorised brute force is as fast or faster. Measured on
   /// colourful, 20594 points, tau 0.02, sphere bounds, process CPU ms of brute force / Lightcuts
   /// (`lcgi bench gi colourful --vpls 3546,4800,6506 --frames 3 --no-scalar --bound sphere`).
@@ -126,7 +132,8 @@ class GiPipeline {
   /// refresh (Lightcuts only). Fills the vpl and tree fields of stats.
   void UpdateLighting(std::span<const Light> lights, GiFrameStats* stats = nullptr);
   /// The last stage on the current lighting (Lightcuts or the brute force over the points);
-  /// may be run again on the same lighting (best-of-N timings). Fills the cut fields of stats.
+  /// may be run again on the same lighting (best-of-N timings; with temporalCuts a second run
+  /// starts from the first one's cuts). Fills the cut fields of stats.
   const std::vector<Rgb>& ComputeIrradiance(GiFrameStats* stats = nullptr);
 
   /// The last Update's point irradiance, W/m^2, RGB.
@@ -160,6 +167,7 @@ class GiPipeline {
   GiInputs in_;
   TreeLighting lighting_;
   ExactTermCache terms_;
+  CutHistory history_;
   std::vector<Rgb> power_, intensity_, irradiance_;
 };
 

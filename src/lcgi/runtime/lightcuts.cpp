@@ -267,8 +267,10 @@ inline void TopTwo(F16 v, float* first, float* second) {
 // (scalar Algorithm 1) where a bound is still too large, so every result meets the criterion.
 class GroupCutter {
  public:
-  GroupCutter(const TreeLighting& lighting, const CutOptions& options, ExactTermCache* terms)
-      : nodes_(lighting.nodes),
+  GroupCutter(const TreeLighting& lighting, const CutOptions& options, ExactTermCache* terms,
+              CutHistory* history)
+      : history_(history),
+        nodes_(lighting.nodes),
         lights_(lighting.lights),
         exactLeaves_(ExactLeaves(options, lighting.lights.count)),
         o_(options),
@@ -276,7 +278,7 @@ class GroupCutter {
         scalar_(lighting, options) {}
 
   uint64_t evaluated = 0, cutNodes = 0, groupEvaluations = 0, refined = 0, exactLights = 0,
-           exactStored = 0;
+           exactStored = 0, startNodes = 0;
 
   void Run(const ReceiverGroups& groups, uint32_t g, std::span<const SurfacePoint> receivers,
            const BitMatrix& visibility, std::span<Rgb> out) {
@@ -325,7 +327,14 @@ class GroupCutter {
       }
     }
     uint32_t cutSize = 0;
-    Add(0, vis, cutSize);
+    entries_.clear();
+    const std::span<const uint32_t> start =
+        history_ ? history_->Start(g) : std::span<const uint32_t>();
+    if (start.empty() || start.size() > o_.maxCut) {
+      Add(0, vis, cutSize);
+    } else {
+      StartFrom(start, cutSize);
+    }
     while (queue_.size() > 0 && cutSize < o_.maxCut) {
       const uint32_t slot = queue_.Pop();
       Prefetch();
@@ -345,6 +354,11 @@ class GroupCutter {
       if (rv) Add(node.right, rv, cutSize);
     }
     queue_.AppendTo(kept_);  // when the cut reached maxCut
+    if (history_) {
+      for (const uint32_t slot : kept_)
+        entries_.push_back({slotInfo_[slot].node, slotInfo_[slot].small});
+      history_->Store(g, entries_);
+    }
     // 2. Exact totals over the final shared cut (no cancellation from the refinement).
     F16 sr = fr_, sg = fg_, sb = fb_;
     SumExact(sr, sg, sb);
@@ -378,7 +392,11 @@ class GroupCutter {
   struct Slot {
     uint32_t node;
     uint16_t vis;  // lanes that see a light of the node
+    bool small;    // its bound is at most kSmall tau times the estimate for every receiver
   };
+  // CutHistory: a node of the final cut whose bound (or term) is at most this fraction of tau
+  // times the estimate may merge with its sibling for the next frame.
+  static constexpr float kSmall = 0.25f;
   static constexpr uint32_t kSlotFloats = 32;  // bound, M G of the representative: 16 lanes each
 
   float* SlotData(uint32_t slot) { return &slotData_[size_t{slot} * kSlotFloats]; }
@@ -426,18 +444,50 @@ class GroupCutter {
     const uint32_t rep = nodes_[node].representative;
     return TestWords(rep >> 6, uint64_t{1} << (rep & 63)) & active_;
   }
-  void Add(uint32_t k, uint32_t vis, uint32_t& cutSize) {
+  // M G of node k's representative for the 16 receivers (0 where it is hidden).
+  [[nodiscard]] F16 RepresentativeMG(uint32_t k) {
     const CutNode& n = nodes_[k];
     evaluated += std::popcount(active_);
     ++groupEvaluations;
-    ++cutSize;
     const M16 rep = M16::FromBits(RepLanes(k));
     F16 mg = bounds::LightMG<F16>(n.repPosition, n.repNormal, X, Y, Z, NX, NY, NZ);
     if (o_.clamp > 0) mg = lanes::Min(mg, F16(o_.clamp));
-    mg = lanes::Select(rep, mg, F16(0.0f));
-    tl_ = tl_ + mg * n.luminance;
+    return lanes::Select(rep, mg, F16(0.0f));
+  }
+  void Add(uint32_t k, uint32_t vis, uint32_t& cutSize) {
+    const F16 mg = RepresentativeMG(k);
+    tl_ = tl_ + mg * nodes_[k].luminance;
+    Place(k, vis, mg, cutSize);
+  }
+  // Starts the shared cut from the history's cut of this group: every node's estimate first,
+  // so that the refinement keys are relative to the whole cut's estimate.
+  void StartFrom(std::span<const uint32_t> start, uint32_t& cutSize) {
+    startMg_.resize(start.size());
+    startVis_.resize(start.size());
+    for (size_t i = 0; i < start.size(); ++i) {
+      const CutNode& n = nodes_[start[i]];
+      startVis_[i] = o_.visibilityBound ? VisibleLanes(n.first, n.first + n.count) : active_;
+      if (!startVis_[i]) continue;  // (the same visibility made the cut: not met)
+      startMg_[i] = RepresentativeMG(start[i]);
+      tl_ = tl_ + startMg_[i] * n.luminance;
+    }
+    for (size_t i = 0; i < start.size(); ++i)
+      if (startVis_[i]) Place(start[i], startVis_[i], startMg_[i], cutSize);
+    startNodes += start.size();
+  }
+  // Puts node k, whose estimate mg is in tl_, into the shared cut: final (a light, a cluster
+  // with a zero bound), exact, or queued by its bound relative to the estimates.
+  void Place(uint32_t k, uint32_t vis, F16 mg, uint32_t& cutSize) {
+    const CutNode& n = nodes_[k];
+    ++cutSize;
     if (n.left == kNoChild) {  // a single light is exact
       AddFinal(mg, n.intensity);
+      if (history_) {
+        const F16 term = mg * n.luminance;
+        const float share =
+            lanes::Max16(lanes::Select(term > F16(0.0f), term * lanes::Rcp(tl_), F16(0.0f)));
+        entries_.push_back({k, !(share > kSmall * o_.tau)});
+      }
       return;
     }
     F16 bound = GroupBound(n.geometry);
@@ -454,10 +504,12 @@ class GroupCutter {
     }
     if (!(top > 0)) {  // no light reaches any receiver: exact
       AddFinal(mg, n.intensity);
+      if (history_) entries_.push_back({k, true});
       return;
     }
     if (key > o_.tau && n.count <= exactLeaves_) {  // to refine, but small: its exact sum is
       AddExact(k, n);                               // cheaper than refining it
+      if (history_) entries_.push_back({k, false});
       return;
     }
     const uint32_t slot = slots_++;
@@ -465,7 +517,7 @@ class GroupCutter {
       slotInfo_.resize(2 * slot + 64);
       slotData_.resize(slotInfo_.size() * kSlotFloats);
     }
-    slotInfo_[slot] = {k, static_cast<uint16_t>(vis)};
+    slotInfo_[slot] = {k, static_cast<uint16_t>(vis), top <= kSmall * o_.tau};
     float* d = SlotData(slot);
     bound.Store(d), mg.Store(d + 16);
     queue_.Push(key / o_.tau, slot);  // refined when > 1, else in the final cut
@@ -691,6 +743,10 @@ class GroupCutter {
     return total.ToRgb();
   }
 
+  CutHistory* history_;                     // or nullptr
+  std::vector<CutHistory::Entry> entries_;  // the final shared cut, for history_
+  std::vector<F16> startMg_;                // StartFrom's estimates and visible lanes
+  std::vector<uint32_t> startVis_;
   const std::vector<CutNode>& nodes_;
   const SoaLights& lights_;
   uint32_t exactLeaves_;
@@ -717,11 +773,11 @@ class GroupCutter {
 };
 #endif
 
-#if defined(LCGI_STORED_TERMS)
+#if defined(LCGI_LANES16)
 /// ExactTermCache::Bind's key: what the stored terms depend on besides the intensities, sampled.
 /// The clamp, the tree's size and some 64 of its nodes (their lights and bounding spheres: the
 /// sphere and the box tree of one VPL set have the same size but other nodes), and some 64
-/// receivers in group order with a visibility word each.
+/// receivers in group order with a visibility word each. CutHistory::Bind's key with clamp 0.
 uint64_t TermsKey(const LightTree& tree, std::span<const SurfacePoint> receivers,
                   const ReceiverGroups& groups, float clamp) {
   uint64_t h = 0;
@@ -758,7 +814,8 @@ uint64_t TermsKey(const LightTree& tree, std::span<const SurfacePoint> receivers
 void Compute(const LightTree& tree, const TreeLighting& lighting,
              std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
              const ReceiverGroups* groups, [[maybe_unused]] ExactTermCache* terms,
-             const CutOptions& options, std::span<Rgb> out, CutStats* stats) {
+             [[maybe_unused]] CutHistory* history, const CutOptions& options, std::span<Rgb> out,
+             CutStats* stats) {
   if (lighting.nodes.size() != tree.nodes.size())
     throw Error("ComputeIrradiance: the lighting has " + std::to_string(lighting.nodes.size()) +
                 " nodes, the tree " + std::to_string(tree.nodes.size()) + " (RefreshTree first)");
@@ -797,9 +854,10 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
 #else
     terms = nullptr;
 #endif
+    if (history) history->Bind(groups->groups(), TermsKey(tree, receivers, *groups, 0), tree);
     // Held by pointer: the cutter's 64-byte-aligned lanes need an aligned allocation.
     tbb::enumerable_thread_specific<std::unique_ptr<GroupCutter>> cutters(
-        [&] { return std::make_unique<GroupCutter>(lighting, options, terms); });
+        [&] { return std::make_unique<GroupCutter>(lighting, options, terms, history); });
     auto runGroups = [&](uint32_t g0, uint32_t g1) {
       GroupCutter& c = *cutters.local();
       for (uint32_t g = g0; g < g1; ++g) c.Run(*groups, g, receivers, visibility, out);
@@ -819,6 +877,7 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
       s.receiversRefined += c->refined;
       s.exactLights += c->exactLights;
       s.exactLightsStored += c->exactStored;
+      s.startNodes += c->startNodes;
     }
     if (terms) s.termCacheRestarted = terms->EndFrame(s.exactLights, s.exactLightsStored);
     if (stats) *stats = s;
@@ -878,14 +937,14 @@ bool ReadsInterleavedRows(const CutOptions& options) {
 void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
                        std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
                        const CutOptions& options, std::span<Rgb> out, CutStats* stats) {
-  Compute(tree, lighting, receivers, visibility, nullptr, nullptr, options, out, stats);
+  Compute(tree, lighting, receivers, visibility, nullptr, nullptr, nullptr, options, out, stats);
 }
 
 void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
                        std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
                        const ReceiverGroups& groups, const CutOptions& options, std::span<Rgb> out,
-                       CutStats* stats, ExactTermCache* terms) {
-  Compute(tree, lighting, receivers, visibility, &groups, terms, options, out, stats);
+                       CutStats* stats, ExactTermCache* terms, CutHistory* history) {
+  Compute(tree, lighting, receivers, visibility, &groups, terms, history, options, out, stats);
 }
 
 }  // namespace lcgi

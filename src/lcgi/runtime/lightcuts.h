@@ -10,6 +10,7 @@
 #include "lcgi/precompute/lighttree.h"
 #include "lcgi/precompute/surfacepoint.h"
 #include "lcgi/runtime/bounds.h"
+#include "lcgi/runtime/cuthistory.h"
 #include "lcgi/runtime/exactterms.h"
 #include "lcgi/runtime/receivergroups.h"
 #include "lcgi/runtime/treerefresh.h"
@@ -53,6 +54,7 @@ struct CutStats {
   uint64_t receiversRefined = 0;    ///< cut reuse: receivers that refined the shared cut alone
   uint64_t exactLights = 0;         ///< cut reuse: lights of the exactly summed clusters, per group
   uint64_t exactLightsStored = 0;   ///< of those, the lights summed from stored terms
+  uint64_t startNodes = 0;          ///< cut reuse: nodes of CutHistory cuts the groups started from
   bool termCacheRestarted = false;  ///< the term cache started over after this call (EndFrame)
   [[nodiscard]] double MeanCutSize() const {
     return receivers ? static_cast<double>(cutNodes) / static_cast<double>(receivers) : 0.0;
@@ -80,11 +82,14 @@ void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
 /// The same with the receivers' groups made beforehand (ReceiverGroups(receivers, visibility)
 /// of these receivers and this visibility: it does not change from frame to frame; made with
 /// interleave = ReadsInterleavedRows(options) or true), and, with cut reuse, the exactly summed
-/// clusters' terms kept in terms (when given) for the next calls (StoredTermsBuilt()).
+/// clusters' terms kept in terms (when given) for the next calls (StoredTermsBuilt()), and
+/// each group's shared cut started from its cut of the last call and kept in history (when
+/// given; cuthistory.h: the result then depends on the calls before).
 void ComputeIrradiance(const LightTree& tree, const TreeLighting& lighting,
                        std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
                        const ReceiverGroups& groups, const CutOptions& options, std::span<Rgb> out,
-                       CutStats* stats = nullptr, ExactTermCache* terms = nullptr);
+                       CutStats* stats = nullptr, ExactTermCache* terms = nullptr,
+                       CutHistory* history = nullptr);
 
 /// Whether this build keeps exact clusters' terms (cut reuse and half-float conversions: F16C or
 /// AVX-512). Without, ComputeIrradiance ignores its ExactTermCache.

@@ -349,3 +349,105 @@ TEST(Lightcuts, AFullTermCacheStartsOverWhenTheCutsMoveOn) {
 
 }  // namespace
 }  // namespace lcgi
+
+namespace lcgi {
+namespace {
+
+// The room's intensities with its point light at `light` (the same VPLs: MakeBoxRoom draws them
+// from the seed alone), in the tree's leaf order.
+std::vector<Rgb> LeafIntensities(const Fixture& f, Vec3 light) {
+  const synthetic::BoxRoom lit = synthetic::MakeBoxRoom(3000, 1, 21, light);
+  std::vector<Rgb> out;
+  for (uint32_t i = 0; i < f.tree.LeafCount(); ++i) out.push_back(lit.intensity[f.tree.order[i]]);
+  return out;
+}
+
+// Each group's cut started from its last one (CutHistory): the first frame is the plain cut,
+// later frames of a moving light stay within the error targets against the brute force with
+// fewer node evaluations, and so do frames after the light jumped across the room and after
+// half of the room went dark, where the stored cuts coarsen back to about the plain cuts' size.
+TEST(Lightcuts, CutsStartedFromTheLastFrameStayWithinTauAndFollowTheLights) {
+  if (!CutReuseBuilt()) GTEST_SKIP() << "this build has no cut reuse (no 16-wide lanes)";
+  const Fixture& f = Room(TreeMetric::kSphere);
+  const ReceiverGroups groups(f.room.receivers, f.vis);
+  const size_t n = f.room.receivers.size();
+  const CutOptions o{.tau = 0.02f, .exactLeaves = 16};
+  CutHistory history;
+  struct Frame {
+    std::vector<Rgb> got;
+    CutStats stats, plainStats;
+    ErrorStats err;
+    double fromPlain = 0;
+  };
+  const auto frame = [&](const std::vector<Rgb>& intensity) {
+    const TreeLighting lighting = RefreshTree(f.tree, f.vpls, intensity);
+    Frame r;
+    r.got.resize(n);
+    ComputeIrradiance(f.tree, lighting, f.room.receivers, f.vis, groups, o, r.got, &r.stats,
+                      nullptr, &history);
+    std::vector<Rgb> plain(n), brute(n);
+    ComputeIrradiance(f.tree, lighting, f.room.receivers, f.vis, groups, o, plain, &r.plainStats);
+    BruteForceIrradiance(f.vpls, intensity, f.room.receivers, f.vis, brute, {.vectorised = false});
+    r.err = RelativeErrors(r.got, brute);
+    r.fromPlain = MaxRelativeDifference(r.got, plain);
+    EXPECT_LE(r.err.mean, 0.015);
+    EXPECT_LE(r.err.p99, 0.05);
+    return r;
+  };
+  // A light moving 5 cm per frame along x.
+  for (int i = 0; i < 8; ++i) {
+    const Frame r = frame(LeafIntensities(f, {1.1f + 0.05f * static_cast<float>(i), 2.2f, 1.7f}));
+    if (i == 0) {
+      EXPECT_EQ(r.stats.startNodes, 0u);
+      EXPECT_EQ(r.fromPlain, 0.0);  // no history yet: the plain cuts
+      continue;
+    }
+    EXPECT_GT(r.stats.startNodes, 0u);
+    // Node evaluations (not the exact clusters' lights): about half of them are the ancestors.
+    const auto nodes = [](const CutStats& s) {
+      return static_cast<double>(s.groupEvaluations - s.exactLights);
+    };
+    EXPECT_LT(nodes(r.stats), 0.7 * nodes(r.plainStats)) << "frame " << i;
+  }
+  // The light jumps to the far corner; then it stays there while the cuts coarsen.
+  const std::vector<Rgb> far = LeafIntensities(f, {3.6f, 0.4f, 4.5f});
+  for (int i = 0; i < 3; ++i) frame(far);
+  // Half of the room goes dark: its stored cuts are far finer than it needs.
+  std::vector<Rgb> half = far;
+  for (size_t k = 0; k < half.size(); ++k)
+    if (f.vpls[k].position.x > 2.0f) half[k] = Rgb();
+  double first = 0;
+  for (int i = 0; i < 12; ++i) {
+    const Frame r = frame(half);
+    if (i == 0) first = r.stats.MeanCutSize() / r.plainStats.MeanCutSize();
+    if (i == 11) {  // (coarsened from 1.46x to 1.03x the plain size in 8 frames)
+      EXPECT_GT(first, 1.1) << "the dark half's cuts were not finer than needed: no test";
+      EXPECT_LT(r.stats.MeanCutSize(), 1.1 * r.plainStats.MeanCutSize());
+    }
+  }
+}
+
+// A history handed another tree of the same size (the box tree of the same VPLs) starts afresh.
+TEST(Lightcuts, ACutHistoryHandedAnotherTreeStartsAfresh) {
+  if (!CutReuseBuilt()) GTEST_SKIP() << "this build has no cut reuse (no 16-wide lanes)";
+  const Fixture& sphere = Room(TreeMetric::kSphere);
+  const Fixture& box = Room(TreeMetric::kBox);
+  const ReceiverGroups sphereGroups(sphere.room.receivers, sphere.vis);
+  const ReceiverGroups boxGroups(box.room.receivers, box.vis);
+  const CutOptions o{.tau = 0.02f};
+  CutHistory history;
+  auto cuts = [&](const Fixture& f, const ReceiverGroups& groups, CutHistory* h) {
+    std::vector<Rgb> out(f.room.receivers.size());
+    CutStats s;
+    ComputeIrradiance(f.tree, f.lighting, f.room.receivers, f.vis, groups, o, out, &s, nullptr, h);
+    return std::pair(out, s);
+  };
+  cuts(sphere, sphereGroups, &history);
+  ASSERT_GT(history.nodes(), 0u);
+  const auto [got, stats] = cuts(box, boxGroups, &history);
+  EXPECT_EQ(stats.startNodes, 0u);
+  EXPECT_EQ(MaxRelativeDifference(got, cuts(box, boxGroups, nullptr).first), 0.0);
+}
+
+}  // namespace
+}  // namespace lcgi

@@ -1,0 +1,63 @@
+// Receiver groups' cuts from frame to frame, coarsened one level per frame where they are small.
+#include "lcgi/runtime/cuthistory.h"
+
+#include <algorithm>
+
+namespace lcgi {
+
+void CutHistory::Bind(uint32_t groups, uint64_t key, const LightTree& tree) {
+  if (cuts_.size() == groups && key_ == key && parent_.size() == tree.nodes.size()) return;
+  cuts_.assign(groups, {});
+  key_ = key;
+  parent_.assign(tree.nodes.size(), kNoChild);
+  right_.assign(tree.nodes.size(), kNoChild);
+  for (uint32_t i = 0; i < tree.nodes.size(); ++i) {
+    const TreeNode& n = tree.nodes[i];
+    if (n.IsLeaf()) continue;
+    parent_[n.left] = parent_[n.right] = i;
+    right_[i] = n.right;
+  }
+}
+
+void CutHistory::Clear() {
+  for (auto& c : cuts_) c.clear();
+}
+
+std::span<const uint32_t> CutHistory::Start(uint32_t group) const {
+  return group < cuts_.size() ? std::span<const uint32_t>(cuts_[group])
+                              : std::span<const uint32_t>();
+}
+
+void CutHistory::Store(uint32_t group, std::span<Entry> cut) {
+  if (group >= cuts_.size()) return;
+  std::sort(cut.begin(), cut.end(), [](const Entry& a, const Entry& b) { return a.node < b.node; });
+  const auto small = [&](uint32_t node) {
+    const auto it = std::lower_bound(cut.begin(), cut.end(), node,
+                                     [](const Entry& e, uint32_t n) { return e.node < n; });
+    return it != cut.end() && it->node == node && it->small;
+  };
+  std::vector<uint32_t>& out = cuts_[group];
+  out.clear();
+  for (const Entry& e : cut) {
+    const uint32_t p = e.node < parent_.size() ? parent_[e.node] : kNoChild;
+    if (e.small && p != kNoChild) {
+      // Pre-order: the left child is p + 1, before its sibling; the pair becomes p there.
+      const bool left = e.node == p + 1;
+      if (left && small(right_[p])) {
+        out.push_back(p);
+        continue;
+      }
+      if (!left && small(p + 1)) continue;
+    }
+    out.push_back(e.node);
+  }
+  // Ascending: a pair's parent takes its left child's place, and no node lies between them.
+}
+
+size_t CutHistory::nodes() const {
+  size_t n = 0;
+  for (const auto& c : cuts_) n += c.size();
+  return n;
+}
+
+}  // namespace lcgi

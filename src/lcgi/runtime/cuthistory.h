@@ -1,0 +1,56 @@
+// The shared cuts of Lightcuts' receiver groups, kept from frame to frame. With cut reuse each
+// group of 16 neighbouring receivers refines one cut through the light tree from its root, and
+// about half of the nodes it evaluates are the final cut's ancestors, evaluated only to be
+// refined. When the lights move a little from one frame to the next the cuts change a little,
+// so a group that starts from its last cut evaluates that cut's nodes and refines from there.
+// The start cut follows the lights where they dim: where both children of a node are in the
+// stored cut and both are small (a cluster whose bound, or a light whose term, is at most a
+// quarter of tau times the estimate for every receiver of the group; a cluster no light of which
+// reaches them), the next frame starts from the node instead, one level per frame.
+// The result obeys the same error criterion as a cut from the root (every cluster of each
+// receiver's final cut has a bound of at most tau times its estimate) but is not the same cut:
+// after the lights dimmed it may be finer, and more accurate, for some frames. A frame's result
+// therefore depends on the frames before it; without the history it depends on its lights alone.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "lcgi/precompute/lighttree.h"
+
+namespace lcgi {
+
+/// Per receiver group, the cut of its last frame (after coarsening), as tree node indices.
+/// Like ExactTermCache it belongs to one light tree and one set of receiver groups; Bind empties
+/// it when handed others.
+class CutHistory {
+ public:
+  /// A node of a group's final cut, and whether it may merge with its sibling (see the file).
+  struct Entry {
+    uint32_t node;
+    bool small;
+  };
+
+  /// For ComputeIrradiance (not thread-safe): empties the history when it was kept for another
+  /// group count or key (ExactTermCache::Bind's key: the tree and the receivers, sampled), and
+  /// takes the tree's parent links.
+  void Bind(uint32_t groups, uint64_t key, const LightTree& tree);
+  /// Forgets every stored cut.
+  void Clear();
+  /// The cut the group starts from (empty: from the root). Thread-safe for different groups.
+  [[nodiscard]] std::span<const uint32_t> Start(uint32_t group) const;
+  /// Keeps group's final cut for its next frame, coarsened (sorts cut). Thread-safe for
+  /// different groups.
+  void Store(uint32_t group, std::span<Entry> cut);
+  /// Nodes stored over all groups.
+  [[nodiscard]] size_t nodes() const;
+
+ private:
+  std::vector<std::vector<uint32_t>> cuts_;
+  std::vector<uint32_t> parent_;  // per tree node; kNoChild for the root
+  std::vector<uint32_t> right_;   // per tree node: its right child (the left is node + 1)
+  uint64_t key_ = 0;
+};
+
+}  // namespace lcgi

@@ -1,0 +1,55 @@
+#include "lcgi/runtime/cuthistory.h"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+namespace lcgi {
+namespace {
+
+// The tree 0 -> (1, 4), 1 -> (2, 3), 4 -> (5, 6), in pre-order.
+LightTree SevenNodes() {
+  LightTree t;
+  t.nodes.resize(7);
+  const auto link = [&](uint32_t p, uint32_t l, uint32_t r) {
+    t.nodes[p].left = l;
+    t.nodes[p].right = r;
+  };
+  link(0, 1, 4);
+  link(1, 2, 3);
+  link(4, 5, 6);
+  return t;
+}
+
+std::vector<uint32_t> StoreAndStart(CutHistory& h, std::vector<CutHistory::Entry> cut) {
+  h.Store(0, cut);
+  const std::span<const uint32_t> s = h.Start(0);
+  return {s.begin(), s.end()};
+}
+
+TEST(CutHistory, SmallSiblingsMergeIntoTheirParentOneLevelPerFrame) {
+  const LightTree tree = SevenNodes();
+  CutHistory h;
+  h.Bind(2, 1, tree);
+  EXPECT_TRUE(h.Start(0).empty());
+  // Both children of 1 small, of 4 only one: 1 replaces 2 and 3, 5 and 6 stay.
+  EXPECT_EQ(StoreAndStart(h, {{6, false}, {2, true}, {5, true}, {3, true}}),
+            (std::vector<uint32_t>{1, 5, 6}));
+  // 1 and 4 small: the root. Not 1 with 5 and 6 (4 is not in the cut).
+  EXPECT_EQ(StoreAndStart(h, {{1, true}, {5, true}, {6, true}}), (std::vector<uint32_t>{1, 4}));
+  EXPECT_EQ(StoreAndStart(h, {{4, true}, {1, true}}), (std::vector<uint32_t>{0}));
+  EXPECT_EQ(StoreAndStart(h, {{0, true}}), (std::vector<uint32_t>{0}));  // the root stays
+  EXPECT_TRUE(h.Start(1).empty());
+  EXPECT_TRUE(h.Start(7).empty());  // no such group
+  EXPECT_EQ(h.nodes(), 1u);
+  h.Bind(2, 1, tree);  // the same key: kept
+  EXPECT_EQ(h.nodes(), 1u);
+  h.Bind(2, 2, tree);  // another: emptied
+  EXPECT_EQ(h.nodes(), 0u);
+  StoreAndStart(h, {{1, false}, {4, false}});
+  h.Bind(3, 2, tree);  // another group count
+  EXPECT_EQ(h.nodes(), 0u);
+}
+
+}  // namespace
+}  // namespace lcgi
