@@ -20,15 +20,20 @@ void CutHistory::Bind(uint32_t groups, uint64_t key, const LightTree& tree) {
 }
 
 void CutHistory::Clear() {
-  for (auto& c : cuts_) c.clear();
+  for (auto& c : cuts_) c = {};
 }
 
 std::span<const uint32_t> CutHistory::Start(uint32_t group) const {
-  return group < cuts_.size() ? std::span<const uint32_t>(cuts_[group])
+  return group < cuts_.size() ? std::span<const uint32_t>(cuts_[group].nodes)
                               : std::span<const uint32_t>();
 }
 
-void CutHistory::Store(uint32_t group, std::span<Entry> cut) {
+const float* CutHistory::Bounds(uint32_t group, size_t i) const {
+  const GroupCut& c = cuts_[group];
+  return c.at[i] == kNoBound ? nullptr : &c.bounds[c.at[i]];
+}
+
+void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::span<const float> bounds) {
   if (group >= cuts_.size()) return;
   std::sort(cut.begin(), cut.end(), [](const Entry& a, const Entry& b) { return a.node < b.node; });
   const auto small = [&](uint32_t node) {
@@ -36,27 +41,37 @@ void CutHistory::Store(uint32_t group, std::span<Entry> cut) {
                                      [](const Entry& e, uint32_t n) { return e.node < n; });
     return it != cut.end() && it->node == node && it->small;
   };
-  std::vector<uint32_t>& out = cuts_[group];
-  out.clear();
+  GroupCut& out = cuts_[group];
+  out.nodes.clear();
+  out.at.clear();
+  out.bounds.clear();
   for (const Entry& e : cut) {
     const uint32_t p = e.node < parent_.size() ? parent_[e.node] : kNoChild;
     if (e.small && p != kNoChild) {
       // Pre-order: the left child is p + 1, before its sibling; the pair becomes p there.
       const bool left = e.node == p + 1;
       if (left && small(right_[p])) {
-        out.push_back(p);
+        out.nodes.push_back(p);
+        out.at.push_back(kNoBound);  // computed when it is next evaluated
         continue;
       }
       if (!left && small(p + 1)) continue;
     }
-    out.push_back(e.node);
+    out.nodes.push_back(e.node);
+    if (e.bound == kNoBound) {
+      out.at.push_back(kNoBound);
+    } else {
+      out.at.push_back(static_cast<uint32_t>(out.bounds.size()));
+      out.bounds.insert(out.bounds.end(), bounds.begin() + e.bound,
+                        bounds.begin() + e.bound + kLanes);
+    }
   }
   // Ascending: a pair's parent takes its left child's place, and no node lies between them.
 }
 
 size_t CutHistory::nodes() const {
   size_t n = 0;
-  for (const auto& c : cuts_) n += c.size();
+  for (const auto& c : cuts_) n += c.nodes.size();
   return n;
 }
 

@@ -7,6 +7,10 @@
 // stored cut and both are small (a cluster whose bound, or a light whose term, is at most a
 // quarter of tau times the estimate for every receiver of the group; a cluster no light of which
 // reaches them), the next frame starts from the node instead, one level per frame.
+// A cluster's bound of M G for a receiver depends on the tree and the receiver only (not on the
+// lights), so the history also keeps, with each cluster of a stored cut, its bounds for the
+// group's 16 receivers: the next frame multiplies them by the cluster's new intensity instead
+// of computing them again (the same floats: the results do not change).
 // The result obeys the same error criterion as a cut from the root (every cluster of each
 // receiver's final cut has a bound of at most tau times its estimate) but is not the same cut:
 // after the lights dimmed it may be finer, and more accurate, for some frames. A frame's result
@@ -26,28 +30,41 @@ namespace lcgi {
 /// it when handed others.
 class CutHistory {
  public:
-  /// A node of a group's final cut, and whether it may merge with its sibling (see the file).
+  /// A node of a group's final cut, whether it may merge with its sibling (see the file), and
+  /// where its 16 bounds are in Store's bounds (kNoBound: none, a single light).
   struct Entry {
     uint32_t node;
     bool small;
+    uint32_t bound = kNoBound;
   };
+  static constexpr uint32_t kNoBound = 0xffffffffu;
+  static constexpr uint32_t kLanes = 16;
 
   /// For ComputeIrradiance (not thread-safe): empties the history when it was kept for another
-  /// group count or key (ExactTermCache::Bind's key: the tree and the receivers, sampled), and
-  /// takes the tree's parent links.
+  /// group count or key (ExactTermCache::Bind's key, the tree and the receivers sampled, with
+  /// what the bounds depend on: the bound variant and the clamp), and takes the tree's parent
+  /// links.
   void Bind(uint32_t groups, uint64_t key, const LightTree& tree);
   /// Forgets every stored cut.
   void Clear();
   /// The cut the group starts from (empty: from the root). Thread-safe for different groups.
   [[nodiscard]] std::span<const uint32_t> Start(uint32_t group) const;
-  /// Keeps group's final cut for its next frame, coarsened (sorts cut). Thread-safe for
-  /// different groups.
-  void Store(uint32_t group, std::span<Entry> cut);
+  /// The 16 bounds of Start(group)[i] as stored, or nullptr (a light, or a node that replaced
+  /// its two children).
+  [[nodiscard]] const float* Bounds(uint32_t group, size_t i) const;
+  /// Keeps group's final cut for its next frame, coarsened (sorts cut); bounds holds 16 floats
+  /// at each entry's Entry::bound. Thread-safe for different groups.
+  void Store(uint32_t group, std::span<Entry> cut, std::span<const float> bounds);
   /// Nodes stored over all groups.
   [[nodiscard]] size_t nodes() const;
 
  private:
-  std::vector<std::vector<uint32_t>> cuts_;
+  struct GroupCut {
+    std::vector<uint32_t> nodes;
+    std::vector<uint32_t> at;   // per node: its bounds' offset in bounds, or kNoBound
+    std::vector<float> bounds;  // 16 per node with bounds
+  };
+  std::vector<GroupCut> cuts_;
   std::vector<uint32_t> parent_;  // per tree node; kNoChild for the root
   std::vector<uint32_t> right_;   // per tree node: its right child (the left is node + 1)
   uint64_t key_ = 0;

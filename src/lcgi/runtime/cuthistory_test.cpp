@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <vector>
 
 namespace lcgi {
@@ -21,9 +22,29 @@ LightTree SevenNodes() {
   return t;
 }
 
+// Stores cut for group 0, each node with the bounds node + lane / 100 (in reverse order of the
+// entries, so that the offsets matter); returns the start cut, after checking that each of its
+// nodes kept its own bounds, and that a node that replaced its children has none.
 std::vector<uint32_t> StoreAndStart(CutHistory& h, std::vector<CutHistory::Entry> cut) {
-  h.Store(0, cut);
+  std::vector<float> bounds(16 * cut.size());
+  for (size_t i = 0; i < cut.size(); ++i) {
+    cut[i].bound = static_cast<uint32_t>(16 * (cut.size() - 1 - i));
+    for (uint32_t k = 0; k < 16; ++k)
+      bounds[cut[i].bound + k] = static_cast<float>(cut[i].node) + 0.01f * static_cast<float>(k);
+  }
+  std::vector<uint32_t> given;
+  for (const CutHistory::Entry& e : cut) given.push_back(e.node);
+  h.Store(0, cut, bounds);
   const std::span<const uint32_t> s = h.Start(0);
+  for (size_t i = 0; i < s.size(); ++i) {
+    const float* b = h.Bounds(0, i);
+    const bool merged = std::find(given.begin(), given.end(), s[i]) == given.end();
+    EXPECT_EQ(b == nullptr, merged) << "node " << s[i];
+    if (b) {
+      for (uint32_t k = 0; k < 16; ++k)
+        EXPECT_EQ(b[k], static_cast<float>(s[i]) + 0.01f * static_cast<float>(k));
+    }
+  }
   return {s.begin(), s.end()};
 }
 

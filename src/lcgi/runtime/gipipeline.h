@@ -39,8 +39,9 @@ struct GiOptions {
   size_t termCacheBytes = 0;
   /// Lightcuts with cut reuse: each receiver group starts its shared cut from its cut of the last
   /// frame (CutHistory) instead of the tree's root, which skips most evaluations of the cut's
-  /// ancestors while the lights move a little (colourful, 65k VPLs, a moving light: cuts 86 ->
-  /// 60 ms). A frame's result then depends on the frames before (within the same error bound);
+  /// ancestors and, with the clusters' bounds kept, most bound computations while the lights
+  /// move a little (`lcgi bench frame colourful --vpls 65000`: cuts 69.5 -> 38.9 ms with
+  /// sphere bounds, 82.2 -> 36.1 with boxes). A frame's result then depends on the frames before (within the same error bound);
   /// false: on its lights alone.
   bool temporalCuts = false;
   /// kAuto: below this many VPLs the vectorised brute force is as fast or faster. Measured on

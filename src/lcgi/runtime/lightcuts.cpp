@@ -278,7 +278,7 @@ class GroupCutter {
         scalar_(lighting, options) {}
 
   uint64_t evaluated = 0, cutNodes = 0, groupEvaluations = 0, refined = 0, exactLights = 0,
-           exactStored = 0, startNodes = 0;
+           exactStored = 0, startNodes = 0, boundEvaluations = 0;
 
   void Run(const ReceiverGroups& groups, uint32_t g, std::span<const SurfacePoint> receivers,
            const BitMatrix& visibility, std::span<Rgb> out) {
@@ -328,6 +328,7 @@ class GroupCutter {
     }
     uint32_t cutSize = 0;
     entries_.clear();
+    entryBounds_.clear();
     const std::span<const uint32_t> start =
         history_ ? history_->Start(g) : std::span<const uint32_t>();
     if (start.empty() || start.size() > o_.maxCut) {
@@ -356,8 +357,9 @@ class GroupCutter {
     queue_.AppendTo(kept_);  // when the cut reached maxCut
     if (history_) {
       for (const uint32_t slot : kept_)
-        entries_.push_back({slotInfo_[slot].node, slotInfo_[slot].small});
-      history_->Store(g, entries_);
+        entries_.push_back(
+            {slotInfo_[slot].node, slotInfo_[slot].small, KeepBound(SlotData(slot) + 32)});
+      history_->Store(g, entries_, entryBounds_);
     }
     // 2. Exact totals over the final shared cut (no cancellation from the refinement).
     F16 sr = fr_, sg = fg_, sb = fb_;
@@ -397,7 +399,8 @@ class GroupCutter {
   // CutHistory: a node of the final cut whose bound (or term) is at most this fraction of tau
   // times the estimate may merge with its sibling for the next frame.
   static constexpr float kSmall = 0.25f;
-  static constexpr uint32_t kSlotFloats = 32;  // bound, M G of the representative: 16 lanes each
+  // 16 lanes each: the bound (times the intensity), M G of the representative, the bound of M G.
+  static constexpr uint32_t kSlotFloats = 48;
 
   float* SlotData(uint32_t slot) { return &slotData_[size_t{slot} * kSlotFloats]; }
 
@@ -472,12 +475,14 @@ class GroupCutter {
       tl_ = tl_ + startMg_[i] * n.luminance;
     }
     for (size_t i = 0; i < start.size(); ++i)
-      if (startVis_[i]) Place(start[i], startVis_[i], startMg_[i], cutSize);
+      if (startVis_[i])
+        Place(start[i], startVis_[i], startMg_[i], cutSize, history_->Bounds(group_, i));
     startNodes += start.size();
   }
   // Puts node k, whose estimate mg is in tl_, into the shared cut: final (a light, a cluster
-  // with a zero bound), exact, or queued by its bound relative to the estimates.
-  void Place(uint32_t k, uint32_t vis, F16 mg, uint32_t& cutSize) {
+  // with a zero bound), exact, or queued by its bound relative to the estimates. known: its
+  // bound of M G for the 16 receivers as the history kept it, or nullptr.
+  void Place(uint32_t k, uint32_t vis, F16 mg, uint32_t& cutSize, const float* known = nullptr) {
     const CutNode& n = nodes_[k];
     ++cutSize;
     if (n.left == kNoChild) {  // a single light is exact
@@ -490,9 +495,15 @@ class GroupCutter {
       }
       return;
     }
-    F16 bound = GroupBound(n.geometry);
-    if (o_.clamp > 0) bound = lanes::Min(bound, F16(o_.clamp));
-    bound = lanes::Select(M16::FromBits(vis), bound * n.luminance, F16(0.0f));
+    F16 mgBound;
+    if (known) {
+      mgBound = F16::Load(known);
+    } else {
+      mgBound = GroupBound(n.geometry);
+      if (o_.clamp > 0) mgBound = lanes::Min(mgBound, F16(o_.clamp));
+      ++boundEvaluations;
+    }
+    const F16 bound = lanes::Select(M16::FromBits(vis), mgBound * n.luminance, F16(0.0f));
     // Key: the bound relative to each receiver's current estimate, its kQuorum-th largest over
     // the receivers, so that a node one receiver alone needs refined is left to that receiver.
     const F16 rel = lanes::Select(bound > F16(0.0f), bound * lanes::Rcp(tl_), F16(0.0f));
@@ -504,12 +515,12 @@ class GroupCutter {
     }
     if (!(top > 0)) {  // no light reaches any receiver: exact
       AddFinal(mg, n.intensity);
-      if (history_) entries_.push_back({k, true});
+      if (history_) entries_.push_back({k, true, KeepBound(mgBound)});
       return;
     }
     if (key > o_.tau && n.count <= exactLeaves_) {  // to refine, but small: its exact sum is
       AddExact(k, n);                               // cheaper than refining it
-      if (history_) entries_.push_back({k, false});
+      if (history_) entries_.push_back({k, false, KeepBound(mgBound)});
       return;
     }
     const uint32_t slot = slots_++;
@@ -520,6 +531,7 @@ class GroupCutter {
     slotInfo_[slot] = {k, static_cast<uint16_t>(vis), top <= kSmall * o_.tau};
     float* d = SlotData(slot);
     bound.Store(d), mg.Store(d + 16);
+    if (history_) mgBound.Store(d + 32);
     queue_.Push(key / o_.tau, slot);  // refined when > 1, else in the final cut
     if (key > o_.tau) {
       // It will be refined: its children's nodes (two cache lines each, scattered over a node
@@ -743,8 +755,22 @@ class GroupCutter {
     return total.ToRgb();
   }
 
+  // Appends 16 bounds to entryBounds_; returns where they are.
+  uint32_t KeepBound(F16 b) {
+    const auto at = static_cast<uint32_t>(entryBounds_.size());
+    entryBounds_.resize(at + 16);
+    b.Store(&entryBounds_[at]);
+    return at;
+  }
+  uint32_t KeepBound(const float* b) {
+    const auto at = static_cast<uint32_t>(entryBounds_.size());
+    entryBounds_.insert(entryBounds_.end(), b, b + 16);
+    return at;
+  }
+
   CutHistory* history_;                     // or nullptr
   std::vector<CutHistory::Entry> entries_;  // the final shared cut, for history_
+  std::vector<float> entryBounds_;          // their bounds of M G, 16 per entry
   std::vector<F16> startMg_;                // StartFrom's estimates and visible lanes
   std::vector<uint32_t> startVis_;
   const std::vector<CutNode>& nodes_;
@@ -777,7 +803,8 @@ class GroupCutter {
 /// ExactTermCache::Bind's key: what the stored terms depend on besides the intensities, sampled.
 /// The clamp, the tree's size and some 64 of its nodes (their lights and bounding spheres: the
 /// sphere and the box tree of one VPL set have the same size but other nodes), and some 64
-/// receivers in group order with a visibility word each. CutHistory::Bind's key with clamp 0.
+/// receivers in group order with a visibility word each. CutHistory::Bind's key with the bound
+/// variant folded in.
 uint64_t TermsKey(const LightTree& tree, std::span<const SurfacePoint> receivers,
                   const ReceiverGroups& groups, float clamp) {
   uint64_t h = 0;
@@ -854,7 +881,11 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
 #else
     terms = nullptr;
 #endif
-    if (history) history->Bind(groups->groups(), TermsKey(tree, receivers, *groups, 0), tree);
+    if (history)
+      history->Bind(groups->groups(),
+                    Mix64(TermsKey(tree, receivers, *groups, options.clamp) ^
+                          (uint64_t{static_cast<uint8_t>(options.bound)} + 1)),
+                    tree);
     // Held by pointer: the cutter's 64-byte-aligned lanes need an aligned allocation.
     tbb::enumerable_thread_specific<std::unique_ptr<GroupCutter>> cutters(
         [&] { return std::make_unique<GroupCutter>(lighting, options, terms, history); });
@@ -878,6 +909,7 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
       s.exactLights += c->exactLights;
       s.exactLightsStored += c->exactStored;
       s.startNodes += c->startNodes;
+      s.boundEvaluations += c->boundEvaluations;
     }
     if (terms) s.termCacheRestarted = terms->EndFrame(s.exactLights, s.exactLightsStored);
     if (stats) *stats = s;

@@ -55,6 +55,7 @@ struct CutStats {
   uint64_t exactLights = 0;         ///< cut reuse: lights of the exactly summed clusters, per group
   uint64_t exactLightsStored = 0;   ///< of those, the lights summed from stored terms
   uint64_t startNodes = 0;          ///< cut reuse: nodes of CutHistory cuts the groups started from
+  uint64_t boundEvaluations = 0;    ///< cut reuse: 16-wide cluster bounds computed (not kept)
   bool termCacheRestarted = false;  ///< the term cache started over after this call (EndFrame)
   [[nodiscard]] double MeanCutSize() const {
     return receivers ? static_cast<double>(cutNodes) / static_cast<double>(receivers) : 0.0;

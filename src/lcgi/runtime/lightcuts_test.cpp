@@ -408,6 +408,8 @@ TEST(Lightcuts, CutsStartedFromTheLastFrameStayWithinTauAndFollowTheLights) {
       return static_cast<double>(s.groupEvaluations - s.exactLights);
     };
     EXPECT_LT(nodes(r.stats), 0.7 * nodes(r.plainStats)) << "frame " << i;
+    // The start cut's clusters take their bounds from the history.
+    EXPECT_LT(r.stats.boundEvaluations, r.plainStats.boundEvaluations / 3) << "frame " << i;
   }
   // The light jumps to the far corner; then it stays there while the cuts coarsen.
   const std::vector<Rgb> far = LeafIntensities(f, {3.6f, 0.4f, 4.5f});
