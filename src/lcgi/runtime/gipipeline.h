@@ -41,8 +41,8 @@ struct GiOptions {
   /// frame (CutHistory) instead of the tree's root, which skips most evaluations of the cut's
   /// ancestors and, with the clusters' bounds kept, most bound computations while the lights
   /// move a little (`lcgi bench frame colourful --vpls 65000`: cuts 69.5 -> 38.9 ms with
-  /// sphere bounds, 82.2 -> 36.1 with boxes). A frame's result then depends on the frames before (within the same error bound);
-  /// false: on its lights alone.
+  /// sphere bounds, 82.2 -> 36.1 with boxes). A frame's result then depends on the frames before
+  /// (within the same error bound); false: on its lights alone.
   bool temporalCuts = false;
   /// kAuto: below this many VPLs the vectorised brute force is as fast or faster. Measured on
   /// colourful, 20594 points, tau 0.02, sphere bounds, process CPU ms of brute force / Lightcuts
