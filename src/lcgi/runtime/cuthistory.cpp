@@ -33,7 +33,7 @@ const float* CutHistory::Bounds(uint32_t group, size_t i) const {
   return c.at[i] == kNoBound ? nullptr : &c.bounds[c.at[i]];
 }
 
-void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::span<const float> bounds) {
+void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::vector<float>& bounds) {
   if (group >= cuts_.size()) return;
   std::sort(cut.begin(), cut.end(), [](const Entry& a, const Entry& b) { return a.node < b.node; });
   const auto small = [&](uint32_t node) {
@@ -44,7 +44,7 @@ void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::span<const flo
   GroupCut& out = cuts_[group];
   out.nodes.clear();
   out.at.clear();
-  out.bounds.clear();
+  out.bounds.swap(bounds);
   for (const Entry& e : cut) {
     const uint32_t p = e.node < parent_.size() ? parent_[e.node] : kNoChild;
     if (e.small && p != kNoChild) {
@@ -58,13 +58,7 @@ void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::span<const flo
       if (!left && small(p + 1)) continue;
     }
     out.nodes.push_back(e.node);
-    if (e.bound == kNoBound) {
-      out.at.push_back(kNoBound);
-    } else {
-      out.at.push_back(static_cast<uint32_t>(out.bounds.size()));
-      out.bounds.insert(out.bounds.end(), bounds.begin() + e.bound,
-                        bounds.begin() + e.bound + kLanes);
-    }
+    out.at.push_back(e.bound);
   }
   // Ascending: a pair's parent takes its left child's place, and no node lies between them.
 }

@@ -38,7 +38,6 @@ class CutHistory {
     uint32_t bound = kNoBound;
   };
   static constexpr uint32_t kNoBound = 0xffffffffu;
-  static constexpr uint32_t kLanes = 16;
 
   /// For ComputeIrradiance (not thread-safe): empties the history when it was kept for another
   /// group count or key (ExactTermCache::Bind's key, the tree and the receivers sampled, with
@@ -53,8 +52,9 @@ class CutHistory {
   /// its two children).
   [[nodiscard]] const float* Bounds(uint32_t group, size_t i) const;
   /// Keeps group's final cut for its next frame, coarsened (sorts cut); bounds holds 16 floats
-  /// at each entry's Entry::bound. Thread-safe for different groups.
-  void Store(uint32_t group, std::span<Entry> cut, std::span<const float> bounds);
+  /// at each entry's Entry::bound and is taken (swapped with the group's old bounds, so that
+  /// the caller reuses their memory). Thread-safe for different groups.
+  void Store(uint32_t group, std::span<Entry> cut, std::vector<float>& bounds);
   /// Nodes stored over all groups.
   [[nodiscard]] size_t nodes() const;
 
@@ -62,7 +62,7 @@ class CutHistory {
   struct GroupCut {
     std::vector<uint32_t> nodes;
     std::vector<uint32_t> at;   // per node: its bounds' offset in bounds, or kNoBound
-    std::vector<float> bounds;  // 16 per node with bounds
+    std::vector<float> bounds;  // Store's bounds
   };
   std::vector<GroupCut> cuts_;
   std::vector<uint32_t> parent_;  // per tree node; kNoChild for the root
