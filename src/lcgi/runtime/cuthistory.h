@@ -30,12 +30,14 @@ namespace lcgi {
 /// it when handed others.
 class CutHistory {
  public:
-  /// A node of a group's final cut, whether it may merge with its sibling (see the file), and
-  /// where its 16 bounds are in Store's bounds (kNoBound: none, a single light).
+  /// A node of a group's final cut, whether it may merge with its sibling (see the file),
+  /// where its 16 bounds are in Store's bounds (kNoBound: none, a single light), and the
+  /// group's receivers that see one of its lights (bit k: receiver k; 0: not known).
   struct Entry {
     uint32_t node;
     bool small;
     uint32_t bound = kNoBound;
+    uint16_t lanes = 0;
   };
   static constexpr uint32_t kNoBound = 0xffffffffu;
 
@@ -51,6 +53,8 @@ class CutHistory {
   /// The 16 bounds of Start(group)[i] as stored, or nullptr (a light, or a node that replaced
   /// its two children).
   [[nodiscard]] const float* Bounds(uint32_t group, size_t i) const;
+  /// The visible receivers (Entry::lanes) of Start(group)[i], 0 when not known.
+  [[nodiscard]] uint16_t Lanes(uint32_t group, size_t i) const { return cuts_[group].lanes[i]; }
   /// Keeps group's final cut for its next frame, coarsened (sorts cut); bounds holds 16 floats
   /// at each entry's Entry::bound and is taken (swapped with the group's old bounds, so that
   /// the caller reuses their memory). Thread-safe for different groups.
@@ -61,8 +65,9 @@ class CutHistory {
  private:
   struct GroupCut {
     std::vector<uint32_t> nodes;
-    std::vector<uint32_t> at;   // per node: its bounds' offset in bounds, or kNoBound
-    std::vector<float> bounds;  // Store's bounds
+    std::vector<uint32_t> at;     // per node: its bounds' offset in bounds, or kNoBound
+    std::vector<uint16_t> lanes;  // per node: Entry::lanes
+    std::vector<float> bounds;    // Store's bounds
   };
   std::vector<GroupCut> cuts_;
   std::vector<uint32_t> parent_;  // per tree node; kNoChild for the root

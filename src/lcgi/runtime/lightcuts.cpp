@@ -357,8 +357,8 @@ class GroupCutter {
     queue_.AppendTo(kept_);  // when the cut reached maxCut
     if (history_) {
       for (const uint32_t slot : kept_)
-        entries_.push_back(
-            {slotInfo_[slot].node, slotInfo_[slot].small, KeepBound(SlotData(slot) + 32)});
+        entries_.push_back({slotInfo_[slot].node, slotInfo_[slot].small,
+                            KeepBound(SlotData(slot) + 32), slotInfo_[slot].vis});
       history_->Store(g, entries_, entryBounds_);
     }
     // 2. Exact totals over the final shared cut (no cancellation from the refinement).
@@ -469,7 +469,10 @@ class GroupCutter {
     startVis_.resize(start.size());
     for (size_t i = 0; i < start.size(); ++i) {
       const CutNode& n = nodes_[start[i]];
-      startVis_[i] = o_.visibilityBound ? VisibleLanes(n.first, n.first + n.count) : active_;
+      const uint32_t known = history_->Lanes(group_, i);  // visibility does not change
+      startVis_[i] = !o_.visibilityBound ? active_
+                     : known             ? known & active_
+                                         : VisibleLanes(n.first, n.first + n.count);
       if (!startVis_[i]) continue;  // (the same visibility made the cut: not met)
       startMg_[i] = RepresentativeMG(start[i]);
       tl_ = tl_ + startMg_[i] * n.luminance;
@@ -491,7 +494,8 @@ class GroupCutter {
         const F16 term = mg * n.luminance;
         const float share =
             lanes::Max16(lanes::Select(term > F16(0.0f), term * lanes::Rcp(tl_), F16(0.0f)));
-        entries_.push_back({k, !(share > kSmall * o_.tau)});
+        entries_.push_back(
+            {k, !(share > kSmall * o_.tau), CutHistory::kNoBound, static_cast<uint16_t>(vis)});
       }
       return;
     }
@@ -515,12 +519,12 @@ class GroupCutter {
     }
     if (!(top > 0)) {  // no light reaches any receiver: exact
       AddFinal(mg, n.intensity);
-      if (history_) entries_.push_back({k, true, KeepBound(mgBound)});
+      if (history_) entries_.push_back({k, true, KeepBound(mgBound), static_cast<uint16_t>(vis)});
       return;
     }
     if (key > o_.tau && n.count <= exactLeaves_) {  // to refine, but small: its exact sum is
       AddExact(k, n);                               // cheaper than refining it
-      if (history_) entries_.push_back({k, false, KeepBound(mgBound)});
+      if (history_) entries_.push_back({k, false, KeepBound(mgBound), static_cast<uint16_t>(vis)});
       return;
     }
     const uint32_t slot = slots_++;
