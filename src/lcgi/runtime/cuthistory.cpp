@@ -36,31 +36,27 @@ const float* CutHistory::Bounds(uint32_t group, size_t i) const {
 void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::vector<float>& bounds) {
   if (group >= cuts_.size()) return;
   std::sort(cut.begin(), cut.end(), [](const Entry& a, const Entry& b) { return a.node < b.node; });
-  // The small entry of node, or nullptr.
-  const auto small = [&](uint32_t node) -> const Entry* {
-    const auto it = std::lower_bound(cut.begin(), cut.end(), node,
-                                     [](const Entry& e, uint32_t n) { return e.node < n; });
-    return it != cut.end() && it->node == node && it->small ? &*it : nullptr;
-  };
   GroupCut& out = cuts_[group];
   out.nodes.clear();
   out.at.clear();
   out.lanes.clear();
   out.bounds.swap(bounds);
-  for (const Entry& e : cut) {
+  // In pre-order the left child of p is p + 1 and its subtree ends just before p's right child;
+  // the cut's nodes cover disjoint subtrees, so when both children of p are in the sorted cut
+  // they are neighbours in it. The pair becomes p at the left child's place.
+  const auto node = [&](size_t i) { return i < cut.size() ? cut[i].node : kNoChild; };
+  for (size_t i = 0; i < cut.size(); ++i) {
+    const Entry& e = cut[i];
     const uint32_t p = e.node < parent_.size() ? parent_[e.node] : kNoChild;
-    if (e.small && p != kNoChild) {
-      // Pre-order: the left child is p + 1, before its sibling; the pair becomes p there.
-      const bool left = e.node == p + 1;
-      if (const Entry* right = left ? small(right_[p]) : nullptr) {
-        out.nodes.push_back(p);
-        out.at.push_back(kNoBound);  // computed when it is next evaluated
-        // Its receivers see one of its lights where they see one of either child's (0 stays
-        // unknown).
-        out.lanes.push_back(e.lanes && right->lanes ? e.lanes | right->lanes : 0);
-        continue;
-      }
-      if (!left && small(p + 1)) continue;
+    if (e.small && p != kNoChild && e.node == p + 1 && node(i + 1) == right_[p] &&
+        cut[i + 1].small) {
+      const Entry& right = cut[++i];
+      out.nodes.push_back(p);
+      out.at.push_back(kNoBound);  // computed when it is next evaluated
+      // Its receivers see one of its lights where they see one of either child's (0 stays
+      // unknown).
+      out.lanes.push_back(e.lanes && right.lanes ? e.lanes | right.lanes : 0);
+      continue;
     }
     out.nodes.push_back(e.node);
     out.at.push_back(e.bound);
