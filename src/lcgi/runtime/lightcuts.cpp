@@ -304,8 +304,12 @@ class GroupCutter {
       const char* any = reinterpret_cast<const char*>(groups.NonZero(g + 1));
       for (size_t b = 0; b < size_t{groups.stride()} * 2; b += 64)
         _mm_prefetch(any + b, _MM_HINT_T1);
-      prefetch_ = reinterpret_cast<const char*>(groups.Lines(g + 1));
-      prefetchEnd_ = prefetch_ + size_t{groups.stride()} * sizeof(ReceiverGroups::WordLine);
+      // A group that starts from its last cut reads few of its rows' words (StartFrom
+      // prefetches those): its rows are not streamed in.
+      if (!history_ || history_->Start(g + 1).empty()) {
+        prefetch_ = reinterpret_cast<const char*>(groups.Lines(g + 1));
+        prefetchEnd_ = prefetch_ + size_t{groups.stride()} * sizeof(ReceiverGroups::WordLine);
+      }
     }
     X = F16::Load(px), Y = F16::Load(py), Z = F16::Load(pz);
     NX = F16::Load(nx), NY = F16::Load(ny), NZ = F16::Load(nz);
@@ -468,6 +472,20 @@ class GroupCutter {
     startMg_.resize(start.size());
     startVis_.resize(start.size());
     for (size_t i = 0; i < start.size(); ++i) {
+      // The nodes (two cache lines each) and then their representatives' visibility words (two
+      // lines) stream in some nodes ahead.
+      constexpr size_t kNodeAhead = 16, kWordAhead = 8;
+      if (i + kNodeAhead < start.size()) {
+        const char* line = reinterpret_cast<const char*>(&nodes_[start[i + kNodeAhead]]);
+        _mm_prefetch(line, _MM_HINT_T0);
+        _mm_prefetch(line + 64, _MM_HINT_T0);
+      }
+      if (i + kWordAhead < start.size()) {
+        const uint32_t rep = nodes_[start[i + kWordAhead]].representative;
+        const char* line = reinterpret_cast<const char*>(&lines_[rep >> 6]);
+        _mm_prefetch(line, _MM_HINT_T0);
+        _mm_prefetch(line + 64, _MM_HINT_T0);
+      }
       const CutNode& n = nodes_[start[i]];
       const uint32_t known = history_->Lanes(group_, i);  // visibility does not change
       startVis_[i] = !o_.visibilityBound ? active_
