@@ -280,8 +280,10 @@ class GroupCutter {
   uint64_t evaluated = 0, cutNodes = 0, groupEvaluations = 0, refined = 0, exactLights = 0,
            exactStored = 0, startNodes = 0, boundEvaluations = 0;
 
-  void Run(const ReceiverGroups& groups, uint32_t g, std::span<const SurfacePoint> receivers,
-           const BitMatrix& visibility, std::span<Rgb> out) {
+  // Group g of a run of groups [.., end) that this thread cuts in order.
+  void Run(const ReceiverGroups& groups, uint32_t g, uint32_t end,
+           std::span<const SurfacePoint> receivers, const BitMatrix& visibility,
+           std::span<Rgb> out) {
     const std::span<const uint32_t> js = groups.Members(g);
     const auto count = static_cast<uint32_t>(js.size());
     alignas(64) float px[16], py[16], pz[16], nx[16], ny[16], nz[16];
@@ -305,8 +307,9 @@ class GroupCutter {
       for (size_t b = 0; b < size_t{groups.stride()} * 2; b += 64)
         _mm_prefetch(any + b, _MM_HINT_T1);
       // A group that starts from its last cut reads few of its rows' words (StartFrom
-      // prefetches those): its rows are not streamed in.
-      if (!history_ || history_->Start(g + 1).empty()) {
+      // prefetches those): its rows are not streamed in. (Only a group of this thread's run is
+      // looked at: another thread may be storing the next run's first group's cut.)
+      if (!history_ || g + 1 >= end || history_->Start(g + 1).empty()) {
         prefetch_ = reinterpret_cast<const char*>(groups.Lines(g + 1));
         prefetchEnd_ = prefetch_ + size_t{groups.stride()} * sizeof(ReceiverGroups::WordLine);
       }
@@ -913,7 +916,7 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
         [&] { return std::make_unique<GroupCutter>(lighting, options, terms, history); });
     auto runGroups = [&](uint32_t g0, uint32_t g1) {
       GroupCutter& c = *cutters.local();
-      for (uint32_t g = g0; g < g1; ++g) c.Run(*groups, g, receivers, visibility, out);
+      for (uint32_t g = g0; g < g1; ++g) c.Run(*groups, g, g1, receivers, visibility, out);
     };
     if (options.parallel) {
       tbb::parallel_for(
