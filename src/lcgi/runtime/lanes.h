@@ -262,6 +262,9 @@ inline F16 SignOf(F16 a) {
 /// registers sixteen wide (two registers per value).
 struct M8 {
   __m256 m;
+  /// Bit l: lane l.
+  static M8 FromBits(uint32_t bits) { return {detail::LaneMask8(bits)}; }
+  [[nodiscard]] uint32_t Bits() const { return static_cast<uint32_t>(_mm256_movemask_ps(m)); }
   friend M8 operator|(M8 a, M8 b) { return {_mm256_or_ps(a.m, b.m)}; }
   friend M8 operator&(M8 a, M8 b) { return {_mm256_and_ps(a.m, b.m)}; }
 };
@@ -270,15 +273,23 @@ struct F8 {
   F8() = default;
   F8(__m256 x) : v(x) {}                 // NOLINT: implicit on purpose
   F8(float s) : v(_mm256_set1_ps(s)) {}  // NOLINT: broadcasts, as F16
+  static F8 Load(const float* p) { return _mm256_loadu_ps(p); }
   friend F8 operator+(F8 a, F8 b) { return _mm256_add_ps(a.v, b.v); }
   friend F8 operator-(F8 a, F8 b) { return _mm256_sub_ps(a.v, b.v); }
   friend F8 operator*(F8 a, F8 b) { return _mm256_mul_ps(a.v, b.v); }
+  friend F8 operator/(F8 a, F8 b) { return _mm256_div_ps(a.v, b.v); }
   friend F8 operator-(F8 a) { return _mm256_sub_ps(_mm256_setzero_ps(), a.v); }
   friend M8 operator<(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OQ)}; }
   friend M8 operator<=(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
   friend M8 operator>(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
   friend M8 operator>=(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GE_OQ)}; }
 };
+inline F8 Sqrt(F8 a) {
+  return _mm256_sqrt_ps(a.v);
+}
+inline float Sum8(F8 v) {
+  return detail::Sum8(v.v);
+}
 inline F8 Max(F8 a, F8 b) {
   return _mm256_max_ps(a.v, b.v);
 }

@@ -312,34 +312,46 @@ Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
   };
   const int64_t cell = entries_.record.empty() ? -1 : CellAt(p);
   if (cell >= 0 && options_.normalExponent == 2) {
-    using lanes::F16;
-    using lanes::M16;
+#if defined(__AVX512F__)
+    using F = lanes::F16;
+    using M = lanes::M16;
+    constexpr uint32_t kWidth = 16;
+    const auto sum = [](F x) { return lanes::Sum16(x); };
+#else
+    // AVX2: eight at a time (sixteen take two registers per value, and the weight's temporaries
+    // spilled to the stack: 145 ns a pixel, 40% of `bench frame`'s time at 1280 x 720).
+    using F = lanes::F8;
+    using M = lanes::M8;
+    constexpr uint32_t kWidth = 8;
+    const auto sum = [](F x) { return lanes::Sum8(x); };
+#endif
     const uint32_t begin = start_[cell], end = start_[cell + 1];
-    const F16 px(p.x), py(p.y), pz(p.z), nx(n.x), ny(n.y), nz(n.z);
-    const F16 minDot(options_.minNormalDot), slope(options_.planeSlope);
-    F16 sw(0.0f), sr(0.0f), sg(0.0f), sb(0.0f);
+    const F px(p.x), py(p.y), pz(p.z), nx(n.x), ny(n.y), nz(n.z);
+    const F minDot(options_.minNormalDot), slope(options_.planeSlope);
+    F sw(0.0f), sr(0.0f), sg(0.0f), sb(0.0f);
     const Entries& E = entries_;
-    for (uint32_t e = begin; e < end; e += 16) {
+    constexpr uint32_t kAll = (1u << kWidth) - 1;
+    for (uint32_t e = begin; e < end; e += kWidth) {
       // Whole vectors: lanes past the cell's end read the next cell's entries or the zero
       // padding, and add nothing (their weights and values are set to 0: a value may be any
       // float).
-      const M16 valid = M16::FromBits(end - e >= 16 ? 0xffffu : (1u << (end - e)) - 1);
-      auto load = [&](const std::vector<float>& a) { return F16::Load(a.data() + e); };
-      const ShepardTerm<F16> t =
+      const M valid = M::FromBits(end - e >= kWidth ? kAll : (1u << (end - e)) - 1);
+      auto load = [&](const std::vector<float>& a) { return F::Load(a.data() + e); };
+      const ShepardTerm<F> t =
           ShepardWeight(load(E.x) - px, load(E.y) - py, load(E.z) - pz, load(E.radius), load(E.nx),
                         load(E.ny), load(E.nz), nx, ny, nz, minDot, slope);
       // At a point itself: its value, exactly (the first such entry, as the other form).
       const uint32_t exact = (t.exact & valid).Bits();
       if (exact) return valueOf(E.record[e + static_cast<uint32_t>(std::countr_zero(exact))]);
-      const F16 w = lanes::Select(valid, t.weight, F16(0.0f));
+      const F w = lanes::Select(valid, t.weight, F(0.0f));
       sw = sw + w;
       auto value = [&](const std::vector<float>& c) {
-        return lanes::Select(valid, load(c), F16(0.0f));
+        return lanes::Select(valid, load(c), F(0.0f));
       };
       sr = sr + w * value(v.r), sg = sg + w * value(v.g), sb = sb + w * value(v.b);
     }
-    const float sumW = lanes::Sum16(sw);
-    if (sumW > 0) return Rgb(lanes::Sum16(sr), lanes::Sum16(sg), lanes::Sum16(sb)) / sumW;
+    const float sumW = sum(sw);
+    if (sumW > 0) return Rgb(sum(sr), sum(sg), sum(sb)) / sumW;
     return Fallback(p, n, valueOf);
   }
 #endif
