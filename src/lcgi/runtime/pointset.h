@@ -67,9 +67,9 @@ class PointSet {
   /// The same into out, reusing its memory (a frame loop: no fresh pages to fault in).
   void Layout(std::span<const Rgb> values, GridValues& out) const;
   /// Interpolate(p, n, values.values), faster: the candidates' values are read in order, and
-  /// with AVX-512 or AVX2 the candidates are weighed and summed 16 at a time (the sums' rounding
-  /// differs from the other form's). Black for values laid out by another PointSet (or by this one
-  /// before it was moved or copied).
+  /// the candidates are weighed and summed 16 at a time with AVX-512, 8 with AVX2 (the sums'
+  /// rounding differs from the other form's). Black for values laid out by another PointSet (or by
+  /// this one before it was moved or copied).
   [[nodiscard]] Rgb Interpolate(Vec3 p, Vec3 n, const GridValues& values) const;
 
   /// Number of points.
