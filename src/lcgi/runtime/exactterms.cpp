@@ -51,10 +51,10 @@ void ExactTermCache::Bind(uint32_t groups, uint64_t key) {
   key_ = key;
 }
 
-const uint16_t* ExactTermCache::Find(uint32_t group, uint32_t node) const {
+std::span<const uint16_t> ExactTermCache::Find(uint32_t group, uint32_t node) const {
   const auto& g = groups_[group];
   const auto it = g.find(node);
-  return it == g.end() ? nullptr : it->second;
+  return it == g.end() ? std::span<const uint16_t>() : it->second;
 }
 
 uint16_t* ExactTermCache::Insert(uint32_t group, uint32_t node, size_t count) {
@@ -63,7 +63,7 @@ uint16_t* ExactTermCache::Insert(uint32_t group, uint32_t node, size_t count) {
   const size_t at = used_.fetch_add(bytes, std::memory_order_relaxed);
   if (!arena_ || at + bytes > budget_) return nullptr;  // used_ stays above: the arena is full
   auto* terms = reinterpret_cast<uint16_t*>(arena_ + at);
-  groups_[group][node] = terms;
+  groups_[group][node] = std::span<uint16_t>(terms, count);
   return terms;
 }
 

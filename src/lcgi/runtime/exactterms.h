@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <unordered_map>
 #include <vector>
 
@@ -42,8 +43,9 @@ class ExactTermCache {
   /// For ComputeIrradiance (not thread-safe): empties the cache when it was filled for another
   /// group count or key (what the terms depend on besides the intensities, see the class).
   void Bind(uint32_t groups, uint64_t key);
-  /// The stored terms of node for group, or nullptr. Thread-safe for different groups.
-  [[nodiscard]] const uint16_t* Find(uint32_t group, uint32_t node) const;
+  /// The stored terms of node for group (as many half floats as Insert made room for), or an
+  /// empty span. Thread-safe for different groups.
+  [[nodiscard]] std::span<const uint16_t> Find(uint32_t group, uint32_t node) const;
   /// Room for count half floats of node's terms for group (not stored yet), or nullptr when the
   /// budget is spent. Thread-safe for different groups.
   uint16_t* Insert(uint32_t group, uint32_t node, size_t count);
@@ -58,7 +60,8 @@ class ExactTermCache {
   size_t budget_;
   std::byte* arena_ = nullptr;  // budget_ bytes of address space, mapped on first use
   std::atomic<size_t> used_{0};
-  std::vector<std::unordered_map<uint32_t, uint16_t*>> groups_;  // per group: node -> its terms
+  // Per group: node -> its terms.
+  std::vector<std::unordered_map<uint32_t, std::span<uint16_t>>> groups_;
   uint64_t key_ = 0;
   double bestShare_ = 0;  // the largest stored share of a frame since the cache (re)started
 

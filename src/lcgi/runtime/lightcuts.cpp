@@ -675,11 +675,12 @@ class GroupCutter {
   static constexpr uint32_t kMaskHalves = 16 * 4;  // the 16 masks, in half-float slots
   void SumStored(float* er, float* eg, float* eb) {
     size_t left = 0;
+    found_.clear();
     for (const ExactRange& e : exact_) {
       const uint32_t first = e.begin & ~15u, chunks = (e.end - first + 15) / 16;
-      if (const uint16_t* t = terms_->Find(group_, e.node)) {
+      if (const std::span<const uint16_t> t = terms_->Find(group_, e.node); !t.empty()) {
         exactStored += e.end - e.begin;
-        SumTerms(t, first, er, eg, eb);
+        found_.push_back({t, first});
         continue;
       }
       if (chunks <= 64 && !terms_->full()) {
@@ -700,6 +701,29 @@ class GroupCutter {
       exact_[left++] = e;
     }
     exact_.resize(left);
+    SumFound(er, eg, eb);
+  }
+  // The clusters found in the cache summed from their terms. Each cluster's terms are a block
+  // of up to a few KiB somewhere in the arena, and each block's first reads would wait for
+  // memory: the blocks are prefetched kTermsAhead bytes ahead of the summing.
+  static constexpr size_t kTermsAhead = 4096;
+  void SumFound(float* er, float* eg, float* eb) {
+    size_t next = 0;                          // the next block to prefetch,
+    const char *line = nullptr, *end = line;  // and its lines not prefetched yet
+    size_t issued = 0, summed = 0;            // bytes prefetched, bytes of the blocks summed
+    for (const Found& f : found_) {
+      summed += (f.terms.size_bytes() + 63) & ~size_t{63};  // whole lines, as prefetched
+      while (issued < summed + kTermsAhead) {
+        if (line >= end) {
+          if (next == found_.size()) break;
+          line = reinterpret_cast<const char*>(found_[next].terms.data());
+          end = line + found_[next++].terms.size_bytes();
+        }
+        _mm_prefetch(line, _MM_HINT_T0);
+        line += 64, issued += 64;
+      }
+      SumTerms(f.terms.data(), f.first, er, eg, eb);
+    }
   }
   void SumTerms(const uint16_t* t, uint32_t first, float* er, float* eg, float* eb) const {
     alignas(64) uint64_t seen[16];
@@ -810,6 +834,13 @@ class GroupCutter {
   std::vector<float> slotData_;  // slot -> its 16 lanes' bound and estimate
   std::vector<uint8_t> inserted_;
   std::vector<ExactRange> exact_;  // the exact clusters
+#if defined(LCGI_STORED_TERMS)
+  struct Found {
+    std::span<const uint16_t> terms;  // a cluster's stored terms
+    uint32_t first;                   // its first chunk's first light
+  };
+  std::vector<Found> found_;  // SumStored's clusters with stored terms
+#endif
   uint32_t group_ = 0;
   const SurfacePoint* points_[16] = {};  // the group's receivers
   uint32_t slots_ = 0;
