@@ -205,6 +205,46 @@ TEST(CliRender, BenchGiPrintsJsonLinesWithTheCutSwitches) {
   }
 }
 
+// bench gi --step: consecutive frames of the viewer's motion, side by side with the brute force
+// on each; --temporal-cuts starts every frame after the first from the cuts of the one before
+// (group_start_nodes), within the same error targets. Without --step the poses are far apart,
+// and --temporal-cuts is refused.
+TEST(CliRender, BenchGiStepsThroughConsecutiveFramesWithTemporalCuts) {
+  const fs::path dir = test::ScratchFolder();
+  const std::string bench =
+      "bench gi cornell --points 600 --vpls 3000 --frames 4 --no-scalar --bound sphere --step 0.1";
+  double fromRoot = 0;  // group_nodes without temporal cuts
+  for (const bool temporal : {false, true}) {
+    const Result r = Lcgi(dir, bench + (temporal ? " --temporal-cuts" : ""));
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::vector<nlohmann::json> objects = JsonLines(r.out);
+    ASSERT_EQ(objects.size(), 1u) << r.out;
+    const nlohmann::json& j = objects[0];
+    EXPECT_EQ(j["temporal_cuts"].get<bool>(), temporal) << j;
+    EXPECT_EQ(j["step"].get<double>(), 0.1) << j;
+    EXPECT_LE(j["err_mean"].get<double>(), 0.015) << j;
+    EXPECT_LE(j["err_p99"].get<double>(), 0.05) << j;
+    if (lcgi::CutReuseBuilt()) {
+      // Three of the four frames start from a kept cut (3000 VPLs: more than the exactly summed
+      // clusters, CutOptions::exactLeaves, hold).
+      EXPECT_EQ(j["group_start_nodes"].get<double>() > 0, temporal) << j;
+      if (!temporal) fromRoot = j["group_nodes"].get<double>();
+      if (temporal) {  // fewer evaluations, most of their bounds kept
+        EXPECT_LT(j["group_nodes"].get<double>(), fromRoot) << j;
+        EXPECT_LT(j["group_bounds"].get<double>(), 0.5 * j["group_nodes"].get<double>()) << j;
+      }
+    }
+  }
+  for (const std::string bad : {"--temporal-cuts", "--step -1 --temporal-cuts", "--step nan"}) {
+    const Result r = Lcgi(dir, "bench gi cornell --points 600 --vpls 300 --frames 1 " + bad);
+    EXPECT_EQ(r.code, 1) << bad << ": " << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    const bool step = bad.find("--step") != std::string::npos;
+    EXPECT_NE(r.err.find(step ? "--step" : "--temporal-cuts"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+}
+
 // Per-thread figures divide by the threads the run had: --threads 1 is one thread, not the
 // machine's cores (tbb::info::default_concurrency ignores the limit).
 TEST(CliRender, BenchesReportTheThreadLimit) {

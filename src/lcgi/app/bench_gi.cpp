@@ -3,11 +3,16 @@
 //
 // For each VPL count the pre-process runs once (not timed here: `bench precompute` does that).
 // For each bound and tau, the frame is updated `--frames` times at poses along the scene's light
-// animation; the reported times are medians over the frames. The brute force (vectorised, and
+// animation, spread over its period; with `--step S`, at consecutive poses S seconds of
+// animation apart as the viewer shows them (bench frame's motion), where `--temporal-cuts`
+// starts each group's cut from its cut of the frame before (the first frame from the root). The
+// reported times are medians over the frames. The brute force (vectorised, and
 // once the scalar loop, the thesis' baseline) runs on the same points and VPL intensities, and the
 // cut result's error is measured against it per point on luminance. Where the cut time goes:
 // group_nodes is the mean number of 16-wide node evaluations per group of 16 receivers (bound
-// and estimate), group_exact_lights the mean number of lights per group summed exactly (the
+// and estimate), group_bounds of those the bounds computed (not kept from the frame before),
+// group_start_nodes the nodes of the cut kept from the frame before that a group started from
+// (temporal cuts), group_exact_lights the mean number of lights per group summed exactly (the
 // small clusters of CutOptions::exactLeaves, each light for the group's 16 receivers).
 
 #include <algorithm>
@@ -25,6 +30,7 @@
 #include "lcgi/app/gioptions.h"
 #include "lcgi/app/sceneargs.h"
 #include "lcgi/app/validators.h"
+#include "lcgi/app/viewanimation.h"
 #include "lcgi/precompute/cachedprecompute.h"
 #include "lcgi/precompute/precompute.h"
 #include "lcgi/rt/raytracer.h"
@@ -52,6 +58,8 @@ struct BenchGiArgs {
   uint32_t termCacheMb = 256;   ///< GiOptions::termCacheBytes, MB
   bool visibilityBound = true;  ///< CutOptions::visibilityBound
   std::string cacheDir;         ///< --cache-dir: pre-processes kept there across runs
+  double step = 0;              ///< animation time between frames, s; 0: spread over the period
+  bool temporalCuts = false;    ///< GiOptions::temporalCuts
 };
 
 // A comma-separated list of numbers in [lo, hi] (whole numbers for an integral T). Read as
@@ -114,6 +122,10 @@ int Run(const BenchGiArgs& args) {
   const std::vector<std::string> bounds = SplitList(args.bounds, "--bound");
   for (const std::string& b : bounds)
     if (b != "sphere" && b != "box") throw Error("--bound: '" + b + "' is not sphere or box");
+  if (!(args.step >= 0 && args.step < 1e6)) throw Error("--step: must be a time step >= 0, s");
+  if (args.temporalCuts && args.step == 0)
+    throw Error(
+        "--temporal-cuts: needs --step (consecutive frames; the default poses are far apart)");
   const int threads = WorkerThreads();
   if (!args.cacheDir.empty()) {
     std::error_code ec;
@@ -141,12 +153,19 @@ int Run(const BenchGiArgs& args) {
       read = cached.read;
     }
     // Poses along the animation, or the static light (no animation, or a pose given with
-    // --light-time or the --light-* overrides).
+    // --light-time or the --light-* overrides); with --step, the viewer's motion from
+    // --light-time on.
     const bool path = scene.animation.enabled && !args.scene.lightTime;
     std::vector<std::vector<Light>> poses;
-    for (int f = 0; f < args.frames; ++f)
-      poses.push_back(path ? LightsAt(scene, scene.animation.period * (f + 0.5f) / args.frames)
-                           : scene.lights);
+    for (int f = 0; f < args.frames; ++f) {
+      if (args.step > 0) {
+        poses.push_back(
+            MovingLights(scene, PathStart(args.scene) + static_cast<float>(f * args.step)));
+      } else {
+        poses.push_back(path ? LightsAt(scene, scene.animation.period * (f + 0.5f) / args.frames)
+                             : scene.lights);
+      }
+    }
     // Brute force reference, per pose.
     GiOptions bo;
     bo.method = GiMethod::kBruteForce;
@@ -180,10 +199,12 @@ int Run(const BenchGiArgs& args) {
         o.cuts.reuseCuts = args.reuseCuts;
         o.cuts.visibilityBound = args.visibilityBound;
         o.termCacheBytes = size_t{args.termCacheMb} << 20;
+        o.temporalCuts = args.temporalCuts;
         GiPipeline cuts(tracer, pre, o);
         std::vector<double> vplMs, treeMs, cutMs, cutCpu, frameCpu, meanCut, errMean, errP99;
         std::vector<double> vplCpu, shadowCpu, escapeCpu, cellsCpu, sites;
-        double nodes = 0, exactLights = 0, groupNodes = 0, exactStored = 0, firstCuts = 0;
+        double nodes = 0, exactLights = 0, groupNodes = 0, exactStored = 0, firstCuts = 0,
+               startNodes = 0, boundEvaluations = 0;
         int restarts = 0;
         size_t termBytes = 0;  // the most the term cache held after a frame
         for (size_t f = 0; f < poses.size(); ++f) {
@@ -211,6 +232,9 @@ int Run(const BenchGiArgs& args) {
             exactStored += static_cast<double>(s.cuts.exactLightsStored) / groups / poses.size();
             groupNodes += static_cast<double>(s.cuts.groupEvaluations - s.cuts.exactLights) /
                           groups / poses.size();
+            startNodes += static_cast<double>(s.cuts.startNodes) / groups / poses.size();
+            boundEvaluations +=
+                static_cast<double>(s.cuts.boundEvaluations) / groups / poses.size();
           }
           const auto [mean, p99] = RelativeError(e, reference[f]);
           errMean.push_back(mean);
@@ -230,6 +254,8 @@ int Run(const BenchGiArgs& args) {
             {"simd", lanes::kIsa},
             {"visibility_bound", args.visibilityBound},
             {"frames", poses.size()},
+            {"step", args.step},
+            {"temporal_cuts", args.temporalCuts},
             {"pre_process", read ? "read" : "built"},
             {"threads", threads},
             {"vpl_update_ms", Median(vplMs)},
@@ -249,6 +275,8 @@ int Run(const BenchGiArgs& args) {
             {"group_nodes", groupNodes},
             {"group_exact_lights", exactLights},
             {"group_exact_stored", exactStored},
+            {"group_start_nodes", startNodes},
+            {"group_bounds", boundEvaluations},
             {"first_cuts_ms", firstCuts},
             {"term_cache", cuts.usesStoredTerms()},
             {"term_cache_mb", static_cast<double>(termBytes) / (1 << 20)},
@@ -292,6 +320,11 @@ const BenchRegistrar kRegistrar{
        app.add_flag("!--no-scalar", args->scalar, "skip the scalar brute-force baseline");
        AddCutSwitches(app, args->reuseCuts, args->visibilityBound);
        AddTermCacheOption(app, args->termCacheMb);
+       app.add_option("--step", args->step,
+                      "animation time between frames, s: consecutive poses as the viewer moves "
+                      "the light (0: poses spread over the animation's period)")
+           ->capture_default_str();
+       AddTemporalCutsOption(app, args->temporalCuts);
        app.add_option("--cache-dir", args->cacheDir,
                       "keep the pre-processes in this folder and reuse them (one file per scene, "
                       "point count, VPL count and seed; a stale file is rebuilt)");
