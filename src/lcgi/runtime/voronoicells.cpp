@@ -10,7 +10,7 @@
 #include <cmath>
 #include <limits>
 
-#if defined(__AVX512F__)
+#if defined(__AVX2__)
 #include <immintrin.h>
 #endif
 
@@ -49,6 +49,18 @@ inline bool AnyAbove(const double* x, const double* y, int m, double a, double b
                                      _mm512_mul_pd(vb, _mm512_maskz_loadu_pd(m1, y + 8)));
   return _mm512_mask_cmp_pd_mask(m1, f1, vc, _CMP_GT_OQ) != 0;
 }
+#elif defined(__AVX2__)
+// The same test four vertices at a time, over whole groups of four: CellPolygon keeps the slots
+// after its last vertex filled with copies of its first.
+inline bool AnyAbove(const double* x, const double* y, int m, double a, double b, double c) {
+  const __m256d va = _mm256_set1_pd(a), vb = _mm256_set1_pd(b), vc = _mm256_set1_pd(c);
+  for (int i = 0; i < m; i += 4) {
+    const __m256d f =
+        _mm256_fmadd_pd(va, _mm256_load_pd(x + i), _mm256_mul_pd(vb, _mm256_load_pd(y + i)));
+    if (_mm256_movemask_pd(_mm256_cmp_pd(f, vc, _CMP_GT_OQ))) return true;
+  }
+  return false;
+}
 #endif
 
 // A convex polygon in the local coordinates of a site (counter-clockwise), clipped in place.
@@ -68,6 +80,8 @@ class CellPolygon {
     const double* y = buf_[cur_][1];
 #if defined(__AVX512F__)
     if (m_ <= 16 && !AnyAbove(x, y, m_, a, b, c)) return 0;
+#elif defined(__AVX2__)
+    if (!AnyAbove(x, y, m_, a, b, c)) return 0;
 #endif
     double f[kMaxVertices];
     bool outside = false;
@@ -90,6 +104,7 @@ class CellPolygon {
         ny[n++] = y[i] + t * (y[j] - y[i]);
       }
     }
+    for (int i = n; i < n + 3 && n > 0; ++i) nx[i] = nx[0], ny[i] = ny[0];  // AnyAbove's padding
     cur_ ^= 1;
     m_ = n;
     return 1;
@@ -111,7 +126,7 @@ class CellPolygon {
   }
 
  private:
-  alignas(64) double buf_[2][2][kMaxVertices];
+  alignas(64) double buf_[2][2][kMaxVertices + 4];  // + AnyAbove's padding
   int cur_ = 0, m_ = 0;
 };
 
@@ -310,7 +325,8 @@ bool ClipDiscCells(std::span<const Point2> points, double radius, std::vector<do
   // About 0.7 sites per cell over their bounding box: the ring search then visits the near
   // sites about in order of distance. One thread, cells ms per frame with 0.7 / 2 sites per cell:
   // colourful 65611 VPLs (26474 sites) 26.6 / 30.0, maze 30k (4499) 5.9 / 7.3; 20000 uniform
-  // random sites 17.6 / 18.5.
+  // random sites 17.6 / 18.5 (a Zen 1 machine, before the tangent cut; 0.15-0.7 made no
+  // difference on Zen 3 after it).
   double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf};
   for (size_t i = 0; i < n; ++i)
     for (int a = 0; a < 2; ++a)
@@ -321,8 +337,12 @@ bool ClipDiscCells(std::span<const Point2> points, double radius, std::vector<do
   return ForEachCell(grid, needed, area, [&](size_t e, CellPolygon& poly, double& out) {
     const double sx = grid.pos[2 * e], sy = grid.pos[2 * e + 1];
     const uint32_t self = grid.index[e];
-    // The square around the disc, relative to the site.
+    // The square around the disc, relative to the site, cut by the disc's tangent at the site's
+    // direction (x.u <= radius for the unit u towards the site: a half-plane that holds the disc,
+    // so the area inside the disc is the same). Near the rim the cell would otherwise reach out
+    // to the square's sides: a large polygon, and every site within twice its reach examined.
     poly.Square(-radius - sx, -radius - sy, radius - sx, radius - sy);
+    if (const double d = std::sqrt(sx * sx + sy * sy); d > 0) poly.Clip(sx / d, sy / d, radius - d);
     double q = poly.MaxRadius2();  // R^2: a site farther than 2R cannot cut the polygon
     bool owned = true, overflow = false;
     SearchNeighbours(

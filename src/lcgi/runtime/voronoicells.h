@@ -5,8 +5,9 @@
 // unvisited site is at least twice as far from the site as the polygon's farthest vertex).
 // Each cell is exact (the same cell as the Delaunay dual of Qhull) and independent of the
 // others, so the cells are computed in parallel with no merging step.
-// - Disc: the polygon starts as the square around the disc; the area of the clipped cell inside
-//   the disc is the exact circle-polygon intersection (CirclePolygonArea).
+// - Disc: the polygon starts as the square around the disc cut by the disc's tangent at the
+//   site's direction (so that a cell at the rim starts small); the area of the clipped cell
+//   inside the disc is the exact circle-polygon intersection (CirclePolygonArea).
 // - Sphere: cells are clipped in the gnomonic projection onto the tangent plane at the site
 //   (great circles map to lines, the bisector plane of unit sites s and t is the line
 //   u (t1.t) + v (t2.t) <= |s - t|^2 / 2 in the tangent frame (t1, t2)); the area is the fan of

@@ -168,7 +168,15 @@ TEST(VoronoiCells, DiscEqualsQhull) {
     const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
     if (x * x + y * y <= 0.64 && x < 0.1) mixed.push_back({x, y});
   }
-  for (const auto* sites : {&uniform, &mixed}) {
+  // Dense towards the rim, as a spot's disc sees the walls about it (sin of a uniform angle),
+  // with sites on the rim, just outside it and at the centre: each cell starts cut by the
+  // disc's tangent at its site's direction.
+  std::vector<Point2> rim = {{0, 0}, {0.8, 0}, {0, -0.8}, {0.81, 0.05}, {-0.6, 0.6}};
+  while (rim.size() < 4000) {
+    const double theta = 1.57 * rng.NextFloat(), phi = 2 * kPiD * rng.NextFloat();
+    rim.push_back({0.8 * std::sin(theta) * std::cos(phi), 0.8 * std::sin(theta) * std::sin(phi)});
+  }
+  for (const auto* sites : {&uniform, &mixed, &rim}) {
     const VoronoiAreas q = DiscVoronoiAreas(*sites, 0.8);
     const VoronoiAreas c = DiscVoronoiAreas(*sites, 0.8, Clipping());
     ExpectSameCells(c, q, kPiD * 0.64);
