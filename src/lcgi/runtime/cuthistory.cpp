@@ -6,16 +6,13 @@
 namespace lcgi {
 
 void CutHistory::Bind(uint32_t groups, uint64_t key, const LightTree& tree) {
-  if (cuts_.size() == groups && key_ == key && parent_.size() == tree.nodes.size()) return;
+  if (cuts_.size() == groups && key_ == key && right_.size() == tree.nodes.size()) return;
   cuts_.assign(groups, {});
   key_ = key;
-  parent_.assign(tree.nodes.size(), kNoChild);
   right_.assign(tree.nodes.size(), kNoChild);
   for (uint32_t i = 0; i < tree.nodes.size(); ++i) {
     const TreeNode& n = tree.nodes[i];
-    if (n.IsLeaf()) continue;
-    parent_[n.left] = parent_[n.right] = i;
-    right_[i] = n.right;
+    if (!n.IsLeaf()) right_[i] = n.right;
   }
 }
 
@@ -35,23 +32,48 @@ const float* CutHistory::Bounds(uint32_t group, size_t i) const {
 
 void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::vector<float>& bounds) {
   if (group >= cuts_.size()) return;
-  std::sort(cut.begin(), cut.end(), [](const Entry& a, const Entry& b) { return a.node < b.node; });
   GroupCut& out = cuts_[group];
   out.nodes.clear();
   out.at.clear();
   out.lanes.clear();
   out.bounds.swap(bounds);
-  // In pre-order the left child of p is p + 1 and its subtree ends just before p's right child;
-  // the cut's nodes cover disjoint subtrees, so when both children of p are in the sorted cut
-  // they are neighbours in it. The pair becomes p at the left child's place.
-  const auto node = [&](size_t i) { return i < cut.size() ? cut[i].node : kNoChild; };
+  // The small entries by node in an open-addressing table (entry index + 1; 0: empty). No sort:
+  // the tree's arrays are larger than the caches, and sorting the cut, or looking up the parent
+  // of every entry, took a sixth of the cut time.
+  uint32_t bits = 6;
+  while ((size_t{1} << bits) < 2 * cut.size()) ++bits;
+  const uint32_t mask = (1u << bits) - 1;
+  const auto home = [&](uint32_t node) { return (node * 0x9e3779b1u) >> (32 - bits); };
+  std::vector<uint32_t> table(size_t{1} << bits, 0);
+  for (size_t i = 0; i < cut.size(); ++i) {
+    if (!cut[i].small) continue;
+    uint32_t h = home(cut[i].node);
+    while (table[h]) h = (h + 1) & mask;
+    table[h] = static_cast<uint32_t>(i + 1);
+  }
+  const auto find = [&](uint32_t node) -> uint32_t {  // its entry index + 1, or 0
+    for (uint32_t h = home(node);; h = (h + 1) & mask)
+      if (!table[h] || cut[table[h] - 1].node == node) return table[h];
+  };
+  // In pre-order the left child of p is p + 1: a cut node x is a left child exactly when x - 1
+  // has children (the node before a right child is the last of its left sibling's subtree, a
+  // leaf). A small left child whose sibling is small too becomes their parent, at its place.
+  constexpr uint32_t kMerged = 0xffffffffu;   // an entry's sibling took it along
+  std::vector<uint32_t> pair(cut.size(), 0);  // per entry: its sibling's index + 1, or kMerged
+  for (size_t i = 0; i < cut.size(); ++i) {
+    const uint32_t x = cut[i].node;
+    if (!cut[i].small || x == 0 || x > right_.size() || right_[x - 1] == kNoChild) continue;
+    if (const uint32_t j = find(right_[x - 1])) {
+      pair[i] = j;
+      pair[j - 1] = kMerged;
+    }
+  }
   for (size_t i = 0; i < cut.size(); ++i) {
     const Entry& e = cut[i];
-    const uint32_t p = e.node < parent_.size() ? parent_[e.node] : kNoChild;
-    if (e.small && p != kNoChild && e.node == p + 1 && node(i + 1) == right_[p] &&
-        cut[i + 1].small) {
-      const Entry& right = cut[++i];
-      out.nodes.push_back(p);
+    if (pair[i] == kMerged) continue;
+    if (pair[i]) {
+      const Entry& right = cut[pair[i] - 1];
+      out.nodes.push_back(e.node - 1);
       out.at.push_back(kNoBound);  // computed when it is next evaluated
       // Its receivers see one of its lights where they see one of either child's (0 stays
       // unknown).
@@ -62,7 +84,6 @@ void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::vector<float>&
     out.at.push_back(e.bound);
     out.lanes.push_back(e.lanes);
   }
-  // Ascending: a pair's parent takes its left child's place, and no node lies between them.
 }
 
 size_t CutHistory::nodes() const {

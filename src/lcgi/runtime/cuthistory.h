@@ -43,8 +43,8 @@ class CutHistory {
 
   /// For ComputeIrradiance (not thread-safe): empties the history when it was kept for another
   /// group count or key (ExactTermCache::Bind's key, the tree and the receivers sampled, with
-  /// what the bounds depend on: the bound variant and the clamp), and takes the tree's parent
-  /// links.
+  /// what the bounds depend on: the bound variant and the clamp), and takes the tree's right
+  /// children.
   void Bind(uint32_t groups, uint64_t key, const LightTree& tree);
   /// Forgets every stored cut.
   void Clear();
@@ -55,7 +55,8 @@ class CutHistory {
   [[nodiscard]] const float* Bounds(uint32_t group, size_t i) const;
   /// The visible receivers (Entry::lanes) of Start(group)[i], 0 when not known.
   [[nodiscard]] uint16_t Lanes(uint32_t group, size_t i) const { return cuts_[group].lanes[i]; }
-  /// Keeps group's final cut for its next frame, coarsened (sorts cut); bounds holds 16 floats
+  /// Keeps group's final cut for its next frame, coarsened, in the cut's order (a merged pair
+  /// at its left child's place); bounds holds 16 floats
   /// at each entry's Entry::bound and is taken (swapped with the group's old bounds, so that
   /// the caller reuses their memory). Thread-safe for different groups.
   void Store(uint32_t group, std::span<Entry> cut, std::vector<float>& bounds);
@@ -70,8 +71,7 @@ class CutHistory {
     std::vector<float> bounds;    // Store's bounds
   };
   std::vector<GroupCut> cuts_;
-  std::vector<uint32_t> parent_;  // per tree node; kNoChild for the root
-  std::vector<uint32_t> right_;   // per tree node: its right child (the left is node + 1)
+  std::vector<uint32_t> right_;  // per tree node: its right child (the left is node + 1)
   uint64_t key_ = 0;
 };
 

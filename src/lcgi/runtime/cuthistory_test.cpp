@@ -50,7 +50,9 @@ std::vector<uint32_t> StoreAndStart(CutHistory& h, std::vector<CutHistory::Entry
         EXPECT_EQ(b[k], static_cast<float>(s[i]) + 0.01f * static_cast<float>(k));
     }
   }
-  return {s.begin(), s.end()};
+  std::vector<uint32_t> nodes(s.begin(), s.end());
+  std::sort(nodes.begin(), nodes.end());  // (the order is the cut's, not the test's concern)
+  return nodes;
 }
 
 TEST(CutHistory, SmallSiblingsMergeIntoTheirParentOneLevelPerFrame) {
