@@ -16,7 +16,10 @@ size_t ExactTermCache::bytes() const {
 }
 
 void ExactTermCache::Forget() {
-  for (auto& g : groups_) g.clear();
+  for (Table& g : groups_) {
+    std::fill(g.slots.begin(), g.slots.end(), Slot{});
+    g.size = 0;
+  }
   used_.store(0, std::memory_order_relaxed);
   bestShare_ = 0;
 }
@@ -51,10 +54,23 @@ void ExactTermCache::Bind(uint32_t groups, uint64_t key) {
   key_ = key;
 }
 
+namespace {
+// The home slot of node in a table of mask + 1 slots (Fibonacci hashing: tree nodes of one cut
+// are clustered in index).
+inline size_t Home(uint32_t node, size_t mask) {
+  return static_cast<size_t>((uint64_t{node} * 0x9e3779b97f4a7c15ull) >> 32) & mask;
+}
+}  // namespace
+
 std::span<const uint16_t> ExactTermCache::Find(uint32_t group, uint32_t node) const {
-  const auto& g = groups_[group];
-  const auto it = g.find(node);
-  return it == g.end() ? std::span<const uint16_t>() : it->second;
+  const Table& g = groups_[group];
+  if (g.slots.empty()) return {};
+  const size_t mask = g.slots.size() - 1;
+  for (size_t h = Home(node, mask);; h = (h + 1) & mask) {
+    const Slot& s = g.slots[h];
+    if (s.node == node) return {s.terms, s.count};
+    if (s.node == kEmpty) return {};
+  }
 }
 
 uint16_t* ExactTermCache::Insert(uint32_t group, uint32_t node, size_t count) {
@@ -63,7 +79,23 @@ uint16_t* ExactTermCache::Insert(uint32_t group, uint32_t node, size_t count) {
   const size_t at = used_.fetch_add(bytes, std::memory_order_relaxed);
   if (!arena_ || at + bytes > budget_) return nullptr;  // used_ stays above: the arena is full
   auto* terms = reinterpret_cast<uint16_t*>(arena_ + at);
-  groups_[group][node] = std::span<uint16_t>(terms, count);
+  Table& g = groups_[group];
+  if (2 * (g.size + 1) > g.slots.size()) {  // grow to keep it at most half full
+    std::vector<Slot> old(std::max<size_t>(16, 2 * g.slots.size()));
+    old.swap(g.slots);
+    const size_t mask = g.slots.size() - 1;
+    for (const Slot& s : old) {
+      if (s.node == kEmpty) continue;
+      size_t h = Home(s.node, mask);
+      while (g.slots[h].node != kEmpty) h = (h + 1) & mask;
+      g.slots[h] = s;
+    }
+  }
+  const size_t mask = g.slots.size() - 1;
+  size_t h = Home(node, mask);
+  while (g.slots[h].node != kEmpty && g.slots[h].node != node) h = (h + 1) & mask;
+  if (g.slots[h].node == kEmpty) ++g.size;
+  g.slots[h] = {node, static_cast<uint32_t>(count), terms};
   return terms;
 }
 

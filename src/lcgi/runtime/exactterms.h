@@ -12,7 +12,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
-#include <unordered_map>
 #include <vector>
 
 namespace lcgi {
@@ -60,8 +59,20 @@ class ExactTermCache {
   size_t budget_;
   std::byte* arena_ = nullptr;  // budget_ bytes of address space, mapped on first use
   std::atomic<size_t> used_{0};
-  // Per group: node -> its terms.
-  std::vector<std::unordered_map<uint32_t, std::span<uint16_t>>> groups_;
+  // Per group: node -> its terms, an open-addressing table (linear probing, at most half full):
+  // a lookup reads one or two cache lines of its group's table, where a node-based map missed
+  // the cache twice.
+  struct Slot {
+    uint32_t node = kEmpty;
+    uint32_t count = 0;  // half floats
+    uint16_t* terms = nullptr;
+  };
+  static constexpr uint32_t kEmpty = 0xffffffffu;
+  struct Table {
+    std::vector<Slot> slots;  // a power of two, or none
+    size_t size = 0;
+  };
+  std::vector<Table> groups_;
   uint64_t key_ = 0;
   double bestShare_ = 0;  // the largest stored share of a frame since the cache (re)started
 
