@@ -36,6 +36,8 @@ void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::vector<float>&
   out.nodes.clear();
   out.at.clear();
   out.lanes.clear();
+  out.reps.clear();
+  out.repLanes.clear();
   out.bounds.swap(bounds);
   // The small entries by node in an open-addressing table (entry index + 1; 0: empty). No sort:
   // the tree's arrays are larger than the caches, and sorting the cut, or looking up the parent
@@ -78,11 +80,15 @@ void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::vector<float>&
       // Its receivers see one of its lights where they see one of either child's (0 stays
       // unknown).
       out.lanes.push_back(e.lanes && right.lanes ? e.lanes | right.lanes : 0);
+      out.reps.push_back(kNoRep);
+      out.repLanes.push_back(0);
       continue;
     }
     out.nodes.push_back(e.node);
     out.at.push_back(e.bound);
     out.lanes.push_back(e.lanes);
+    out.reps.push_back(e.rep);
+    out.repLanes.push_back(e.repLanes);
   }
 }
 

@@ -38,8 +38,11 @@ class CutHistory {
     bool small;
     uint32_t bound = kNoBound;
     uint16_t lanes = 0;
+    uint16_t repLanes = 0;  ///< the receivers that see its representative light rep,
+    uint32_t rep = kNoRep;  ///< or kNoRep: not known
   };
   static constexpr uint32_t kNoBound = 0xffffffffu;
+  static constexpr uint32_t kNoRep = 0xffffffffu;
 
   /// For ComputeIrradiance (not thread-safe): empties the history when it was kept for another
   /// group count or key (ExactTermCache::Bind's key, the tree and the receivers sampled, with
@@ -55,6 +58,13 @@ class CutHistory {
   [[nodiscard]] const float* Bounds(uint32_t group, size_t i) const;
   /// The visible receivers (Entry::lanes) of Start(group)[i], 0 when not known.
   [[nodiscard]] uint16_t Lanes(uint32_t group, size_t i) const { return cuts_[group].lanes[i]; }
+  /// The receivers that see Start(group)[i]'s representative light, if it is still rep (the
+  /// tree's choice of representative is stable from frame to frame, and visibility is static);
+  /// -1 when not known.
+  [[nodiscard]] int32_t RepLanes(uint32_t group, size_t i, uint32_t rep) const {
+    const GroupCut& c = cuts_[group];
+    return c.reps[i] == rep ? c.repLanes[i] : -1;
+  }
   /// Keeps group's final cut for its next frame, coarsened, in the cut's order (a merged pair
   /// at its left child's place); bounds holds 16 floats
   /// at each entry's Entry::bound and is taken (swapped with the group's old bounds, so that
@@ -66,9 +76,11 @@ class CutHistory {
  private:
   struct GroupCut {
     std::vector<uint32_t> nodes;
-    std::vector<uint32_t> at;     // per node: its bounds' offset in bounds, or kNoBound
-    std::vector<uint16_t> lanes;  // per node: Entry::lanes
-    std::vector<float> bounds;    // Store's bounds
+    std::vector<uint32_t> at;        // per node: its bounds' offset in bounds, or kNoBound
+    std::vector<uint16_t> lanes;     // per node: Entry::lanes
+    std::vector<uint32_t> reps;      // per node: Entry::rep
+    std::vector<uint16_t> repLanes;  // per node: Entry::repLanes
+    std::vector<float> bounds;       // Store's bounds
   };
   std::vector<GroupCut> cuts_;
   std::vector<uint32_t> right_;  // per tree node: its right child (the left is node + 1)

@@ -363,9 +363,11 @@ class GroupCutter {
     }
     queue_.AppendTo(kept_);  // when the cut reached maxCut
     if (history_) {
-      for (const uint32_t slot : kept_)
-        entries_.push_back({slotInfo_[slot].node, slotInfo_[slot].small,
-                            KeepBound(SlotData(slot) + 32), slotInfo_[slot].vis});
+      for (const uint32_t slot : kept_) {
+        const Slot& sl = slotInfo_[slot];
+        entries_.push_back({sl.node, sl.small, KeepBound(F16::Load(SlotData(slot) + 32)), sl.vis,
+                            sl.repLanes, nodes_[sl.node].representative});
+      }
       history_->Store(g, entries_, entryBounds_);
     }
     // 2. Exact totals over the final shared cut (no cancellation from the refinement).
@@ -400,8 +402,9 @@ class GroupCutter {
   };
   struct Slot {
     uint32_t node;
-    uint16_t vis;  // lanes that see a light of the node
-    bool small;    // its bound is at most kSmall tau times the estimate for every receiver
+    uint16_t vis;       // lanes that see a light of the node
+    uint16_t repLanes;  // lanes that see its representative
+    bool small;         // its bound is at most kSmall tau times the estimate for every receiver
   };
   // CutHistory: a node of the final cut whose bound (or term) is at most this fraction of tau
   // times the estimate may merge with its sibling for the next frame.
@@ -454,26 +457,29 @@ class GroupCutter {
     const uint32_t rep = nodes_[node].representative;
     return TestWords(rep >> 6, uint64_t{1} << (rep & 63)) & active_;
   }
-  // M G of node k's representative for the 16 receivers (0 where it is hidden).
-  [[nodiscard]] F16 RepresentativeMG(uint32_t k) {
+  // M G of node k's representative for the 16 receivers (0 where it is hidden: not in
+  // repLanes, RepLanes(k)).
+  [[nodiscard]] F16 RepresentativeMG(uint32_t k, uint32_t repLanes) {
     const CutNode& n = nodes_[k];
     evaluated += std::popcount(active_);
     ++groupEvaluations;
-    const M16 rep = M16::FromBits(RepLanes(k));
+    const M16 rep = M16::FromBits(repLanes);
     F16 mg = bounds::LightMG<F16>(n.repPosition, n.repNormal, X, Y, Z, NX, NY, NZ);
     if (o_.clamp > 0) mg = lanes::Min(mg, F16(o_.clamp));
     return lanes::Select(rep, mg, F16(0.0f));
   }
   void Add(uint32_t k, uint32_t vis, uint32_t& cutSize) {
-    const F16 mg = RepresentativeMG(k);
+    const uint32_t repLanes = RepLanes(k);
+    const F16 mg = RepresentativeMG(k, repLanes);
     tl_ = tl_ + mg * nodes_[k].luminance;
-    Place(k, vis, mg, cutSize);
+    Place(k, vis, mg, repLanes, cutSize);
   }
   // Starts the shared cut from the history's cut of this group: every node's estimate first,
   // so that the refinement keys are relative to the whole cut's estimate.
   void StartFrom(std::span<const uint32_t> start, uint32_t& cutSize) {
     startMg_.resize(start.size());
     startVis_.resize(start.size());
+    startRep_.resize(start.size());
     for (size_t i = 0; i < start.size(); ++i) {
       // The nodes (two cache lines each) and then their representatives' visibility words (two
       // lines) stream in some nodes ahead.
@@ -483,11 +489,13 @@ class GroupCutter {
         _mm_prefetch(line, _MM_HINT_T0);
         _mm_prefetch(line + 64, _MM_HINT_T0);
       }
-      if (i + kWordAhead < start.size()) {
+      if (i + kWordAhead < start.size()) {  // (not needed where the history knows them)
         const uint32_t rep = nodes_[start[i + kWordAhead]].representative;
-        const char* line = reinterpret_cast<const char*>(&lines_[rep >> 6]);
-        _mm_prefetch(line, _MM_HINT_T0);
-        _mm_prefetch(line + 64, _MM_HINT_T0);
+        if (history_->RepLanes(group_, i + kWordAhead, rep) < 0) {
+          const char* line = reinterpret_cast<const char*>(&lines_[rep >> 6]);
+          _mm_prefetch(line, _MM_HINT_T0);
+          _mm_prefetch(line + 64, _MM_HINT_T0);
+        }
       }
       const CutNode& n = nodes_[start[i]];
       const uint32_t known = history_->Lanes(group_, i);  // visibility does not change
@@ -495,18 +503,23 @@ class GroupCutter {
                      : known             ? known & active_
                                          : VisibleLanes(n.first, n.first + n.count);
       if (!startVis_[i]) continue;  // (the same visibility made the cut: not met)
-      startMg_[i] = RepresentativeMG(start[i]);
+      const int32_t repLanes = history_->RepLanes(group_, i, n.representative);
+      startRep_[i] = repLanes >= 0 ? static_cast<uint32_t>(repLanes) & active_ : RepLanes(start[i]);
+      startMg_[i] = RepresentativeMG(start[i], startRep_[i]);
       tl_ = tl_ + startMg_[i] * n.luminance;
     }
     for (size_t i = 0; i < start.size(); ++i)
       if (startVis_[i])
-        Place(start[i], startVis_[i], startMg_[i], cutSize, history_->Bounds(group_, i));
+        Place(start[i], startVis_[i], startMg_[i], startRep_[i], cutSize,
+              history_->Bounds(group_, i));
     startNodes += start.size();
   }
-  // Puts node k, whose estimate mg is in tl_, into the shared cut: final (a light, a cluster
-  // with a zero bound), exact, or queued by its bound relative to the estimates. known: its
-  // bound of M G for the 16 receivers as the history kept it, or nullptr.
-  void Place(uint32_t k, uint32_t vis, F16 mg, uint32_t& cutSize, const float* known = nullptr) {
+  // Puts node k, whose estimate mg (over the receivers repLanes that see its representative)
+  // is in tl_, into the shared cut: final (a light, a cluster with a zero bound), exact, or
+  // queued by its bound relative to the estimates. known: its bound of M G for the 16 receivers
+  // as the history kept it, or nullptr.
+  void Place(uint32_t k, uint32_t vis, F16 mg, uint32_t repLanes, uint32_t& cutSize,
+             const float* known = nullptr) {
     const CutNode& n = nodes_[k];
     ++cutSize;
     if (n.left == kNoChild) {  // a single light is exact
@@ -515,8 +528,9 @@ class GroupCutter {
         const F16 term = mg * n.luminance;
         const float share =
             lanes::Max16(lanes::Select(term > F16(0.0f), term * lanes::Rcp(tl_), F16(0.0f)));
-        entries_.push_back(
-            {k, !(share > kSmall * o_.tau), CutHistory::kNoBound, static_cast<uint16_t>(vis)});
+        entries_.push_back({k, !(share > kSmall * o_.tau), CutHistory::kNoBound,
+                            static_cast<uint16_t>(vis), static_cast<uint16_t>(repLanes),
+                            n.representative});
       }
       return;
     }
@@ -540,12 +554,16 @@ class GroupCutter {
     }
     if (!(top > 0)) {  // no light reaches any receiver: exact
       AddFinal(mg, n.intensity);
-      if (history_) entries_.push_back({k, true, KeepBound(mgBound), static_cast<uint16_t>(vis)});
+      if (history_)
+        entries_.push_back({k, true, KeepBound(mgBound), static_cast<uint16_t>(vis),
+                            static_cast<uint16_t>(repLanes), n.representative});
       return;
     }
     if (key > o_.tau && n.count <= exactLeaves_) {  // to refine, but small: its exact sum is
       AddExact(k, n);                               // cheaper than refining it
-      if (history_) entries_.push_back({k, false, KeepBound(mgBound), static_cast<uint16_t>(vis)});
+      if (history_)
+        entries_.push_back({k, false, KeepBound(mgBound), static_cast<uint16_t>(vis),
+                            static_cast<uint16_t>(repLanes), n.representative});
       return;
     }
     const uint32_t slot = slots_++;
@@ -553,7 +571,8 @@ class GroupCutter {
       slotInfo_.resize(2 * slot + 64);
       slotData_.resize(slotInfo_.size() * kSlotFloats);
     }
-    slotInfo_[slot] = {k, static_cast<uint16_t>(vis), top <= kSmall * o_.tau};
+    slotInfo_[slot] = {k, static_cast<uint16_t>(vis), static_cast<uint16_t>(repLanes),
+                       top <= kSmall * o_.tau};
     float* d = SlotData(slot);
     bound.Store(d), mg.Store(d + 16);
     if (history_) mgBound.Store(d + 32);
@@ -811,17 +830,12 @@ class GroupCutter {
     b.Store(&entryBounds_[at]);
     return at;
   }
-  uint32_t KeepBound(const float* b) {
-    const auto at = static_cast<uint32_t>(entryBounds_.size());
-    entryBounds_.insert(entryBounds_.end(), b, b + 16);
-    return at;
-  }
 
   CutHistory* history_;                     // or nullptr
   std::vector<CutHistory::Entry> entries_;  // the final shared cut, for history_
   std::vector<float> entryBounds_;          // their bounds of M G, 16 per entry
   std::vector<F16> startMg_;                // StartFrom's estimates and visible lanes
-  std::vector<uint32_t> startVis_;
+  std::vector<uint32_t> startVis_, startRep_;
   const std::vector<CutNode>& nodes_;
   const SoaLights& lights_;
   uint32_t exactLeaves_;
