@@ -23,15 +23,18 @@ LightTree SevenNodes() {
 }
 
 // Stores cut for group 0, each node with the bounds node + lane / 100 (in reverse order of the
-// entries, so that the offsets matter) and the visible lanes 1 << node; returns the start cut,
-// after checking that each of its nodes kept its own bounds and lanes, and that a node that
-// replaced its children has no bounds and their lanes.
+// entries, so that the offsets matter), the visible lanes 1 << node and the representative
+// 100 + node seen by the lanes 3 node + 1; returns the start cut (ascending), after checking
+// that each of its nodes kept its own bounds, lanes and representative, and that a node that
+// replaced its children has no bounds, their lanes and no representative.
 std::vector<uint32_t> StoreAndStart(CutHistory& h, std::vector<CutHistory::Entry> cut) {
   const uint32_t right[7] = {4, 3, 0, 0, 6, 0, 0};  // SevenNodes' right children
   std::vector<float> bounds(16 * cut.size());
   for (size_t i = 0; i < cut.size(); ++i) {
     cut[i].bound = static_cast<uint32_t>(16 * (cut.size() - 1 - i));
     cut[i].lanes = static_cast<uint16_t>(1u << cut[i].node);
+    cut[i].rep = 100 + cut[i].node;
+    cut[i].repLanes = static_cast<uint16_t>(3 * cut[i].node + 1);
     for (uint32_t k = 0; k < 16; ++k)
       bounds[cut[i].bound + k] = static_cast<float>(cut[i].node) + 0.01f * static_cast<float>(k);
   }
@@ -45,6 +48,11 @@ std::vector<uint32_t> StoreAndStart(CutHistory& h, std::vector<CutHistory::Entry
     EXPECT_EQ(b == nullptr, merged) << "node " << s[i];
     const uint32_t lanes = merged ? 1u << (s[i] + 1) | 1u << right[s[i]] : 1u << s[i];
     EXPECT_EQ(h.Lanes(0, i), lanes) << "node " << s[i];
+    // The representative's receivers while it stays the representative; a merged node's
+    // representative is not known.
+    EXPECT_EQ(h.RepLanes(0, i, 100 + s[i]), merged ? -1 : static_cast<int32_t>(3 * s[i] + 1))
+        << "node " << s[i];
+    EXPECT_EQ(h.RepLanes(0, i, 99), -1) << "node " << s[i];
     if (b) {
       for (uint32_t k = 0; k < 16; ++k)
         EXPECT_EQ(b[k], static_cast<float>(s[i]) + 0.01f * static_cast<float>(k));
