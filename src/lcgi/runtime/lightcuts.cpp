@@ -365,8 +365,7 @@ class GroupCutter {
     if (history_) {
       for (const uint32_t slot : kept_) {
         const Slot& sl = slotInfo_[slot];
-        entries_.push_back({sl.node, sl.small, KeepBound(F16::Load(SlotData(slot) + 32)), sl.vis,
-                            sl.repLanes, nodes_[sl.node].representative});
+        Remember(sl.node, sl.small, KeepBound(F16::Load(SlotData(slot) + 32)), sl.vis, sl.repLanes);
       }
       history_->Store(g, entries_, entryBounds_);
     }
@@ -528,9 +527,7 @@ class GroupCutter {
         const F16 term = mg * n.luminance;
         const float share =
             lanes::Max16(lanes::Select(term > F16(0.0f), term * lanes::Rcp(tl_), F16(0.0f)));
-        entries_.push_back({k, !(share > kSmall * o_.tau), CutHistory::kNoBound,
-                            static_cast<uint16_t>(vis), static_cast<uint16_t>(repLanes),
-                            n.representative});
+        Remember(k, !(share > kSmall * o_.tau), CutHistory::kNoBound, vis, repLanes);
       }
       return;
     }
@@ -554,16 +551,12 @@ class GroupCutter {
     }
     if (!(top > 0)) {  // no light reaches any receiver: exact
       AddFinal(mg, n.intensity);
-      if (history_)
-        entries_.push_back({k, true, KeepBound(mgBound), static_cast<uint16_t>(vis),
-                            static_cast<uint16_t>(repLanes), n.representative});
+      if (history_) Remember(k, true, KeepBound(mgBound), vis, repLanes);
       return;
     }
     if (key > o_.tau && n.count <= exactLeaves_) {  // to refine, but small: its exact sum is
       AddExact(k, n);                               // cheaper than refining it
-      if (history_)
-        entries_.push_back({k, false, KeepBound(mgBound), static_cast<uint16_t>(vis),
-                            static_cast<uint16_t>(repLanes), n.representative});
+      if (history_) Remember(k, false, KeepBound(mgBound), vis, repLanes);
       return;
     }
     const uint32_t slot = slots_++;
@@ -823,6 +816,11 @@ class GroupCutter {
     return total.ToRgb();
   }
 
+  // Adds node k to the final cut kept for the history (CutHistory::Entry).
+  void Remember(uint32_t k, bool small, uint32_t bound, uint32_t vis, uint32_t repLanes) {
+    entries_.push_back({k, small, bound, static_cast<uint16_t>(vis),
+                        static_cast<uint16_t>(repLanes), nodes_[k].representative});
+  }
   // Appends 16 bounds to entryBounds_; returns where they are.
   uint32_t KeepBound(F16 b) {
     const auto at = static_cast<uint32_t>(entryBounds_.size());
@@ -946,16 +944,15 @@ void Compute(const LightTree& tree, const TreeLighting& lighting,
   if (options.reuseCuts) {
     std::optional<ReceiverGroups> made;
     if (!groups) groups = &made.emplace(receivers, visibility);
+    const uint64_t key = terms || history ? TermsKey(tree, receivers, *groups, options.clamp) : 0;
 #if defined(LCGI_STORED_TERMS)
-    if (terms) terms->Bind(groups->groups(), TermsKey(tree, receivers, *groups, options.clamp));
+    if (terms) terms->Bind(groups->groups(), key);
 #else
     terms = nullptr;
 #endif
     if (history)
       history->Bind(groups->groups(),
-                    Mix64(TermsKey(tree, receivers, *groups, options.clamp) ^
-                          (uint64_t{static_cast<uint8_t>(options.bound)} + 1)),
-                    tree);
+                    Mix64(key ^ (uint64_t{static_cast<uint8_t>(options.bound)} + 1)), tree);
     // Held by pointer: the cutter's 64-byte-aligned lanes need an aligned allocation.
     tbb::enumerable_thread_specific<std::unique_ptr<GroupCutter>> cutters(
         [&] { return std::make_unique<GroupCutter>(lighting, options, terms, history); });
