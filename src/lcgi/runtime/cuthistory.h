@@ -66,9 +66,9 @@ class CutHistory {
     return c.reps[i] == rep ? c.repLanes[i] : -1;
   }
   /// Keeps group's final cut for its next frame, coarsened, in the cut's order (a merged pair
-  /// at its left child's place); bounds holds 16 floats
-  /// at each entry's Entry::bound and is taken (swapped with the group's old bounds, so that
-  /// the caller reuses their memory). Thread-safe for different groups.
+  /// at its left child's place); bounds holds 16 floats at each entry's Entry::bound and is
+  /// taken (swapped with the group's old bounds, so that the caller reuses their memory).
+  /// Thread-safe for different groups.
   void Store(uint32_t group, std::span<Entry> cut, std::vector<float>& bounds);
   /// Nodes stored over all groups.
   [[nodiscard]] size_t nodes() const;

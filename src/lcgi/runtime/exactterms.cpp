@@ -54,23 +54,19 @@ void ExactTermCache::Bind(uint32_t groups, uint64_t key) {
   key_ = key;
 }
 
-namespace {
-// The home slot of node in a table of mask + 1 slots (Fibonacci hashing: tree nodes of one cut
-// are clustered in index).
-inline size_t Home(uint32_t node, size_t mask) {
-  return static_cast<size_t>((uint64_t{node} * 0x9e3779b97f4a7c15ull) >> 32) & mask;
+size_t ExactTermCache::Probe(const std::vector<Slot>& slots, uint32_t node) {
+  const size_t mask = slots.size() - 1;
+  // From the home slot (Fibonacci hashing: the tree nodes of one cut are clustered in index).
+  size_t h = static_cast<size_t>((uint64_t{node} * 0x9e3779b97f4a7c15ull) >> 32) & mask;
+  while (slots[h].node != kEmpty && slots[h].node != node) h = (h + 1) & mask;
+  return h;
 }
-}  // namespace
 
 std::span<const uint16_t> ExactTermCache::Find(uint32_t group, uint32_t node) const {
   const Table& g = groups_[group];
   if (g.slots.empty()) return {};
-  const size_t mask = g.slots.size() - 1;
-  for (size_t h = Home(node, mask);; h = (h + 1) & mask) {
-    const Slot& s = g.slots[h];
-    if (s.node == node) return {s.terms, s.count};
-    if (s.node == kEmpty) return {};
-  }
+  const Slot& s = g.slots[Probe(g.slots, node)];
+  return s.node == node ? std::span<const uint16_t>(s.terms, s.count) : std::span<const uint16_t>();
 }
 
 uint16_t* ExactTermCache::Insert(uint32_t group, uint32_t node, size_t count) {
@@ -83,19 +79,12 @@ uint16_t* ExactTermCache::Insert(uint32_t group, uint32_t node, size_t count) {
   if (2 * (g.size + 1) > g.slots.size()) {  // grow to keep it at most half full
     std::vector<Slot> old(std::max<size_t>(16, 2 * g.slots.size()));
     old.swap(g.slots);
-    const size_t mask = g.slots.size() - 1;
-    for (const Slot& s : old) {
-      if (s.node == kEmpty) continue;
-      size_t h = Home(s.node, mask);
-      while (g.slots[h].node != kEmpty) h = (h + 1) & mask;
-      g.slots[h] = s;
-    }
+    for (const Slot& s : old)
+      if (s.node != kEmpty) g.slots[Probe(g.slots, s.node)] = s;
   }
-  const size_t mask = g.slots.size() - 1;
-  size_t h = Home(node, mask);
-  while (g.slots[h].node != kEmpty && g.slots[h].node != node) h = (h + 1) & mask;
-  if (g.slots[h].node == kEmpty) ++g.size;
-  g.slots[h] = {node, static_cast<uint32_t>(count), terms};
+  Slot& s = g.slots[Probe(g.slots, node)];
+  if (s.node == kEmpty) ++g.size;
+  s = {node, static_cast<uint32_t>(count), terms};
   return terms;
 }
 

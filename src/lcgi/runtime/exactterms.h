@@ -73,6 +73,9 @@ class ExactTermCache {
     size_t size = 0;
   };
   std::vector<Table> groups_;
+  // The slot of slots (a power of two in size, not full) that holds node, or the empty slot
+  // where it would go.
+  static size_t Probe(const std::vector<Slot>& slots, uint32_t node);
   uint64_t key_ = 0;
   double bestShare_ = 0;  // the largest stored share of a frame since the cache (re)started
 
