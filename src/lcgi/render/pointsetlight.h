@@ -37,6 +37,12 @@ class PointSetLight final : public IndirectLight {
     return j < 0 ? Rgb{} : irradiance_[j];
   }
 
+  void IrradianceBatch(std::span<const Vec3> p, std::span<const Vec3> n,
+                       std::span<Rgb> out) const override {
+    if (lookup_ != Lookup::kInterpolate) return IndirectLight::IrradianceBatch(p, n, out);
+    points_.InterpolateBatch(p, n, laidOut_, out);
+  }
+
  private:
   const PointSet& points_;
   std::span<const Rgb> irradiance_;

@@ -302,60 +302,179 @@ void PointSet::Layout(std::span<const Rgb> values, GridValues& out) const {
   });
 }
 
+#if defined(LCGI_LANES16)
+namespace {
+
+#if defined(__AVX512F__)
+using FW = lanes::F16;
+using MW = lanes::M16;
+constexpr uint32_t kWidth = 16;
+float SumLanes(FW x) {
+  return lanes::Sum16(x);
+}
+#else
+// AVX2: eight at a time (sixteen take two registers per value, and the weight's temporaries
+// spilled to the stack: 145 ns a pixel, 40% of `bench frame`'s time at 1280 x 720).
+using FW = lanes::F8;
+using MW = lanes::M8;
+constexpr uint32_t kWidth = 8;
+float SumLanes(FW x) {
+  return lanes::Sum8(x);
+}
+#endif
+
+// Candidates of an interpolation in structure-of-arrays form: a cell's list of the grid, or the
+// candidates of a batch of queries. Every array is readable kWidth entries past count.
+struct Candidates {
+  const float *x, *y, *z, *radius, *nx, *ny, *nz;
+  const float *r, *g, *b;  // the values
+  const uint32_t* record;
+  uint32_t count;
+};
+
+// The Shepard sums over the candidates at p (normal n), kWidth candidates at a time.
+struct ShepardSums {
+  float weight = 0;
+  Rgb value;
+  uint32_t exact = UINT32_MAX;  // the first candidate at p itself (its value is used exactly)
+};
+ShepardSums SumShepard(const Candidates& c, Vec3 p, Vec3 n, float minDot, float slope) {
+  const FW px(p.x), py(p.y), pz(p.z), nx(n.x), ny(n.y), nz(n.z);
+  const FW fMinDot(minDot), fSlope(slope);
+  FW sw(0.0f), sr(0.0f), sg(0.0f), sb(0.0f);
+  constexpr uint32_t kAll = (1u << kWidth) - 1;
+  for (uint32_t e = 0; e < c.count; e += kWidth) {
+    // Whole vectors: lanes past the end read the next entries or padding, and add nothing
+    // (their weights and values are set to 0: a value may be any float).
+    const MW valid = MW::FromBits(c.count - e >= kWidth ? kAll : (1u << (c.count - e)) - 1);
+    auto load = [&](const float* a) { return FW::Load(a + e); };
+    const ShepardTerm<FW> t =
+        ShepardWeight(load(c.x) - px, load(c.y) - py, load(c.z) - pz, load(c.radius), load(c.nx),
+                      load(c.ny), load(c.nz), nx, ny, nz, fMinDot, fSlope);
+    if (const uint32_t exact = (t.exact & valid).Bits()) {
+      ShepardSums at;
+      at.exact = e + static_cast<uint32_t>(std::countr_zero(exact));
+      return at;
+    }
+    const FW w = lanes::Select(valid, t.weight, FW(0.0f));
+    sw = sw + w;
+    auto value = [&](const float* a) { return lanes::Select(valid, load(a), FW(0.0f)); };
+    sr = sr + w * value(c.r), sg = sg + w * value(c.g), sb = sb + w * value(c.b);
+  }
+  return {.weight = SumLanes(sw), .value = Rgb(SumLanes(sr), SumLanes(sg), SumLanes(sb))};
+}
+
+}  // namespace
+#endif
+
 Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
   if (v.layout != this || v.r.size() != entries_.record.size() + kPad) return {};
 #if defined(LCGI_LANES16)
-  const std::span<const Rgb> values = v.values;
+  const int64_t cell = entries_.record.empty() ? -1 : CellAt(p);
+  if (cell >= 0 && options_.normalExponent == 2) {
+    const uint32_t begin = start_[cell];
+    const Entries& E = entries_;
+    const Candidates c{E.x.data() + begin,      E.y.data() + begin,      E.z.data() + begin,
+                       E.radius.data() + begin, E.nx.data() + begin,     E.ny.data() + begin,
+                       E.nz.data() + begin,     v.r.data() + begin,      v.g.data() + begin,
+                       v.b.data() + begin,      E.record.data() + begin, start_[cell + 1] - begin};
+    const ShepardSums sums = SumShepard(c, p, n, options_.minNormalDot, options_.planeSlope);
+    return Resolve(sums.exact < c.count ? c.record[sums.exact] : ~0u, sums.weight, sums.value, p, n,
+                   v.values);
+  }
+#endif
+  return Interpolate(p, n, v.values);
+}
+
+void PointSet::InterpolateBatch(std::span<const Vec3> p, std::span<const Vec3> n,
+                                const GridValues& v, std::span<Rgb> out) const {
+  const size_t count = std::min({p.size(), n.size(), out.size()});
+#if defined(LCGI_LANES16)
+  if (v.layout == this && v.r.size() == entries_.record.size() + kPad && !entries_.record.empty() &&
+      options_.normalExponent == 2) {
+    constexpr size_t kBatch = 16;
+    // The shared candidates of one cell's queries, copied (22 KiB on the worker's stack).
+    constexpr uint32_t kMaxShared = 448;
+    struct alignas(64) Shared {
+      float x[kMaxShared + kWidth], y[kMaxShared + kWidth], z[kMaxShared + kWidth];
+      float radius[kMaxShared + kWidth], nx[kMaxShared + kWidth], ny[kMaxShared + kWidth];
+      float nz[kMaxShared + kWidth], r[kMaxShared + kWidth], g[kMaxShared + kWidth];
+      float b[kMaxShared + kWidth];
+      uint32_t record[kMaxShared + kWidth], entry[kMaxShared];
+    } sh;
+    const Entries& E = entries_;
+    for (size_t base = 0; base < count; base += kBatch) {
+      const size_t m = std::min(kBatch, count - base);
+      int64_t cell[kBatch];
+      for (size_t i = 0; i < m; ++i) cell[i] = CellAt(p[base + i]);
+      uint32_t todo = (1u << m) - 1;
+      while (todo) {
+        // The queries in the cell of the first one left, and their bounding box.
+        const int64_t c = cell[std::countr_zero(todo)];
+        uint32_t group = 0;
+        Bounds3 box;
+        for (size_t i = 0; i < m; ++i)
+          if ((todo >> i & 1) && cell[i] == c) group |= 1u << i, box.Extend(p[base + i]);
+        todo &= ~group;
+        const uint32_t begin = c >= 0 ? start_[c] : 0, size = c >= 0 ? start_[c + 1] - begin : 0;
+        if (c < 0 || std::has_single_bit(group) || size > kMaxShared) {
+          for (uint32_t g = group; g; g &= g - 1) {
+            const size_t i = base + static_cast<size_t>(std::countr_zero(g));
+            out[i] = Interpolate(p[i], n[i], v);
+          }
+          continue;
+        }
+        // The candidates whose ball meets the box (with a margin far above the rounding of the
+        // queries' distances): every other one has weight 0 at every query of the group.
+        uint32_t k = 0;
+        const FW lx(box.lower.x), ly(box.lower.y), lz(box.lower.z);
+        const FW ux(box.upper.x), uy(box.upper.y), uz(box.upper.z);
+        for (uint32_t e = begin; e < begin + size; e += kWidth) {
+          auto gap = [](FW lo, FW x, FW hi) {
+            return lanes::Max(lanes::Max(lo - x, x - hi), 0.0f);
+          };
+          const FW dx = gap(lx, FW::Load(&E.x[e]), ux), dy = gap(ly, FW::Load(&E.y[e]), uy);
+          const FW dz = gap(lz, FW::Load(&E.z[e]), uz), r = FW::Load(&E.radius[e]);
+          uint32_t meets = (dx * dx + dy * dy + dz * dz < r * r * FW(1.0001f)).Bits();
+          if (begin + size - e < kWidth) meets &= (1u << (begin + size - e)) - 1;
+          for (; meets; meets &= meets - 1) sh.entry[k++] = e + std::countr_zero(meets);
+        }
+        for (uint32_t j = 0; j < k; ++j) {
+          const uint32_t e = sh.entry[j];
+          sh.x[j] = E.x[e], sh.y[j] = E.y[e], sh.z[j] = E.z[e], sh.radius[j] = E.radius[e];
+          sh.nx[j] = E.nx[e], sh.ny[j] = E.ny[e], sh.nz[j] = E.nz[e];
+          sh.r[j] = v.r[e], sh.g[j] = v.g[e], sh.b[j] = v.b[e], sh.record[j] = E.record[e];
+        }
+        for (uint32_t j = k; j < k + kWidth; ++j) {  // whole vectors past the end
+          sh.x[j] = sh.y[j] = sh.z[j] = sh.radius[j] = sh.nx[j] = sh.ny[j] = sh.nz[j] = 0;
+          sh.r[j] = sh.g[j] = sh.b[j] = 0, sh.record[j] = 0;
+        }
+        const Candidates shared{sh.x,  sh.y, sh.z, sh.radius, sh.nx,     sh.ny,
+                                sh.nz, sh.r, sh.g, sh.b,      sh.record, k};
+        for (uint32_t g = group; g; g &= g - 1) {
+          const size_t i = base + static_cast<size_t>(std::countr_zero(g));
+          const ShepardSums sums =
+              SumShepard(shared, p[i], n[i], options_.minNormalDot, options_.planeSlope);
+          out[i] = Resolve(sums.exact < k ? sh.record[sums.exact] : ~0u, sums.weight, sums.value,
+                           p[i], n[i], v.values);
+        }
+      }
+    }
+    return;
+  }
+#endif
+  for (size_t i = 0; i < count; ++i) out[i] = Interpolate(p[i], n[i], v);
+}
+
+Rgb PointSet::Resolve(uint32_t exactRecord, float weight, Rgb weighted, Vec3 p, Vec3 n,
+                      std::span<const Rgb> values) const {
   auto valueOf = [&](uint32_t record) {
     const uint32_t j = buildIndex_[record];
     return j < values.size() ? values[j] : Rgb{};
   };
-  const int64_t cell = entries_.record.empty() ? -1 : CellAt(p);
-  if (cell >= 0 && options_.normalExponent == 2) {
-#if defined(__AVX512F__)
-    using F = lanes::F16;
-    using M = lanes::M16;
-    constexpr uint32_t kWidth = 16;
-    const auto sum = [](F x) { return lanes::Sum16(x); };
-#else
-    // AVX2: eight at a time (sixteen take two registers per value, and the weight's temporaries
-    // spilled to the stack: 145 ns a pixel, 40% of `bench frame`'s time at 1280 x 720).
-    using F = lanes::F8;
-    using M = lanes::M8;
-    constexpr uint32_t kWidth = 8;
-    const auto sum = [](F x) { return lanes::Sum8(x); };
-#endif
-    const uint32_t begin = start_[cell], end = start_[cell + 1];
-    const F px(p.x), py(p.y), pz(p.z), nx(n.x), ny(n.y), nz(n.z);
-    const F minDot(options_.minNormalDot), slope(options_.planeSlope);
-    F sw(0.0f), sr(0.0f), sg(0.0f), sb(0.0f);
-    const Entries& E = entries_;
-    constexpr uint32_t kAll = (1u << kWidth) - 1;
-    for (uint32_t e = begin; e < end; e += kWidth) {
-      // Whole vectors: lanes past the cell's end read the next cell's entries or the zero
-      // padding, and add nothing (their weights and values are set to 0: a value may be any
-      // float).
-      const M valid = M::FromBits(end - e >= kWidth ? kAll : (1u << (end - e)) - 1);
-      auto load = [&](const std::vector<float>& a) { return F::Load(a.data() + e); };
-      const ShepardTerm<F> t =
-          ShepardWeight(load(E.x) - px, load(E.y) - py, load(E.z) - pz, load(E.radius), load(E.nx),
-                        load(E.ny), load(E.nz), nx, ny, nz, minDot, slope);
-      // At a point itself: its value, exactly (the first such entry, as the other form).
-      const uint32_t exact = (t.exact & valid).Bits();
-      if (exact) return valueOf(E.record[e + static_cast<uint32_t>(std::countr_zero(exact))]);
-      const F w = lanes::Select(valid, t.weight, F(0.0f));
-      sw = sw + w;
-      auto value = [&](const std::vector<float>& c) {
-        return lanes::Select(valid, load(c), F(0.0f));
-      };
-      sr = sr + w * value(v.r), sg = sg + w * value(v.g), sb = sb + w * value(v.b);
-    }
-    const float sumW = sum(sw);
-    if (sumW > 0) return Rgb(sum(sr), sum(sg), sum(sb)) / sumW;
-    return Fallback(p, n, valueOf);
-  }
-#endif
-  return Interpolate(p, n, v.values);
+  if (exactRecord != ~0u) return valueOf(exactRecord);
+  if (weight > 0) return weighted / weight;
+  return Fallback(p, n, valueOf);
 }
 
 }  // namespace lcgi

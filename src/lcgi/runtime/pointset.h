@@ -71,6 +71,12 @@ class PointSet {
   /// rounding differs from the other form's). Black for values laid out by another PointSet (or by
   /// this one before it was moved or copied).
   [[nodiscard]] Rgb Interpolate(Vec3 p, Vec3 n, const GridValues& values) const;
+  /// out[i] = Interpolate(p[i], n[i], values) for a batch of queries (e.g. the hits of a packet
+  /// of primary rays; taken 16 at a time): the queries in one grid cell share the candidates of
+  /// the cell whose balls meet the queries' bounding box, and each weighs only those, not the
+  /// whole cell (the same result but for the sums' rounding).
+  void InterpolateBatch(std::span<const Vec3> p, std::span<const Vec3> n, const GridValues& values,
+                        std::span<Rgb> out) const;
 
   /// Number of points.
   [[nodiscard]] size_t size() const { return buildIndex_.size(); }
@@ -97,6 +103,10 @@ class PointSet {
   // No point has a positive weight: the nearest with an agreeing normal (see the file comment).
   template <typename ValueOf>
   Rgb Fallback(Vec3 p, Vec3 n, ValueOf&& valueOf) const;
+  // An interpolation's result from its sums: the value of the point at p itself (exactRecord, or
+  // ~0u), the weighted mean, or the fallback when no weight is positive.
+  [[nodiscard]] Rgb Resolve(uint32_t exactRecord, float weight, Rgb weighted, Vec3 p, Vec3 n,
+                            std::span<const Rgb> values) const;
   // The cell of the interpolation grid holding p, or -1 outside the grid.
   [[nodiscard]] int64_t CellAt(Vec3 p) const;
 

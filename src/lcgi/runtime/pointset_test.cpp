@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -122,6 +123,78 @@ TEST(PointSet, ExactValueAtEveryPoint) {
   EXPECT_EQ(twin.GridEntries(), set.GridEntries());
   EXPECT_TRUE(set.Interpolate(points[0].position, points[0].normal, twin.Layout(values)).IsBlack());
   EXPECT_EQ(twin.Interpolate(points[0].position, points[0].normal, twin.Layout(values)), values[0]);
+}
+
+TEST(PointSet, BatchEqualsOneByOne) {
+  // Points in a box with random normals, and a plane of points (the renderer's flat walls).
+  Rng rng(8);
+  std::vector<SurfacePoint> points =
+      PlanePoints(Frame::FromZ({0, 1, 0}), {0.5f, 0, 0.5f}, 0.02f, rng);
+  const size_t plane = points.size();
+  for (int i = 0; i < 3000; ++i) {
+    SurfacePoint s;
+    s.position = {rng.NextFloat(), 0.05f + rng.NextFloat(), rng.NextFloat()};
+    s.normal = UniformSphere(rng);
+    s.radius = 0.03f;
+    points.push_back(s);
+  }
+  std::vector<Rgb> values(points.size());
+  for (Rgb& v : values) v = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
+  const PointSet set(points);
+  const PointSet::GridValues laidOut = set.Layout(values);
+  int mixed = 0, fallback = 0;
+  for (int batch = 0; batch < 3000; ++batch) {
+    // A cluster of queries, as the hits of one packet: mostly in one grid cell, sometimes
+    // across cells; some at points themselves (their values exactly), some outside the grid
+    // (black), some with normals that agree with nothing nearby; batches of other sizes too.
+    const size_t count = batch % 10 == 0 ? 1 + rng.NextBelow(40) : 16;
+    const bool onPlane = batch % 2 == 0;
+    const Vec3 centre = onPlane ? Vec3(rng.NextFloat(), 0, rng.NextFloat())
+                                : Vec3(rng.NextFloat(), 0.05f + rng.NextFloat(), rng.NextFloat());
+    const float spread = batch % 3 == 0 ? 0.2f : 0.01f;
+    std::vector<Vec3> p(count), n(count);
+    std::vector<int> at(count, -1);  // the point a query is at, or -2 for far away
+    for (size_t i = 0; i < count; ++i) {
+      const uint32_t kind = rng.NextBelow(10);
+      if (kind == 0) {
+        at[i] =
+            static_cast<int>(rng.NextBelow(static_cast<uint32_t>(onPlane ? plane : points.size())));
+        p[i] = points[at[i]].position, n[i] = points[at[i]].normal;
+      } else if (kind == 1) {
+        p[i] = {1000, 0, 0}, n[i] = {0, 1, 0}, at[i] = -2;
+      } else {
+        p[i] = centre + Vec3(rng.NextFloat() - 0.5f, 0, rng.NextFloat() - 0.5f) * spread;
+        if (!onPlane) p[i].y += (rng.NextFloat() - 0.5f) * spread;
+        n[i] = onPlane && kind < 8 ? Vec3(0, 1, 0) : UniformSphere(rng);
+      }
+    }
+    std::vector<Rgb> out(count, Rgb(-1));
+    set.InterpolateBatch(p, n, laidOut, out);
+    for (size_t i = 0; i < count; ++i) {
+      const Rgb one = set.Interpolate(p[i], n[i], laidOut);
+      if (at[i] >= 0) {
+        ASSERT_EQ(out[i], values[at[i]]) << batch << " " << i;
+      } else if (at[i] == -2) {
+        ASSERT_TRUE(out[i].IsBlack()) << batch << " " << i;
+      }
+      for (int c = 0; c < 3; ++c)
+        ASSERT_NEAR(out[i][c], one[c], 1e-5f * std::max(1.0f, one[c])) << batch << " " << i;
+      if (at[i] == -1) {
+        const int j = set.Nearest(p[i], n[i]);
+        (j >= 0 && one == values[j] ? fallback : mixed) += 1;
+      }
+    }
+  }
+  // Both kinds of other answers were compared: mixtures, and the fallback's nearest point.
+  EXPECT_GT(mixed, 10000);
+  EXPECT_GT(fallback, 100);
+  // Values laid out by another point set: black, as one by one.
+  const PointSet other(std::span<const SurfacePoint>(points).first(100));
+  const Vec3 p[2] = {points[0].position, points[1].position};
+  const Vec3 n[2] = {points[0].normal, points[1].normal};
+  Rgb out[2];
+  set.InterpolateBatch(p, n, other.Layout(values), out);
+  EXPECT_TRUE(out[0].IsBlack() && out[1].IsBlack());
 }
 
 TEST(PointSet, LinearFieldOnAPlaneIsReproduced) {
@@ -250,18 +323,20 @@ TEST(PointSetBench, DISABLED_QueryTimes) {
     const PointSet set(points, options);
     const double buildMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    // Random order (cache-unfriendly) and image order (rows of a 1000 x 1000 grid over each wall
-    // in turn, as consecutive pixels would hit it).
+    // Random order (cache-unfriendly) and image order (4 x 4 blocks of a 408 x 408 grid over
+    // each wall in turn, as the renderer's packets of pixels would hit it).
     constexpr int kQueries = 1000000;
     std::vector<Vec3> qp(kQueries), qn(kQueries);
     for (int q = 0; q < kQueries; ++q) sample(qp[q], qn[q]);
     std::vector<Vec3> ip, in;
     for (const Wall& w : walls)
-      for (int i = 0; i < 408; ++i)
-        for (int j = 0; j < 408; ++j) {
-          ip.push_back(w.origin + w.e1 * ((i + 0.5f) / 408) + w.e2 * ((j + 0.5f) / 408));
-          in.push_back(w.normal);
-        }
+      for (int i0 = 0; i0 < 408; i0 += 4)
+        for (int j0 = 0; j0 < 408; j0 += 4)
+          for (int i = i0; i < i0 + 4; ++i)
+            for (int j = j0; j < j0 + 4; ++j) {
+              ip.push_back(w.origin + w.e1 * ((i + 0.5f) / 408) + w.e2 * ((j + 0.5f) / 408));
+              in.push_back(w.normal);
+            }
     const PointSet::GridValues laidOut = set.Layout(values);
     // Thread CPU time: less disturbed by other processes on a shared machine than wall time.
     auto cpuNow = [] {
@@ -271,6 +346,14 @@ TEST(PointSetBench, DISABLED_QueryTimes) {
     };
     auto timeNs = [&](const std::vector<Vec3>& p, const std::vector<Vec3>& n, int mode) {
       const double t = cpuNow();
+      if (mode == 3) {  // batches of 16 consecutive queries
+        Rgb out[16];
+        for (size_t q = 0; q + 16 <= p.size(); q += 16) {
+          set.InterpolateBatch(std::span(&p[q], 16), std::span(&n[q], 16), laidOut, out);
+          sink += out[0].g;
+        }
+        return (cpuNow() - t) / static_cast<double>(p.size());
+      }
       for (size_t q = 0; q < p.size(); ++q)
         sink += mode == 0   ? set.Interpolate(p[q], n[q], values).g
                 : mode == 1 ? set.Interpolate(p[q], n[q], laidOut).g
@@ -281,12 +364,14 @@ TEST(PointSetBench, DISABLED_QueryTimes) {
       const double interpNs = coherent ? timeNs(ip, in, 0) : timeNs(qp, qn, 0);
       const double orderedNs = coherent ? timeNs(ip, in, 1) : timeNs(qp, qn, 1);
       const double nearestNs = coherent ? timeNs(ip, in, 2) : timeNs(qp, qn, 2);
+      const double batchNs = coherent ? timeNs(ip, in, 3) : timeNs(qp, qn, 3);
       std::printf(
           "{\"bench\": \"pointset\", \"points\": %zu, \"order\": \"%s\", \"build_ms\": %.1f, "
-          "\"interpolate_ns\": %.1f, \"interpolate_laidout_ns\": %.1f, \"nearest_ns\": %.1f, "
-          "\"cell_m\": %.3f, \"grid_entries\": %zu, \"threads\": 1}\n",
-          points.size(), coherent ? "image" : "random", buildMs, interpNs, orderedNs, nearestNs,
-          set.cellSize(), set.GridEntries());
+          "\"interpolate_ns\": %.1f, \"interpolate_laidout_ns\": %.1f, "
+          "\"interpolate_batch_ns\": %.1f, \"nearest_ns\": %.1f, \"cell_m\": %.3f, "
+          "\"grid_entries\": %zu, \"threads\": 1}\n",
+          points.size(), coherent ? "image" : "random", buildMs, interpNs, orderedNs, batchNs,
+          nearestNs, set.cellSize(), set.GridEntries());
     }
   }
   EXPECT_NE(sink, -1.0f);
