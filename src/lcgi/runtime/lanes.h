@@ -274,6 +274,7 @@ struct F8 {
   F8(__m256 x) : v(x) {}                 // NOLINT: implicit on purpose
   F8(float s) : v(_mm256_set1_ps(s)) {}  // NOLINT: broadcasts, as F16
   static F8 Load(const float* p) { return _mm256_loadu_ps(p); }
+  void Store(float* p) const { _mm256_storeu_ps(p, v); }
   friend F8 operator+(F8 a, F8 b) { return _mm256_add_ps(a.v, b.v); }
   friend F8 operator-(F8 a, F8 b) { return _mm256_sub_ps(a.v, b.v); }
   friend F8 operator*(F8 a, F8 b) { return _mm256_mul_ps(a.v, b.v); }

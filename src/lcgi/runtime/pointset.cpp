@@ -323,8 +323,8 @@ float SumLanes(FW x) {
 }
 #endif
 
-// Candidates of an interpolation in structure-of-arrays form: a cell's list of the grid, or the
-// candidates of a batch of queries. Every array is readable kWidth entries past count.
+// The candidates of one query in structure-of-arrays form (a cell's list of the grid); every
+// array is readable kWidth entries past count.
 struct Candidates {
   const float *x, *y, *z, *radius, *nx, *ny, *nz;
   const float *r, *g, *b;  // the values
@@ -393,14 +393,13 @@ void PointSet::InterpolateBatch(std::span<const Vec3> p, std::span<const Vec3> n
   if (v.layout == this && v.r.size() == entries_.record.size() + kPad && !entries_.record.empty() &&
       options_.normalExponent == 2) {
     constexpr size_t kBatch = 16;
-    // The shared candidates of one cell's queries, copied (22 KiB on the worker's stack).
+    // The shared candidates of one cell's queries, copied (21 KiB on the worker's stack).
     constexpr uint32_t kMaxShared = 448;
     struct alignas(64) Shared {
-      float x[kMaxShared + kWidth], y[kMaxShared + kWidth], z[kMaxShared + kWidth];
-      float radius[kMaxShared + kWidth], nx[kMaxShared + kWidth], ny[kMaxShared + kWidth];
-      float nz[kMaxShared + kWidth], r[kMaxShared + kWidth], g[kMaxShared + kWidth];
-      float b[kMaxShared + kWidth];
-      uint32_t record[kMaxShared + kWidth], entry[kMaxShared];
+      float x[kMaxShared], y[kMaxShared], z[kMaxShared], radius[kMaxShared];
+      float nx[kMaxShared], ny[kMaxShared], nz[kMaxShared];
+      float r[kMaxShared], g[kMaxShared], b[kMaxShared];
+      uint32_t record[kMaxShared], entry[kMaxShared];
     } sh;
     const Entries& E = entries_;
     for (size_t base = 0; base < count; base += kBatch) {
@@ -445,18 +444,48 @@ void PointSet::InterpolateBatch(std::span<const Vec3> p, std::span<const Vec3> n
           sh.nx[j] = E.nx[e], sh.ny[j] = E.ny[e], sh.nz[j] = E.nz[e];
           sh.r[j] = v.r[e], sh.g[j] = v.g[e], sh.b[j] = v.b[e], sh.record[j] = E.record[e];
         }
-        for (uint32_t j = k; j < k + kWidth; ++j) {  // whole vectors past the end
-          sh.x[j] = sh.y[j] = sh.z[j] = sh.radius[j] = sh.nx[j] = sh.ny[j] = sh.nz[j] = 0;
-          sh.r[j] = sh.g[j] = sh.b[j] = 0, sh.record[j] = 0;
-        }
-        const Candidates shared{sh.x,  sh.y, sh.z, sh.radius, sh.nx,     sh.ny,
-                                sh.nz, sh.r, sh.g, sh.b,      sh.record, k};
-        for (uint32_t g = group; g; g &= g - 1) {
-          const size_t i = base + static_cast<size_t>(std::countr_zero(g));
-          const ShepardSums sums =
-              SumShepard(shared, p[i], n[i], options_.minNormalDot, options_.planeSlope);
-          out[i] = Resolve(sums.exact < k ? sh.record[sums.exact] : ~0u, sums.weight, sums.value,
-                           p[i], n[i], v.values);
+        // The group's queries in the lanes, kWidth at a time, against one shared candidate after
+        // the other (a query's first candidate at the query itself gives its value exactly).
+        // Candidates in the lanes instead (Interpolate's way) took 50% longer: a group shares
+        // about 17, which fill three 8-wide vectors to 70%, and each query needs its sums
+        // added across the lanes.
+        uint32_t lane[kBatch];
+        uint32_t numLanes = 0;
+        for (uint32_t g = group; g; g &= g - 1)
+          lane[numLanes++] = static_cast<uint32_t>(std::countr_zero(g));
+        for (uint32_t l0 = 0; l0 < numLanes; l0 += kWidth) {
+          alignas(64) float qx[kWidth], qy[kWidth], qz[kWidth], qnx[kWidth], qny[kWidth],
+              qnz[kWidth];
+          const uint32_t used = std::min(kWidth, numLanes - l0);  // the rest repeat the last
+          for (uint32_t l = 0; l < kWidth; ++l) {
+            const size_t i = base + lane[l0 + std::min(l, used - 1)];
+            qx[l] = p[i].x, qy[l] = p[i].y, qz[l] = p[i].z;
+            qnx[l] = n[i].x, qny[l] = n[i].y, qnz[l] = n[i].z;
+          }
+          const FW px = FW::Load(qx), py = FW::Load(qy), pz = FW::Load(qz);
+          const FW nx = FW::Load(qnx), ny = FW::Load(qny), nz = FW::Load(qnz);
+          const FW minDot(options_.minNormalDot), slope(options_.planeSlope);
+          FW sw(0.0f), sr(0.0f), sg(0.0f), sb(0.0f);
+          uint32_t exactLanes = 0;
+          uint32_t exactAt[kWidth];
+          for (uint32_t j = 0; j < k; ++j) {
+            const ShepardTerm<FW> t = ShepardWeight(
+                FW(sh.x[j]) - px, FW(sh.y[j]) - py, FW(sh.z[j]) - pz, FW(sh.radius[j]),
+                FW(sh.nx[j]), FW(sh.ny[j]), FW(sh.nz[j]), nx, ny, nz, minDot, slope);
+            for (uint32_t e = t.exact.Bits() & ~exactLanes; e; e &= e - 1)
+              exactAt[std::countr_zero(e)] = j;
+            exactLanes |= t.exact.Bits();
+            sw = sw + t.weight;
+            sr = sr + t.weight * FW(sh.r[j]), sg = sg + t.weight * FW(sh.g[j]),
+            sb = sb + t.weight * FW(sh.b[j]);
+          }
+          alignas(64) float weight[kWidth], red[kWidth], green[kWidth], blue[kWidth];
+          sw.Store(weight), sr.Store(red), sg.Store(green), sb.Store(blue);
+          for (uint32_t l = 0; l < used; ++l) {
+            const size_t i = base + lane[l0 + l];
+            out[i] = Resolve(exactLanes >> l & 1 ? sh.record[exactAt[l]] : ~0u, weight[l],
+                             Rgb(red[l], green[l], blue[l]), p[i], n[i], v.values);
+          }
         }
       }
     }

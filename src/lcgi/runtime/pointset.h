@@ -73,8 +73,8 @@ class PointSet {
   [[nodiscard]] Rgb Interpolate(Vec3 p, Vec3 n, const GridValues& values) const;
   /// out[i] = Interpolate(p[i], n[i], values) for a batch of queries (e.g. the hits of a packet
   /// of primary rays; taken 16 at a time): the queries in one grid cell share the candidates of
-  /// the cell whose balls meet the queries' bounding box, and each weighs only those, not the
-  /// whole cell (the same result but for the sums' rounding).
+  /// the cell whose balls meet the queries' bounding box, and weigh only those, not the whole
+  /// cell, several queries at once in SIMD lanes (the same result but for the sums' rounding).
   void InterpolateBatch(std::span<const Vec3> p, std::span<const Vec3> n, const GridValues& values,
                         std::span<Rgb> out) const;
 

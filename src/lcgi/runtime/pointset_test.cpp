@@ -323,8 +323,9 @@ TEST(PointSetBench, DISABLED_QueryTimes) {
     const PointSet set(points, options);
     const double buildMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    // Random order (cache-unfriendly) and image order (4 x 4 blocks of a 408 x 408 grid over
-    // each wall in turn, as the renderer's packets of pixels would hit it).
+    // Random order (cache-unfriendly) and image order (4 x 4 blocks of a 408 x 408 grid over a
+    // third of each wall's sides in turn, as the renderer's packets of pixels would hit it: 4
+    // pixels about a fifth of R, as at 1280 x 720 on colourful with 20k points).
     constexpr int kQueries = 1000000;
     std::vector<Vec3> qp(kQueries), qn(kQueries);
     for (int q = 0; q < kQueries; ++q) sample(qp[q], qn[q]);
@@ -334,7 +335,7 @@ TEST(PointSetBench, DISABLED_QueryTimes) {
         for (int j0 = 0; j0 < 408; j0 += 4)
           for (int i = i0; i < i0 + 4; ++i)
             for (int j = j0; j < j0 + 4; ++j) {
-              ip.push_back(w.origin + w.e1 * ((i + 0.5f) / 408) + w.e2 * ((j + 0.5f) / 408));
+              ip.push_back(w.origin + w.e1 * ((i + 0.5f) / 1224) + w.e2 * ((j + 0.5f) / 1224));
               in.push_back(w.normal);
             }
     const PointSet::GridValues laidOut = set.Layout(values);
