@@ -237,7 +237,7 @@ TEST(CliRender, BenchGiStepsThroughConsecutiveFramesWithTemporalCuts) {
   }
   for (const std::string bad : {"--temporal-cuts", "--step -1 --temporal-cuts", "--step nan"}) {
     const Result r = Lcgi(dir, "bench gi cornell --points 600 --vpls 300 --frames 1 " + bad);
-    EXPECT_EQ(r.code, 1) << bad << ": " << r.err;
+    EXPECT_NE(r.code, 0) << bad << ": " << r.err;
     EXPECT_EQ(Lines(r.err), 1) << r.err;
     const bool step = bad.find("--step") != std::string::npos;
     EXPECT_NE(r.err.find(step ? "--step" : "--temporal-cuts"), std::string::npos) << r.err;

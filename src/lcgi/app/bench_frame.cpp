@@ -15,6 +15,7 @@
 #include "lcgi/app/bench.h"
 #include "lcgi/app/gioptions.h"
 #include "lcgi/app/sceneargs.h"
+#include "lcgi/app/validators.h"
 #include "lcgi/app/viewanimation.h"
 #include "lcgi/render/renderer.h"
 #include "lcgi/rt/raytracer.h"
@@ -62,7 +63,6 @@ int Run(const BenchFrameArgs& a) {
   } catch (const Error& e) {
     throw Error(std::string("--") + e.what());
   }
-  if (!(a.step >= 0 && a.step < 1e6)) throw Error("--step: must be a time step >= 0, s");
   const Scene scene = LoadSceneFromArgs(a.scene);
   const RayTracer tracer(scene);
   const Renderer renderer(tracer);
@@ -161,7 +161,9 @@ const BenchRegistrar kRegistrar{
        app.add_option("--frames", a->frames, "measured frames")
            ->capture_default_str()
            ->check(CLI::Range(1, 100000));
-       app.add_option("--step", a->step, "animation time between frames, s")->capture_default_str();
+       app.add_option("--step", a->step, "animation time between frames, s")
+           ->check(FiniteRange(0, 1e6, "s"))
+           ->capture_default_str();
        return [a] { return Run(*a); };
      }}};
 

@@ -122,7 +122,6 @@ int Run(const BenchGiArgs& args) {
   const std::vector<std::string> bounds = SplitList(args.bounds, "--bound");
   for (const std::string& b : bounds)
     if (b != "sphere" && b != "box") throw Error("--bound: '" + b + "' is not sphere or box");
-  if (!(args.step >= 0 && args.step < 1e6)) throw Error("--step: must be a time step >= 0, s");
   if (args.temporalCuts && args.step == 0)
     throw Error(
         "--temporal-cuts: needs --step (consecutive frames; the default poses are far apart)");
@@ -323,6 +322,7 @@ const BenchRegistrar kRegistrar{
        app.add_option("--step", args->step,
                       "animation time between frames, s: consecutive poses as the viewer moves "
                       "the light (0: poses spread over the animation's period)")
+           ->check(FiniteRange(0, 1e6, "s"))
            ->capture_default_str();
        AddTemporalCutsOption(app, args->temporalCuts);
        app.add_option("--cache-dir", args->cacheDir,
