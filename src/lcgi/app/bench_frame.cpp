@@ -89,7 +89,7 @@ int Run(const BenchFrameArgs& a) {
     frame(0, s, r);  // warm-up: first touches of the buffers
     giCpu = renderCpu = 0;
   }
-  std::vector<double> total, vpl, tree, cuts, render, cut;
+  std::vector<double> total, vpl, tree, cuts, update, render, cut;
   int bruteFrames = 0;  // --bound auto chooses per frame
   const double cpu0 = ProcessCpuSeconds();
   const auto start = Clock::now();
@@ -102,6 +102,7 @@ int Run(const BenchFrameArgs& a) {
     vpl.push_back(s.vplMs);
     tree.push_back(s.treeMs);
     cuts.push_back(s.cutsMs);
+    update.push_back(s.vplMs + s.treeMs + s.cutsMs);
     render.push_back(r.totalSeconds * 1e3);
     if (!s.bruteForce) cut.push_back(s.meanCut);
     bruteFrames += s.bruteForce;
@@ -133,11 +134,13 @@ int Run(const BenchFrameArgs& a) {
       {"frame_ms_median", median},
       {"frame_ms_mean", Mean(total)},
       {"frame_ms_min", *std::min_element(total.begin(), total.end())},
+      {"frame_ms_max", *std::max_element(total.begin(), total.end())},
       {"vpl_update_ms", Median(vpl)},
       {"tree_refresh_ms", Median(tree)},
       {"cuts_ms", Median(cuts)},
       {"render_ms", Median(render)},
       {"gi_ms", Median(vpl) + Median(tree) + Median(cuts)},
+      {"gi_ms_max", *std::max_element(update.begin(), update.end())},
       {"mean_cut", Mean(cut)},
       {"cpu_utilisation", wall > 0 ? cpu / wall : 0},
       {"gi_cpu_ms", 1e3 * giCpu / a.frames},
