@@ -9,6 +9,7 @@
 
 #include "lcgi/render/renderer.h"
 #include "lcgi/rt/raytracer.h"
+#include "lcgi/scene/sceneloader.h"
 #include "lcgi/util/error.h"
 
 namespace lcgi {
@@ -457,6 +458,56 @@ TEST(RenderDirect, CaptureHoldsTheTracedRays) {
   EXPECT_EQ(capture.primary.RayCount(), 800u);
   EXPECT_EQ(capture.shadow.RayCount(), 800u);
   EXPECT_EQ(capture.primary.rays.size(), capture.primary.valid.size());
+}
+
+// PrimaryHits: frames that change only the lights read the camera rays' hits of the frame
+// before; the images are those of a render without it, bit for bit, whatever else changes.
+TEST(RenderDirect, KeptPrimaryHitsGiveTheSameImages) {
+  const Scene scene = LoadScene("cornell");
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  const ConstantIndirect indirect(Rgb{0.5f, 0.25f, 0.125f});
+  RenderOptions o;
+  o.width = 45;  // not a multiple of the tile size
+  o.height = 30;
+  o.background = Rgb{0.1f, 0.2f, 0.3f};
+  Camera back = scene.camera;  // pulled back out of the open box: some rays miss
+  back.position = back.position + (back.position - back.target) * 1.5f;
+  PrimaryHits hits;
+  Image image;
+  int reused = 0;
+  for (int frame = 0; frame < 14; ++frame) {
+    std::vector<Light> lights = scene.lights;
+    for (Light& l : lights) l.position = l.position + Vec3(0.02f * frame, -0.01f * frame, 0);
+    const Camera& camera = frame >= 8 && frame < 11 ? back : scene.camera;
+    o.spp = frame >= 4 && frame < 6 ? 4 : 1;
+    o.tileSize = frame == 6 ? 8 : 16;
+    o.terms = frame == 3 ? LightingTerms::kIndirectOnly : LightingTerms::kAll;
+    RenderStats stats;
+    renderer.RenderInto(image, camera, lights, o, &indirect, &stats, &hits);
+    const Image fresh = renderer.Render(camera, lights, o, &indirect);
+    ASSERT_EQ(image.pixels, fresh.pixels) << "frame " << frame;
+    // The view changed at frames 0, 4, 6, 7 (the tile size back), 8 and 11: rays traced there.
+    const bool sameView =
+        frame != 0 && frame != 4 && frame != 6 && frame != 7 && frame != 8 && frame != 11;
+    EXPECT_EQ(stats.primaryRays == 0, sameView) << "frame " << frame;
+    reused += sameView;
+  }
+  EXPECT_EQ(reused, 8);
+  EXPECT_GT(hits.bytes(), 0u);
+  // Another renderer of the same scene does not read this one's hits; a view too large for
+  // maxBytes is rendered without keeping anything.
+  const Renderer other(tracer);
+  RenderStats stats;
+  other.RenderInto(image, scene.camera, scene.lights, o, &indirect, &stats, &hits);
+  EXPECT_GT(stats.primaryRays, 0u);
+  PrimaryHits tiny(1024);
+  for (int k = 0; k < 2; ++k) {
+    renderer.RenderInto(image, scene.camera, scene.lights, o, &indirect, &stats, &tiny);
+    EXPECT_GT(stats.primaryRays, 0u);
+    EXPECT_EQ(tiny.bytes(), 0u);
+  }
+  EXPECT_EQ(image.pixels, renderer.Render(scene.camera, scene.lights, o, &indirect).pixels);
 }
 
 // Bad options are an Error, and so are lights and cameras the library cannot trace (for the

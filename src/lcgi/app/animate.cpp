@@ -103,6 +103,7 @@ int Run(const AnimateArgs& a) {
   csv << "frame,time_s,vpl_update_ms,tree_ms,cuts_ms,render_ms,mean_cut\n";
   const bool bar = ::isatty(STDERR_FILENO) == 1;
   Image image;
+  PrimaryHits hits;  // the camera stays: its rays are traced once
   Frame8 frame;
   ImageWriteOptions write;
   write.exposure = a.exposure;
@@ -113,7 +114,7 @@ int Run(const AnimateArgs& a) {
       GiFrameStats s;
       gi.Update(lights, &s);
       RenderStats r;
-      renderer.RenderInto(image, scene.camera, lights, options, &gi.indirect(), &r);
+      renderer.RenderInto(image, scene.camera, lights, options, &gi.indirect(), &r, &hits);
       if (video) {
         ToneMap(image, a.exposure, a.width, a.height, frame);
         video->Write(frame);

@@ -28,10 +28,11 @@ namespace {
 struct BenchFrameArgs {
   SceneArgs scene;
   GiArgs gi;
-  int width = 1280;        ///< pixels
-  int height = 720;        ///< pixels
-  int frames = 30;         ///< measured frames
-  double step = 1.0 / 30;  ///< animation time between frames, s
+  int width = 1280;          ///< pixels
+  int height = 720;          ///< pixels
+  int frames = 30;           ///< measured frames
+  double step = 1.0 / 30;    ///< animation time between frames, s
+  bool primaryReuse = true;  ///< the camera rays' hits kept from frame to frame (PrimaryHits)
 };
 
 double Median(std::vector<double> v) {
@@ -71,6 +72,7 @@ int Run(const BenchFrameArgs& a) {
   GiSession session(scene, tracer, gi);
   const Precomputed& pre = session.precomputed();
   Image image;
+  PrimaryHits hits;
   using Clock = std::chrono::steady_clock;
   double giCpu = 0, renderCpu = 0;  // s, summed over the measured frames
   auto frame = [&](int f, GiFrameStats& s, RenderStats& r) {
@@ -79,7 +81,8 @@ int Run(const BenchFrameArgs& a) {
     const double c0 = ProcessCpuSeconds();
     session.Update(lights, &s);
     const double c1 = ProcessCpuSeconds();
-    renderer.RenderInto(image, scene.camera, lights, options, &session.indirect(), &r);
+    renderer.RenderInto(image, scene.camera, lights, options, &session.indirect(), &r,
+                        a.primaryReuse ? &hits : nullptr);
     giCpu += c1 - c0;
     renderCpu += ProcessCpuSeconds() - c1;
   };
@@ -125,6 +128,7 @@ int Run(const BenchFrameArgs& a) {
       {"bound", a.gi.bound},
       {"brute_frames", bruteFrames},
       {"temporal_cuts", a.gi.gi.temporalCuts},
+      {"primary_reuse", a.primaryReuse},
       {"tau", a.gi.gi.cuts.tau},
       {"threads", threads},
       {"light_moves", true},
@@ -164,6 +168,9 @@ const BenchRegistrar kRegistrar{
        app.add_option("--frames", a->frames, "measured frames")
            ->capture_default_str()
            ->check(CLI::Range(1, 100000));
+       app.add_flag("!--no-primary-reuse", a->primaryReuse,
+                    "trace the camera rays every frame instead of keeping their hits while the "
+                    "camera stays (as view does)");
        app.add_option("--step", a->step, "animation time between frames, s")
            ->check(FiniteRange(0, 1e6, "s"))
            ->capture_default_str();

@@ -670,7 +670,7 @@ class Viewer {
     const IndirectLight* indirect =
         terms_ == LightingTerms::kDirectOnly ? nullptr : gi_->indirect();
     RenderStats s;
-    renderer_.RenderInto(image_, camera_.ToCamera(), lights_, o, indirect, &s);
+    renderer_.RenderInto(image_, camera_.ToCamera(), lights_, o, indirect, &s, &primaryHits_);
     renderMs_ = s.totalSeconds * 1e3;
     renderedHalf_ = half;
     renderDirty_ = false;
@@ -796,6 +796,7 @@ class Viewer {
   const Scene& scene_;
   const RayTracer& tracer_;
   Renderer renderer_;
+  PrimaryHits primaryHits_;  // the camera rays' hits while only the lights change
   Window& window_;
   std::vector<ScriptEvent> script_;
   size_t next_ = 0;

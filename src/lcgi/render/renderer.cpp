@@ -97,6 +97,52 @@ struct alignas(64) TileWork {
 };
 static_assert(sizeof(TileWork) == 82496);
 
+}  // namespace
+
+/// The hits of every tile and sample of one view, as UnpackHits leaves them in a TileWork.
+struct PrimaryHits::Store {
+  struct alignas(64) Tile {
+    float px[kMaxLanes], py[kMaxLanes], pz[kMaxLanes];
+    float nx[kMaxLanes], ny[kMaxLanes], nz[kMaxLanes];
+    float gx[kMaxLanes], gy[kMaxLanes], gz[kMaxLanes];
+    float vx[kMaxLanes], vy[kMaxLanes], vz[kMaxLanes];
+    float ar[kMaxLanes], ag[kMaxLanes], ab[kMaxLanes];
+    int32_t material[kMaxLanes];  ///< index into the scene's materials, -1 for no hit
+    bool anySpecular = false;
+  };
+  // The view the hits are of.
+  uint64_t renderer = 0;
+  Camera camera;
+  int width = 0, height = 0, spp = 0, tileSize = 0;
+  uint32_t seed = 0;
+  bool complete = false;    ///< every tile filled (a render cut short leaves it false)
+  std::vector<Tile> tiles;  ///< per tile (row-major), its samples in turn
+
+  [[nodiscard]] bool Holds(uint64_t r, const Camera& c, const RenderOptions& o) const {
+    return complete && renderer == r && c.position == camera.position &&
+           c.target == camera.target && c.up == camera.up && c.fovYDeg == camera.fovYDeg &&
+           o.width == width && o.height == height && o.spp == spp && o.tileSize == tileSize &&
+           o.seed == seed;
+  }
+};
+
+PrimaryHits::PrimaryHits(size_t maxBytes) : maxBytes_(maxBytes) {}
+PrimaryHits::~PrimaryHits() = default;
+PrimaryHits::PrimaryHits(PrimaryHits&&) noexcept = default;
+PrimaryHits& PrimaryHits::operator=(PrimaryHits&&) noexcept = default;
+
+size_t PrimaryHits::bytes() const {
+  return store_ ? store_->tiles.capacity() * sizeof(Store::Tile) : 0;
+}
+
+void PrimaryHits::Clear() {
+  store_.reset();
+}
+
+namespace {
+
+using TileHits = PrimaryHits::Store::Tile;
+
 void Append(RayPackets& packets, const RayHit16& rays, const PacketMask& valid) {
   packets.rays.push_back(rays);
   packets.valid.push_back(valid);
@@ -223,6 +269,40 @@ void UnpackHits(const FrameContext& f, TileWork& w, int lanes) {
       w.gx[i] *= sign, w.gy[i] *= sign, w.gz[i] *= sign;
       w.nx[i] *= sign, w.ny[i] *= sign, w.nz[i] *= sign;
     }
+  }
+}
+
+/// Keeps the surfaces at the primary hits that UnpackHits left in w.
+void SaveHits(const FrameContext& f, const TileWork& w, int lanes, TileHits& t) {
+  auto copy = [lanes](float* dst, const float* src) { std::copy(src, src + lanes, dst); };
+  copy(t.px, w.px), copy(t.py, w.py), copy(t.pz, w.pz);
+  copy(t.nx, w.nx), copy(t.ny, w.ny), copy(t.nz, w.nz);
+  copy(t.gx, w.gx), copy(t.gy, w.gy), copy(t.gz, w.gz);
+  copy(t.vx, w.vx), copy(t.vy, w.vy), copy(t.vz, w.vz);
+  copy(t.ar, w.ar), copy(t.ag, w.ag), copy(t.ab, w.ab);
+  const Material* materials = f.scene.materials.data();
+  for (int i = 0; i < lanes; ++i)
+    t.material[i] = w.hit[i] ? static_cast<int32_t>(w.material[i] - materials) : -1;
+  t.anySpecular = w.anySpecular;
+}
+
+/// The surfaces at the primary hits from SaveHits, and the sample's radiance started with
+/// emission or the background, as UnpackHits leaves them.
+void LoadHits(const FrameContext& f, TileWork& w, int lanes, const TileHits& t) {
+  auto copy = [lanes](float* dst, const float* src) { std::copy(src, src + lanes, dst); };
+  copy(w.px, t.px), copy(w.py, t.py), copy(w.pz, t.pz);
+  copy(w.nx, t.nx), copy(w.ny, t.ny), copy(w.nz, t.nz);
+  copy(w.gx, t.gx), copy(w.gy, t.gy), copy(w.gz, t.gz);
+  copy(w.vx, t.vx), copy(w.vy, t.vy), copy(w.vz, t.vz);
+  copy(w.ar, t.ar), copy(w.ag, t.ag), copy(w.ab, t.ab);
+  w.anySpecular = t.anySpecular;
+  const Rgb background = f.options.background;
+  for (int i = 0; i < lanes; ++i) {
+    const int32_t m = t.material[i];
+    w.hit[i] = m >= 0 ? -1 : 0;
+    w.material[i] = m >= 0 ? &f.scene.materials[m] : nullptr;
+    const Rgb e = m < 0 ? background : (f.direct ? w.material[i]->emission : Rgb{});
+    w.lr[i] = e.r, w.lg[i] = e.g, w.lb[i] = e.b;
   }
 }
 
@@ -372,9 +452,10 @@ void ShadeIndirect(const FrameContext& f, TileWork& w, int lanes) {
 }
 
 /// Renders one tile: for each sample, primary packets, hits, each light, indirect, then the
-/// box filter into the tile's pixels.
+/// box filter into the tile's pixels. With hits (the tile's samples in turn): the hits are read
+/// from there when reuse, else kept there.
 void RenderTile(const FrameContext& f, TileWork& w, int tx0, int ty0, TileCounters& c,
-                RayCapture* capture) {
+                RayCapture* capture, TileHits* hits, bool reuse) {
   const RenderOptions& o = f.options;
   const int tile = o.tileSize;
   const int packets = (tile / kPacketSide) * (tile / kPacketSide);
@@ -382,15 +463,21 @@ void RenderTile(const FrameContext& f, TileWork& w, int tx0, int ty0, TileCounte
   std::fill(w.acc, w.acc + tile * tile, Rgb{});
   for (int sample = 0; sample < o.spp; ++sample) {
     const uint64_t t0 = Ticks();
-    for (int k = 0; k < packets; ++k) {
-      const int active = GeneratePrimary(f, w, k, tx0, ty0, sample);
-      if (active == 0) continue;  // block outside the image
-      if (capture) Append(capture->primary, w.primary[k], w.valid[k]);
-      f.tracer.Intersect16(w.valid[k].lanes, w.primary[k]);
-      c.primaryRays += static_cast<uint64_t>(active);
+    if (reuse) {
+      LoadHits(f, w, lanes, hits[sample]);
+      c.primary += Ticks() - t0;
+    } else {
+      for (int k = 0; k < packets; ++k) {
+        const int active = GeneratePrimary(f, w, k, tx0, ty0, sample);
+        if (active == 0) continue;  // block outside the image
+        if (capture) Append(capture->primary, w.primary[k], w.valid[k]);
+        f.tracer.Intersect16(w.valid[k].lanes, w.primary[k]);
+        c.primaryRays += static_cast<uint64_t>(active);
+      }
+      c.primary += Ticks() - t0;
+      UnpackHits(f, w, lanes);
+      if (hits) SaveHits(f, w, lanes, hits[sample]);
     }
-    c.primary += Ticks() - t0;
-    UnpackHits(f, w, lanes);
     if (f.direct)
       for (const Light& light : f.lights)
         ShadeLight(f, w, lanes, light, c, capture ? &capture->shadow : nullptr);
@@ -407,6 +494,11 @@ void RenderTile(const FrameContext& f, TileWork& w, int tx0, int ty0, TileCounte
       w.acc[y * tile + x] += Rgb{w.lr[i], w.lg[i], w.lb[i]} * f.invSpp;
     }
   }
+}
+
+uint64_t NextRendererId() {
+  static std::atomic<uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
 }
 
 }  // namespace
@@ -430,7 +522,10 @@ void ValidateRenderOptions(const RenderOptions& o) {
 }
 
 Renderer::Renderer(const RayTracer& tracer)
-    : tracer_(tracer), scene_(tracer.scene()), epsilon_(RayEpsilon(tracer.scene())) {
+    : tracer_(tracer),
+      id_(NextRendererId()),
+      scene_(tracer.scene()),
+      epsilon_(RayEpsilon(tracer.scene())) {
   triangles_.resize(scene_.triangles.size());
   for (size_t t = 0; t < scene_.triangles.size(); ++t) {
     const Vec3 ng = scene_.GeometricNormal(static_cast<uint32_t>(t));
@@ -454,27 +549,27 @@ Image Renderer::Render(const Camera& camera, std::span<const Light> lights,
                        const RenderOptions& options, const IndirectLight* indirect,
                        RenderStats* stats) const {
   Image image;
-  RenderImpl(image, camera, lights, options, indirect, stats, nullptr);
+  RenderImpl(image, camera, lights, options, indirect, stats, nullptr, nullptr);
   return image;
 }
 
 void Renderer::RenderInto(Image& image, const Camera& camera, std::span<const Light> lights,
                           const RenderOptions& options, const IndirectLight* indirect,
-                          RenderStats* stats) const {
-  RenderImpl(image, camera, lights, options, indirect, stats, nullptr);
+                          RenderStats* stats, PrimaryHits* hits) const {
+  RenderImpl(image, camera, lights, options, indirect, stats, nullptr, hits);
 }
 
 RayCapture Renderer::CaptureRays(const Camera& camera, std::span<const Light> lights,
                                  const RenderOptions& options) const {
   Image image;
   RayCapture capture;
-  RenderImpl(image, camera, lights, options, nullptr, nullptr, &capture);
+  RenderImpl(image, camera, lights, options, nullptr, nullptr, &capture, nullptr);
   return capture;
 }
 
 void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Light> lights,
                           const RenderOptions& options, const IndirectLight* indirect,
-                          RenderStats* stats, RayCapture* capture) const {
+                          RenderStats* stats, RayCapture* capture, PrimaryHits* hits) const {
   ValidateRenderOptions(options);
   ValidateLights(lights, "Renderer");
   const auto wallStart = std::chrono::steady_clock::now();
@@ -507,6 +602,27 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
   const int tilesY = (options.height + tile - 1) / tile;
   const int tiles = tilesX * tilesY;
   std::vector<RayCapture> captures(capture ? tiles : 0);
+  // The primary hits: read when hits holds this view, else kept there (when they fit).
+  PrimaryHits::Store* store = nullptr;
+  bool reuse = false;
+  if (hits && !capture) {
+    const size_t count = static_cast<size_t>(tiles) * static_cast<size_t>(options.spp);
+    if (!hits->store_) hits->store_ = std::make_unique<PrimaryHits::Store>();
+    store = hits->store_.get();
+    reuse = store->Holds(id_, camera, options);
+    if (!reuse) {
+      store->complete = false;
+      if (count * sizeof(TileHits) > hits->maxBytes_) {
+        hits->Clear();
+        store = nullptr;
+      } else {
+        store->tiles.resize(count);
+        store->renderer = id_, store->camera = camera, store->width = options.width;
+        store->height = options.height, store->spp = options.spp;
+        store->tileSize = options.tileSize, store->seed = options.seed;
+      }
+    }
+  }
   std::atomic<uint64_t> primary{0}, shadow{0}, indirectTicks{0}, total{0}, primaryRays{0},
       shadowRays{0};
   std::atomic<int> done{0};
@@ -521,7 +637,8 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
       const uint64_t start = Ticks();
       const int tx0 = (t % tilesX) * tile, ty0 = (t / tilesX) * tile;
       TileCounters c;
-      RenderTile(frame, w, tx0, ty0, c, capture ? &captures[t] : nullptr);
+      RenderTile(frame, w, tx0, ty0, c, capture ? &captures[t] : nullptr,
+                 store ? &store->tiles[static_cast<size_t>(t) * options.spp] : nullptr, reuse);
       const int xEnd = std::min(tx0 + tile, options.width);
       const int yEnd = std::min(ty0 + tile, options.height);
       for (int y = ty0; y < yEnd; ++y)
@@ -536,6 +653,7 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
     }
   });
 
+  if (store) store->complete = true;
   if (capture) {
     for (RayCapture& tc : captures) {
       for (int k = 0; k < 2; ++k) {

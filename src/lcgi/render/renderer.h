@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -46,11 +47,11 @@ struct RenderOptions {
 /// (thread-seconds, measured with the time-stamp counter); totalSeconds is wall-clock.
 struct RenderStats {
   double totalSeconds = 0;     ///< wall-clock time of the whole render, s
-  double primarySeconds = 0;   ///< camera ray generation + Intersect16, thread-s
+  double primarySeconds = 0;   ///< camera rays and their hits (or reading kept hits), thread-s
   double shadowSeconds = 0;    ///< shadow ray set-up + Occluded16, thread-s
   double indirectSeconds = 0;  ///< IndirectLight calls, thread-s
   double shadingSeconds = 0;   ///< the rest: hit unpacking, BRDF, accumulation, thread-s
-  uint64_t primaryRays = 0;    ///< camera rays traced
+  uint64_t primaryRays = 0;    ///< camera rays traced (0 when PrimaryHits held them)
   uint64_t shadowRays = 0;     ///< shadow rays traced (unlit points need none)
   int threads = 1;             ///< worker threads available to the render
   /// Per tile, in row-major tile order: the whole tile's, the primary and the shadow stage
@@ -82,6 +83,33 @@ struct RayCapture {
   RayPackets shadow;
 };
 
+/// The primary hits of one view, kept by a caller whose frames change only the lights (the
+/// viewer, `animate` and `bench frame` while the camera stays): a render handed it traces
+/// no camera rays when it holds the render's view (the same renderer, camera, image size,
+/// samples, seed and tile size), and otherwise traces them and keeps their hits. The image is
+/// the same either way. About 64 bytes a sample: 59 MB at 1280 x 720 with one sample per
+/// pixel; a view of more than maxBytes is rendered without it. One render at a time may use it,
+/// and the scene must not change meanwhile (as for the Renderer itself).
+class PrimaryHits {
+ public:
+  explicit PrimaryHits(size_t maxBytes = size_t{512} << 20);
+  ~PrimaryHits();
+  PrimaryHits(PrimaryHits&&) noexcept;
+  PrimaryHits& operator=(PrimaryHits&&) noexcept;
+
+  /// Bytes held.
+  [[nodiscard]] size_t bytes() const;
+  /// Forgets the hits (and gives their memory back).
+  void Clear();
+
+  struct Store;  ///< (internal: the renderer's)
+
+ private:
+  friend class Renderer;
+  std::unique_ptr<Store> store_;
+  size_t maxBytes_;
+};
+
 /// Renders one scene through its RayTracer. Shading of a primary hit at x with unit shading
 /// normal n (Scene::ShadingNormal, turned with the geometric normal towards the viewer, so
 /// surfaces are lit from either side), view direction v (towards the camera), for each light
@@ -108,10 +136,11 @@ class Renderer {
                              RenderStats* stats = nullptr) const;
 
   /// The same into an existing image (resized to options.width x options.height), so an
-  /// interactive loop reuses the allocation.
+  /// interactive loop reuses the allocation; with hits, the camera rays of a view it holds are
+  /// not traced again (PrimaryHits).
   void RenderInto(Image& image, const Camera& camera, std::span<const Light> lights,
                   const RenderOptions& options, const IndirectLight* indirect = nullptr,
-                  RenderStats* stats = nullptr) const;
+                  RenderStats* stats = nullptr, PrimaryHits* hits = nullptr) const;
 
   /// Renders as Render() does and returns the packets it traced, in tile order.
   [[nodiscard]] RayCapture CaptureRays(const Camera& camera, std::span<const Light> lights,
@@ -129,9 +158,10 @@ class Renderer {
  private:
   void RenderImpl(Image& image, const Camera& camera, std::span<const Light> lights,
                   const RenderOptions& options, const IndirectLight* indirect, RenderStats* stats,
-                  RayCapture* capture) const;
+                  RayCapture* capture, PrimaryHits* hits) const;
 
   const RayTracer& tracer_;
+  uint64_t id_;  ///< tells the renderers apart for PrimaryHits
   const Scene& scene_;
   float epsilon_ = 0;                       ///< shadow ray offset, m (RayEpsilon of the scene)
   std::vector<TriangleShading> triangles_;  ///< per triangle of the scene
