@@ -7,10 +7,12 @@
 #include <limits>
 #include <optional>
 
+#include "lcgi/render/pointsetlight.h"
 #include "lcgi/render/renderer.h"
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/scene/sceneloader.h"
 #include "lcgi/util/error.h"
+#include "lcgi/util/rng.h"
 
 namespace lcgi {
 namespace {
@@ -487,13 +489,13 @@ TEST(RenderDirect, KeptPrimaryHitsGiveTheSameImages) {
     renderer.RenderInto(image, camera, lights, o, &indirect, &stats, &hits);
     const Image fresh = renderer.Render(camera, lights, o, &indirect);
     ASSERT_EQ(image.pixels, fresh.pixels) << "frame " << frame;
-    // The view changed at frames 0, 4, 6, 7 (the tile size back), 8 and 11: rays traced there.
-    const bool sameView =
-        frame != 0 && frame != 4 && frame != 6 && frame != 7 && frame != 8 && frame != 11;
-    EXPECT_EQ(stats.primaryRays == 0, sameView) << "frame " << frame;
-    reused += sameView;
+    // The view changed at frames 0, 4, 6, 7 (the tile size back), 8 and 11; the hits are kept
+    // in the frame after (the view repeats) and read from the one after that on.
+    const bool read = frame == 2 || frame == 3 || frame == 10 || frame == 13;
+    EXPECT_EQ(stats.primaryRays == 0, read) << "frame " << frame;
+    reused += read;
   }
-  EXPECT_EQ(reused, 8);
+  EXPECT_EQ(reused, 4);
   EXPECT_GT(hits.bytes(), 0u);
   // Another renderer of the same scene does not read this one's hits; a view too large for
   // maxBytes is rendered without keeping anything.
@@ -502,12 +504,73 @@ TEST(RenderDirect, KeptPrimaryHitsGiveTheSameImages) {
   other.RenderInto(image, scene.camera, scene.lights, o, &indirect, &stats, &hits);
   EXPECT_GT(stats.primaryRays, 0u);
   PrimaryHits tiny(1024);
-  for (int k = 0; k < 2; ++k) {
+  for (int k = 0; k < 3; ++k) {
     renderer.RenderInto(image, scene.camera, scene.lights, o, &indirect, &stats, &tiny);
     EXPECT_GT(stats.primaryRays, 0u);
     EXPECT_EQ(tiny.bytes(), 0u);
   }
   EXPECT_EQ(image.pixels, renderer.Render(scene.camera, scene.lights, o, &indirect).pixels);
+}
+
+// With kept hits, a point-set light's lookups are planned once per view (weights of the
+// points' values) and the plan is evaluated with each frame's values: the images are a fresh
+// render's to rounding, for both lookups, new values every frame, and another point set.
+TEST(RenderDirect, PlannedLookupsFollowTheValues) {
+  const Scene scene = LoadScene("cornell");
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  // Points on the triangles, by area (Shepard radius: about the spacing).
+  Rng rng(11);
+  double total = 0;
+  std::vector<double> cdf;
+  for (uint32_t t = 0; t < scene.triangles.size(); ++t)
+    cdf.push_back(total += scene.TriangleArea(t));
+  auto pointsOf = [&](int count) {
+    std::vector<SurfacePoint> points(count);
+    for (SurfacePoint& s : points) {
+      const double u = rng.NextFloat() * total;
+      const auto t =
+          static_cast<uint32_t>(std::lower_bound(cdf.begin(), cdf.end(), u) - cdf.begin());
+      const Triangle& tri = scene.triangles[std::min<size_t>(t, scene.triangles.size() - 1)];
+      float a = rng.NextFloat(), b = rng.NextFloat();
+      if (a + b > 1) a = 1 - a, b = 1 - b;
+      s.position = scene.positions[tri.v[0]] * (1 - a - b) + scene.positions[tri.v[1]] * a +
+                   scene.positions[tri.v[2]] * b;
+      s.normal = scene.GeometricNormal(t);
+      s.radius = static_cast<float>(std::sqrt(total / count));
+    }
+    return points;
+  };
+  const std::vector<SurfacePoint> points = pointsOf(3000), others = pointsOf(2000);
+  const PointSet set(points), otherSet(others);
+  RenderOptions o;
+  o.width = 48;
+  o.height = 32;
+  for (const Lookup lookup : {Lookup::kInterpolate, Lookup::kNearest}) {
+    PrimaryHits hits;
+    Image image;
+    std::vector<Rgb> values(points.size()), otherValues(others.size());
+    for (int frame = 0; frame < 6; ++frame) {
+      for (Rgb& v : values) v = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
+      for (Rgb& v : otherValues) v = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
+      const bool other = frame == 3;  // another point set in the middle
+      const PointSetLight light(other ? otherSet : set, other ? otherValues : values, lookup);
+      o.terms = LightingTerms::kIndirectOnly;
+      RenderStats stats;
+      renderer.RenderInto(image, scene.camera, scene.lights, o, &light, &stats, &hits);
+      EXPECT_EQ(stats.primaryRays == 0, frame > 1) << frame;
+      const Image fresh = renderer.Render(scene.camera, scene.lights, o, &light);
+      double sum = 0;
+      for (size_t k = 0; k < image.pixels.size(); ++k)
+        for (int c = 0; c < 3; ++c) {
+          ASSERT_NEAR(image.pixels[k][c], fresh.pixels[k][c],
+                      1e-5f * std::max(1.0f, fresh.pixels[k][c]))
+              << frame << " " << k;
+          sum += fresh.pixels[k][c];
+        }
+      EXPECT_GT(sum, 0) << frame;
+    }
+  }
 }
 
 // Bad options are an Error, and so are lights and cameras the library cannot trace (for the

@@ -43,6 +43,30 @@ class PointSetLight final : public IndirectLight {
     points_.InterpolateBatch(p, n, laidOut_, out);
   }
 
+  /// The point set's weights depend on the points and the lookup only.
+  [[nodiscard]] uint64_t PlanSource() const override {
+    return 2 * points_.id() + (lookup_ == Lookup::kNearest ? 1 : 0);
+  }
+  void Plan(std::span<const Vec3> p, std::span<const Vec3> n, LookupPlan& plan) const override {
+    if (lookup_ == Lookup::kInterpolate)
+      return points_.InterpolationWeightsBatch(p, n, plan.value, plan.weight, plan.start);
+    for (size_t i = 0; i < p.size(); ++i) {
+      if (const int j = points_.Nearest(p[i], n[i]); j >= 0) {
+        plan.value.push_back(static_cast<uint32_t>(j));
+        plan.weight.push_back(1);
+      }
+      plan.start.push_back(static_cast<uint32_t>(plan.value.size()));
+    }
+  }
+  void Evaluate(const LookupPlan& plan, std::span<Rgb> out) const override {
+    for (size_t i = 0; i < out.size(); ++i) {
+      Rgb e;
+      for (uint32_t k = plan.start[i]; k < plan.start[i + 1]; ++k)
+        if (plan.value[k] < irradiance_.size()) e += irradiance_[plan.value[k]] * plan.weight[k];
+      out[i] = e;
+    }
+  }
+
  private:
   const PointSet& points_;
   std::span<const Rgb> irradiance_;

@@ -109,20 +109,20 @@ struct PrimaryHits::Store {
     float ar[kMaxLanes], ag[kMaxLanes], ab[kMaxLanes];
     int32_t material[kMaxLanes];  ///< index into the scene's materials, -1 for no hit
     bool anySpecular = false;
+    LookupPlan plan;  ///< the indirect light's lookups at the hits (of the light plan.source)
   };
   // The view the hits are of.
   uint64_t renderer = 0;
   Camera camera;
   int width = 0, height = 0, spp = 0, tileSize = 0;
   uint32_t seed = 0;
-  bool complete = false;    ///< every tile filled (a render cut short leaves it false)
+  bool complete = false;    ///< tiles hold the view's hits (a render cut short leaves it false)
   std::vector<Tile> tiles;  ///< per tile (row-major), its samples in turn
 
-  [[nodiscard]] bool Holds(uint64_t r, const Camera& c, const RenderOptions& o) const {
-    return complete && renderer == r && c.position == camera.position &&
-           c.target == camera.target && c.up == camera.up && c.fovYDeg == camera.fovYDeg &&
-           o.width == width && o.height == height && o.spp == spp && o.tileSize == tileSize &&
-           o.seed == seed;
+  [[nodiscard]] bool Is(uint64_t r, const Camera& c, const RenderOptions& o) const {
+    return renderer == r && c.position == camera.position && c.target == camera.target &&
+           c.up == camera.up && c.fovYDeg == camera.fovYDeg && o.width == width &&
+           o.height == height && o.spp == spp && o.tileSize == tileSize && o.seed == seed;
   }
 };
 
@@ -132,7 +132,12 @@ PrimaryHits::PrimaryHits(PrimaryHits&&) noexcept = default;
 PrimaryHits& PrimaryHits::operator=(PrimaryHits&&) noexcept = default;
 
 size_t PrimaryHits::bytes() const {
-  return store_ ? store_->tiles.capacity() * sizeof(Store::Tile) : 0;
+  if (!store_) return 0;
+  size_t bytes = store_->tiles.capacity() * sizeof(Store::Tile);
+  for (const Store::Tile& t : store_->tiles)
+    bytes += t.plan.start.capacity() * sizeof(uint32_t) +
+             t.plan.value.capacity() * sizeof(uint32_t) + t.plan.weight.capacity() * sizeof(float);
+  return bytes;
 }
 
 void PrimaryHits::Clear() {
@@ -284,6 +289,7 @@ void SaveHits(const FrameContext& f, const TileWork& w, int lanes, TileHits& t) 
   for (int i = 0; i < lanes; ++i)
     t.material[i] = w.hit[i] ? static_cast<int32_t>(w.material[i] - materials) : -1;
   t.anySpecular = w.anySpecular;
+  t.plan.source = 0;  // the lookups of other hits
 }
 
 /// The surfaces at the primary hits from SaveHits, and the sample's radiance started with
@@ -426,8 +432,40 @@ void ShadeLight(const FrameContext& f, TileWork& w, int lanes, const Light& ligh
   }
 }
 
-/// Indirect light from the plug at every hit: rho * E_ind / pi (thesis §3.3), 16 at a time.
-void ShadeIndirect(const FrameContext& f, TileWork& w, int lanes) {
+/// Indirect light from the plug at every hit: rho * E_ind / pi (thesis §3.3), 16 at a time; or,
+/// with kept hits and a light that plans its lookups, the hits' plan evaluated (made first when
+/// the hits or the light are new).
+void ShadeIndirect(const FrameContext& f, TileWork& w, int lanes, TileHits* hits) {
+  if (const uint64_t source = hits ? f.indirect->PlanSource() : 0; source != 0) {
+    int idx[kMaxLanes];
+    int count = 0;
+    for (int i = 0; i < lanes; ++i)
+      if (w.hit[i]) idx[count++] = i;
+    LookupPlan& plan = hits->plan;
+    if (plan.source != source) {
+      Vec3 ps[kMaxLanes], ns[kMaxLanes];
+      for (int k = 0; k < count; ++k) {
+        const int i = idx[k];
+        ps[k] = {w.px[i], w.py[i], w.pz[i]};
+        ns[k] = {w.nx[i], w.ny[i], w.nz[i]};
+      }
+      plan.start.assign(1, 0);
+      plan.value.clear();
+      plan.weight.clear();
+      plan.value.reserve(size_t{16} * count), plan.weight.reserve(size_t{16} * count);
+      f.indirect->Plan(std::span<const Vec3>(ps, count), std::span<const Vec3>(ns, count), plan);
+      plan.source = source;
+    }
+    Rgb e[kMaxLanes];
+    f.indirect->Evaluate(plan, std::span<Rgb>(e, count));
+    for (int k = 0; k < count; ++k) {
+      const int i = idx[k];
+      w.lr[i] += w.ar[i] * e[k].r * (1 / kPi);
+      w.lg[i] += w.ag[i] * e[k].g * (1 / kPi);
+      w.lb[i] += w.ab[i] * e[k].b * (1 / kPi);
+    }
+    return;
+  }
   for (int base = 0; base < lanes; base += kPacket) {
     Vec3 ps[kPacket], ns[kPacket];
     Rgb e[kPacket];
@@ -483,7 +521,7 @@ void RenderTile(const FrameContext& f, TileWork& w, int tx0, int ty0, TileCounte
         ShadeLight(f, w, lanes, light, c, capture ? &capture->shadow : nullptr);
     if (f.indirectOn) {
       const uint64_t i0 = Ticks();
-      ShadeIndirect(f, w, lanes);
+      ShadeIndirect(f, w, lanes, reuse ? &hits[sample] : nullptr);
       c.indirect += Ticks() - i0;
     }
     const int blocksPerRow = tile / kPacketSide;
@@ -602,25 +640,23 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
   const int tilesY = (options.height + tile - 1) / tile;
   const int tiles = tilesX * tilesY;
   std::vector<RayCapture> captures(capture ? tiles : 0);
-  // The primary hits: read when hits holds this view, else kept there (when they fit).
+  // The primary hits: read when hits holds this view; kept there when the view repeats (and
+  // fits), so that a moving camera pays nothing for hits it would never read again.
   PrimaryHits::Store* store = nullptr;
   bool reuse = false;
   if (hits && !capture) {
-    const size_t count = static_cast<size_t>(tiles) * static_cast<size_t>(options.spp);
     if (!hits->store_) hits->store_ = std::make_unique<PrimaryHits::Store>();
-    store = hits->store_.get();
-    reuse = store->Holds(id_, camera, options);
-    if (!reuse) {
-      store->complete = false;
-      if (count * sizeof(TileHits) > hits->maxBytes_) {
-        hits->Clear();
-        store = nullptr;
-      } else {
-        store->tiles.resize(count);
-        store->renderer = id_, store->camera = camera, store->width = options.width;
-        store->height = options.height, store->spp = options.spp;
-        store->tileSize = options.tileSize, store->seed = options.seed;
-      }
+    PrimaryHits::Store& s = *hits->store_;
+    const size_t count = static_cast<size_t>(tiles) * static_cast<size_t>(options.spp);
+    if (!s.Is(id_, camera, options)) {
+      s.complete = false;
+      s.renderer = id_, s.camera = camera, s.width = options.width, s.height = options.height;
+      s.spp = options.spp, s.tileSize = options.tileSize, s.seed = options.seed;
+    } else if (s.complete) {
+      store = &s, reuse = true;
+    } else if (count * sizeof(TileHits) <= hits->maxBytes_) {
+      s.tiles.resize(count);
+      store = &s;
     }
   }
   std::atomic<uint64_t> primary{0}, shadow{0}, indirectTicks{0}, total{0}, primaryRays{0},

@@ -86,10 +86,14 @@ struct RayCapture {
 /// The primary hits of one view, kept by a caller whose frames change only the lights (the
 /// viewer, `animate` and `bench frame` while the camera stays): a render handed it traces
 /// no camera rays when it holds the render's view (the same renderer, camera, image size,
-/// samples, seed and tile size), and otherwise traces them and keeps their hits. The image is
-/// the same either way. About 64 bytes a sample: 59 MB at 1280 x 720 with one sample per
-/// pixel; a view of more than maxBytes is rendered without it. One render at a time may use it,
-/// and the scene must not change meanwhile (as for the Renderer itself).
+/// samples, seed and tile size); otherwise it traces them, and keeps their hits when the view
+/// is the one of the render before (a moving camera keeps nothing). The image is the same
+/// either way. With an IndirectLight that plans its lookups (PlanSource, e.g. the
+/// point set's interpolation) the hits' lookups are kept too, as weights of its values, and
+/// evaluated with each frame's values (the same to rounding). About 64 bytes a sample for the
+/// hits (59 MB at 1280 x 720 with one sample per pixel) and 8 bytes a weight for the lookups;
+/// a view of more than maxBytes of hits is rendered without it. One render at a time may use
+/// it, and the scene must not change meanwhile (as for the Renderer itself).
 class PrimaryHits {
  public:
   explicit PrimaryHits(size_t maxBytes = size_t{512} << 20);

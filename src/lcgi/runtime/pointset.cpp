@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 
@@ -45,6 +46,8 @@ ShepardTerm<F> ShepardWeight(F dx, F dy, F dz, F r, F enx, F eny, F enz, F nx, F
 
 PointSet::PointSet(std::span<const SurfacePoint> points, const PointSetOptions& options)
     : options_(options) {
+  static std::atomic<uint64_t> next{1};
+  id_ = next.fetch_add(1, std::memory_order_relaxed);
   const size_t n = points.size();
   std::vector<Vec3> positions(n);
   for (size_t j = 0; j < n; ++j) positions[j] = points[j].position;
@@ -265,6 +268,42 @@ Rgb PointSet::InterpolateWith(Vec3 p, Vec3 n, ValueOf&& valueOf) const {
   return Fallback(p, n, valueOf);
 }
 
+void PointSet::InterpolationWeights(Vec3 p, Vec3 n, std::vector<uint32_t>& index,
+                                    std::vector<float>& weight) const {
+  if (entries_.record.empty()) return;
+  const size_t first = index.size();
+  const int64_t cell = CellAt(p);
+  if (cell >= 0) {
+    const Entries& E = entries_;
+    const float minDot = options_.minNormalDot, slope = options_.planeSlope;
+    float sumW = 0;
+    for (uint32_t e = start_[cell]; e < start_[cell + 1]; ++e) {
+      const ShepardTerm<float> t =
+          ShepardWeight(E.x[e] - p.x, E.y[e] - p.y, E.z[e] - p.z, E.radius[e], E.nx[e], E.ny[e],
+                        E.nz[e], n.x, n.y, n.z, minDot, slope);
+      const uint32_t j = buildIndex_[E.record[e]];
+      if (t.exact) {  // at a point itself: its value, exactly (the first such entry)
+        index.resize(first), weight.resize(first);
+        index.push_back(j), weight.push_back(1);
+        return;
+      }
+      float w = t.weight;
+      if (w > 0 && options_.normalExponent != 2)
+        w *= std::pow(E.nx[e] * n.x + E.ny[e] * n.y + E.nz[e] * n.z, options_.normalExponent - 2);
+      if (w > 0) index.push_back(j), weight.push_back(w), sumW += w;
+    }
+    if (sumW > 0) {
+      for (size_t k = first; k < weight.size(); ++k) weight[k] /= sumW;
+      return;
+    }
+  }
+  const float minDot = options_.minNormalDot;
+  const int j = nearest_.Nearest(
+      p, [&](uint32_t i) { return Dot(normal_[i], n) > minDot; },
+      options_.fallbackScale * maxRadius_);
+  if (j >= 0) index.push_back(static_cast<uint32_t>(j)), weight.push_back(1);
+}
+
 template <typename ValueOf>
 Rgb PointSet::Fallback(Vec3 p, Vec3 n, ValueOf&& valueOf) const {
   // The nearest point with an agreeing normal, within fallbackScale * R_max.
@@ -386,113 +425,214 @@ Rgb PointSet::Interpolate(Vec3 p, Vec3 n, const GridValues& v) const {
   return Interpolate(p, n, v.values);
 }
 
+#if defined(LCGI_LANES16)
+namespace {
+// The shared candidates of one cell's queries in a batch, copied (21 KiB on the worker's stack).
+constexpr uint32_t kMaxShared = 448;
+struct alignas(64) SharedCandidates {
+  float x[kMaxShared], y[kMaxShared], z[kMaxShared], radius[kMaxShared];
+  float nx[kMaxShared], ny[kMaxShared], nz[kMaxShared];
+  float r[kMaxShared], g[kMaxShared], b[kMaxShared];
+  uint32_t record[kMaxShared], entry[kMaxShared];
+};
+constexpr size_t kBatch = 16;  // queries grouped at a time
+
+// The weights of the k shared candidates at the queries lane[0..count) of p, n, kWidth queries
+// at a time in the lanes against one candidate after the other: per block of lanes
+// [l0, l0 + used), begin(), then add(j, weights, exact lanes' bits) for each candidate j, then
+// end(l0, used).
+template <class Begin, class Add, class End>
+void WeighShared(const SharedCandidates& sh, uint32_t k, std::span<const Vec3> p,
+                 std::span<const Vec3> n, const uint32_t* lane, uint32_t count, float minDot,
+                 float slope, Begin&& begin, Add&& add, End&& end) {
+  for (uint32_t l0 = 0; l0 < count; l0 += kWidth) {
+    alignas(64) float qx[kWidth], qy[kWidth], qz[kWidth], qnx[kWidth], qny[kWidth], qnz[kWidth];
+    const uint32_t used = std::min(kWidth, count - l0);  // the rest repeat the last
+    for (uint32_t l = 0; l < kWidth; ++l) {
+      const size_t i = lane[l0 + std::min(l, used - 1)];
+      qx[l] = p[i].x, qy[l] = p[i].y, qz[l] = p[i].z;
+      qnx[l] = n[i].x, qny[l] = n[i].y, qnz[l] = n[i].z;
+    }
+    const FW px = FW::Load(qx), py = FW::Load(qy), pz = FW::Load(qz);
+    const FW nx = FW::Load(qnx), ny = FW::Load(qny), nz = FW::Load(qnz);
+    const FW fMinDot(minDot), fSlope(slope);
+    begin();
+    for (uint32_t j = 0; j < k; ++j) {
+      const ShepardTerm<FW> t =
+          ShepardWeight(FW(sh.x[j]) - px, FW(sh.y[j]) - py, FW(sh.z[j]) - pz, FW(sh.radius[j]),
+                        FW(sh.nx[j]), FW(sh.ny[j]), FW(sh.nz[j]), nx, ny, nz, fMinDot, fSlope);
+      add(j, t.weight, t.exact.Bits());
+    }
+    end(l0, used);
+  }
+}
+}  // namespace
+#endif
+
+template <class Single, class Group>
+void PointSet::ForEachGroup(std::span<const Vec3> p, const GridValues* v, Single&& single,
+                            Group&& group) const {
+  const size_t count = p.size();
+#if defined(LCGI_LANES16)
+  SharedCandidates sh;
+  const Entries& E = entries_;
+  for (size_t base = 0; base < count; base += kBatch) {
+    const size_t m = std::min(kBatch, count - base);
+    int64_t cell[kBatch];
+    for (size_t i = 0; i < m; ++i) cell[i] = CellAt(p[base + i]);
+    uint32_t todo = (1u << m) - 1;
+    while (todo) {
+      // The queries in the cell of the first one left, and their bounding box.
+      const int64_t c = cell[std::countr_zero(todo)];
+      uint32_t mask = 0;
+      Bounds3 box;
+      for (size_t i = 0; i < m; ++i)
+        if ((todo >> i & 1) && cell[i] == c) mask |= 1u << i, box.Extend(p[base + i]);
+      todo &= ~mask;
+      uint32_t lane[kBatch];
+      uint32_t numLanes = 0;
+      for (uint32_t g = mask; g; g &= g - 1)
+        lane[numLanes++] = static_cast<uint32_t>(base + std::countr_zero(g));
+      const uint32_t begin = c >= 0 ? start_[c] : 0, size = c >= 0 ? start_[c + 1] - begin : 0;
+      if (c < 0 || numLanes == 1 || size > kMaxShared) {
+        for (uint32_t l = 0; l < numLanes; ++l) single(lane[l]);
+        continue;
+      }
+      // The candidates whose ball meets the box (with a margin far above the rounding of the
+      // queries' distances): every other one has weight 0 at every query of the group.
+      uint32_t k = 0;
+      const FW lx(box.lower.x), ly(box.lower.y), lz(box.lower.z);
+      const FW ux(box.upper.x), uy(box.upper.y), uz(box.upper.z);
+      for (uint32_t e = begin; e < begin + size; e += kWidth) {
+        auto gap = [](FW lo, FW x, FW hi) { return lanes::Max(lanes::Max(lo - x, x - hi), 0.0f); };
+        const FW dx = gap(lx, FW::Load(&E.x[e]), ux), dy = gap(ly, FW::Load(&E.y[e]), uy);
+        const FW dz = gap(lz, FW::Load(&E.z[e]), uz), r = FW::Load(&E.radius[e]);
+        uint32_t meets = (dx * dx + dy * dy + dz * dz < r * r * FW(1.0001f)).Bits();
+        if (begin + size - e < kWidth) meets &= (1u << (begin + size - e)) - 1;
+        for (; meets; meets &= meets - 1) sh.entry[k++] = e + std::countr_zero(meets);
+      }
+      for (uint32_t j = 0; j < k; ++j) {
+        const uint32_t e = sh.entry[j];
+        sh.x[j] = E.x[e], sh.y[j] = E.y[e], sh.z[j] = E.z[e], sh.radius[j] = E.radius[e];
+        sh.nx[j] = E.nx[e], sh.ny[j] = E.ny[e], sh.nz[j] = E.nz[e], sh.record[j] = E.record[e];
+        if (v) sh.r[j] = v->r[e], sh.g[j] = v->g[e], sh.b[j] = v->b[e];
+      }
+      group(sh, k, lane, numLanes);
+    }
+  }
+#else
+  (void)v, (void)group;
+  for (size_t i = 0; i < count; ++i) single(static_cast<uint32_t>(i));
+#endif
+}
+
 void PointSet::InterpolateBatch(std::span<const Vec3> p, std::span<const Vec3> n,
                                 const GridValues& v, std::span<Rgb> out) const {
   const size_t count = std::min({p.size(), n.size(), out.size()});
 #if defined(LCGI_LANES16)
   if (v.layout == this && v.r.size() == entries_.record.size() + kPad && !entries_.record.empty() &&
       options_.normalExponent == 2) {
-    constexpr size_t kBatch = 16;
-    // The shared candidates of one cell's queries, copied (21 KiB on the worker's stack).
-    constexpr uint32_t kMaxShared = 448;
-    struct alignas(64) Shared {
-      float x[kMaxShared], y[kMaxShared], z[kMaxShared], radius[kMaxShared];
-      float nx[kMaxShared], ny[kMaxShared], nz[kMaxShared];
-      float r[kMaxShared], g[kMaxShared], b[kMaxShared];
-      uint32_t record[kMaxShared], entry[kMaxShared];
-    } sh;
-    const Entries& E = entries_;
+    ForEachGroup(
+        p.first(count), &v, [&](uint32_t i) { out[i] = Interpolate(p[i], n[i], v); },
+        [&](const SharedCandidates& sh, uint32_t k, const uint32_t* lane, uint32_t numLanes) {
+          // The sums of the queries' weights and weighted values; a query's first candidate at
+          // the query itself gives its value exactly. (Candidates in the lanes instead,
+          // Interpolate's way, took 50% longer: a group shares about 17, which fill three 8-wide
+          // vectors to 70%, and each query needs its sums added across the lanes.)
+          FW sw, sr, sg, sb;
+          uint32_t exactLanes = 0, exactAt[kWidth];
+          WeighShared(
+              sh, k, p, n, lane, numLanes, options_.minNormalDot, options_.planeSlope,
+              [&] { sw = sr = sg = sb = FW(0.0f), exactLanes = 0; },
+              [&](uint32_t j, FW w, uint32_t exact) {
+                for (uint32_t e = exact & ~exactLanes; e; e &= e - 1)
+                  exactAt[std::countr_zero(e)] = j;
+                exactLanes |= exact;
+                sw = sw + w;
+                sr = sr + w * FW(sh.r[j]), sg = sg + w * FW(sh.g[j]), sb = sb + w * FW(sh.b[j]);
+              },
+              [&](uint32_t l0, uint32_t used) {
+                alignas(64) float weight[kWidth], red[kWidth], green[kWidth], blue[kWidth];
+                sw.Store(weight), sr.Store(red), sg.Store(green), sb.Store(blue);
+                for (uint32_t l = 0; l < used; ++l) {
+                  const size_t i = lane[l0 + l];
+                  out[i] = Resolve(exactLanes >> l & 1 ? sh.record[exactAt[l]] : ~0u, weight[l],
+                                   Rgb(red[l], green[l], blue[l]), p[i], n[i], v.values);
+                }
+              });
+        });
+    return;
+  }
+#endif
+  for (size_t i = 0; i < count; ++i) out[i] = Interpolate(p[i], n[i], v);
+}
+
+void PointSet::InterpolationWeightsBatch(std::span<const Vec3> p, std::span<const Vec3> n,
+                                         std::vector<uint32_t>& index, std::vector<float>& weight,
+                                         std::vector<uint32_t>& ends) const {
+  const size_t count = std::min(p.size(), n.size());
+#if defined(LCGI_LANES16)
+  if (!entries_.record.empty() && options_.normalExponent == 2) {
+    // Each query's pairs, gathered group by group, then appended in the queries' order.
+    std::vector<uint32_t> qIndex[kBatch];
+    std::vector<float> qWeight[kBatch];
+    std::vector<float> column;  // per shared candidate, the weights of a block of lanes
     for (size_t base = 0; base < count; base += kBatch) {
       const size_t m = std::min(kBatch, count - base);
-      int64_t cell[kBatch];
-      for (size_t i = 0; i < m; ++i) cell[i] = CellAt(p[base + i]);
-      uint32_t todo = (1u << m) - 1;
-      while (todo) {
-        // The queries in the cell of the first one left, and their bounding box.
-        const int64_t c = cell[std::countr_zero(todo)];
-        uint32_t group = 0;
-        Bounds3 box;
-        for (size_t i = 0; i < m; ++i)
-          if ((todo >> i & 1) && cell[i] == c) group |= 1u << i, box.Extend(p[base + i]);
-        todo &= ~group;
-        const uint32_t begin = c >= 0 ? start_[c] : 0, size = c >= 0 ? start_[c + 1] - begin : 0;
-        if (c < 0 || std::has_single_bit(group) || size > kMaxShared) {
-          for (uint32_t g = group; g; g &= g - 1) {
-            const size_t i = base + static_cast<size_t>(std::countr_zero(g));
-            out[i] = Interpolate(p[i], n[i], v);
-          }
-          continue;
-        }
-        // The candidates whose ball meets the box (with a margin far above the rounding of the
-        // queries' distances): every other one has weight 0 at every query of the group.
-        uint32_t k = 0;
-        const FW lx(box.lower.x), ly(box.lower.y), lz(box.lower.z);
-        const FW ux(box.upper.x), uy(box.upper.y), uz(box.upper.z);
-        for (uint32_t e = begin; e < begin + size; e += kWidth) {
-          auto gap = [](FW lo, FW x, FW hi) {
-            return lanes::Max(lanes::Max(lo - x, x - hi), 0.0f);
-          };
-          const FW dx = gap(lx, FW::Load(&E.x[e]), ux), dy = gap(ly, FW::Load(&E.y[e]), uy);
-          const FW dz = gap(lz, FW::Load(&E.z[e]), uz), r = FW::Load(&E.radius[e]);
-          uint32_t meets = (dx * dx + dy * dy + dz * dz < r * r * FW(1.0001f)).Bits();
-          if (begin + size - e < kWidth) meets &= (1u << (begin + size - e)) - 1;
-          for (; meets; meets &= meets - 1) sh.entry[k++] = e + std::countr_zero(meets);
-        }
-        for (uint32_t j = 0; j < k; ++j) {
-          const uint32_t e = sh.entry[j];
-          sh.x[j] = E.x[e], sh.y[j] = E.y[e], sh.z[j] = E.z[e], sh.radius[j] = E.radius[e];
-          sh.nx[j] = E.nx[e], sh.ny[j] = E.ny[e], sh.nz[j] = E.nz[e];
-          sh.r[j] = v.r[e], sh.g[j] = v.g[e], sh.b[j] = v.b[e], sh.record[j] = E.record[e];
-        }
-        // The group's queries in the lanes, kWidth at a time, against one shared candidate after
-        // the other (a query's first candidate at the query itself gives its value exactly).
-        // Candidates in the lanes instead (Interpolate's way) took 50% longer: a group shares
-        // about 17, which fill three 8-wide vectors to 70%, and each query needs its sums
-        // added across the lanes.
-        uint32_t lane[kBatch];
-        uint32_t numLanes = 0;
-        for (uint32_t g = group; g; g &= g - 1)
-          lane[numLanes++] = static_cast<uint32_t>(std::countr_zero(g));
-        for (uint32_t l0 = 0; l0 < numLanes; l0 += kWidth) {
-          alignas(64) float qx[kWidth], qy[kWidth], qz[kWidth], qnx[kWidth], qny[kWidth],
-              qnz[kWidth];
-          const uint32_t used = std::min(kWidth, numLanes - l0);  // the rest repeat the last
-          for (uint32_t l = 0; l < kWidth; ++l) {
-            const size_t i = base + lane[l0 + std::min(l, used - 1)];
-            qx[l] = p[i].x, qy[l] = p[i].y, qz[l] = p[i].z;
-            qnx[l] = n[i].x, qny[l] = n[i].y, qnz[l] = n[i].z;
-          }
-          const FW px = FW::Load(qx), py = FW::Load(qy), pz = FW::Load(qz);
-          const FW nx = FW::Load(qnx), ny = FW::Load(qny), nz = FW::Load(qnz);
-          const FW minDot(options_.minNormalDot), slope(options_.planeSlope);
-          FW sw(0.0f), sr(0.0f), sg(0.0f), sb(0.0f);
-          uint32_t exactLanes = 0;
-          uint32_t exactAt[kWidth];
-          for (uint32_t j = 0; j < k; ++j) {
-            const ShepardTerm<FW> t = ShepardWeight(
-                FW(sh.x[j]) - px, FW(sh.y[j]) - py, FW(sh.z[j]) - pz, FW(sh.radius[j]),
-                FW(sh.nx[j]), FW(sh.ny[j]), FW(sh.nz[j]), nx, ny, nz, minDot, slope);
-            for (uint32_t e = t.exact.Bits() & ~exactLanes; e; e &= e - 1)
-              exactAt[std::countr_zero(e)] = j;
-            exactLanes |= t.exact.Bits();
-            sw = sw + t.weight;
-            sr = sr + t.weight * FW(sh.r[j]), sg = sg + t.weight * FW(sh.g[j]),
-            sb = sb + t.weight * FW(sh.b[j]);
-          }
-          alignas(64) float weight[kWidth], red[kWidth], green[kWidth], blue[kWidth];
-          sw.Store(weight), sr.Store(red), sg.Store(green), sb.Store(blue);
-          for (uint32_t l = 0; l < used; ++l) {
-            const size_t i = base + lane[l0 + l];
-            out[i] = Resolve(exactLanes >> l & 1 ? sh.record[exactAt[l]] : ~0u, weight[l],
-                             Rgb(red[l], green[l], blue[l]), p[i], n[i], v.values);
-          }
-        }
+      const std::span<const Vec3> cp = p.subspan(base, m), cn = n.subspan(base, m);
+      for (size_t i = 0; i < m; ++i) qIndex[i].clear(), qWeight[i].clear();
+      ForEachGroup(
+          cp, nullptr,
+          [&](uint32_t i) { InterpolationWeights(cp[i], cn[i], qIndex[i], qWeight[i]); },
+          [&](const SharedCandidates& sh, uint32_t k, const uint32_t* lane, uint32_t numLanes) {
+            column.resize(size_t{k} * kWidth);
+            uint32_t exactLanes = 0, exactAt[kWidth];
+            WeighShared(
+                sh, k, cp, cn, lane, numLanes, options_.minNormalDot, options_.planeSlope,
+                [&] { exactLanes = 0; },
+                [&](uint32_t j, FW w, uint32_t exact) {
+                  for (uint32_t e = exact & ~exactLanes; e; e &= e - 1)
+                    exactAt[std::countr_zero(e)] = j;
+                  exactLanes |= exact;
+                  w.Store(&column[size_t{j} * kWidth]);
+                },
+                [&](uint32_t l0, uint32_t used) {
+                  for (uint32_t l = 0; l < used; ++l) {
+                    const uint32_t i = lane[l0 + l];
+                    if (exactLanes >> l & 1) {  // at a point itself: its value, exactly
+                      qIndex[i].push_back(buildIndex_[sh.record[exactAt[l]]]);
+                      qWeight[i].push_back(1);
+                      continue;
+                    }
+                    float sumW = 0;
+                    for (uint32_t j = 0; j < k; ++j)
+                      if (const float w = column[size_t{j} * kWidth + l]; w > 0) {
+                        qIndex[i].push_back(buildIndex_[sh.record[j]]);
+                        qWeight[i].push_back(w);
+                        sumW += w;
+                      }
+                    if (sumW > 0) {
+                      for (float& w : qWeight[i]) w /= sumW;
+                    } else {
+                      qIndex[i].clear(), qWeight[i].clear();
+                      InterpolationWeights(cp[i], cn[i], qIndex[i], qWeight[i]);  // the fallback
+                    }
+                  }
+                });
+          });
+      for (size_t i = 0; i < m; ++i) {
+        index.insert(index.end(), qIndex[i].begin(), qIndex[i].end());
+        weight.insert(weight.end(), qWeight[i].begin(), qWeight[i].end());
+        ends.push_back(static_cast<uint32_t>(index.size()));
       }
     }
     return;
   }
 #endif
-  for (size_t i = 0; i < count; ++i) out[i] = Interpolate(p[i], n[i], v);
+  for (size_t i = 0; i < count; ++i) {
+    InterpolationWeights(p[i], n[i], index, weight);
+    ends.push_back(static_cast<uint32_t>(index.size()));
+  }
 }
 
 Rgb PointSet::Resolve(uint32_t exactRecord, float weight, Rgb weighted, Vec3 p, Vec3 n,

@@ -78,6 +78,21 @@ class PointSet {
   void InterpolateBatch(std::span<const Vec3> p, std::span<const Vec3> n, const GridValues& values,
                         std::span<Rgb> out) const;
 
+  /// Interpolate(p, n, values) as weights of the values: appends (build index, weight) pairs
+  /// whose weighted sum is the interpolation (to rounding): the weights over their sum, one
+  /// pair of weight 1 at a point itself or for the fallback's point, none where it is black.
+  void InterpolationWeights(Vec3 p, Vec3 n, std::vector<uint32_t>& index,
+                            std::vector<float>& weight) const;
+
+  /// InterpolationWeights for a batch of queries (as InterpolateBatch, the queries in one grid
+  /// cell sharing the candidates that can reach them): each query's pairs appended in turn,
+  /// and after them the number of pairs so far appended to ends.
+  void InterpolationWeightsBatch(std::span<const Vec3> p, std::span<const Vec3> n,
+                                 std::vector<uint32_t>& index, std::vector<float>& weight,
+                                 std::vector<uint32_t>& ends) const;
+
+  /// Tells point sets apart (copies share it): what a LookupPlan of its weights depends on.
+  [[nodiscard]] uint64_t id() const { return id_; }
   /// Number of points.
   [[nodiscard]] size_t size() const { return buildIndex_.size(); }
   /// The interpolation radius of point j (build index), m.
@@ -107,10 +122,18 @@ class PointSet {
   // ~0u), the weighted mean, or the fallback when no weight is positive.
   [[nodiscard]] Rgb Resolve(uint32_t exactRecord, float weight, Rgb weighted, Vec3 p, Vec3 n,
                             std::span<const Rgb> values) const;
+  // Groups the queries at p, 16 at a time, by grid cell, with the cell's candidates whose balls
+  // meet the group's box copied (and their values, given values): group(shared, count, lanes,
+  // numLanes) for each group, single(i) for a query alone in its cell, outside the grid or in a
+  // cell too full to copy (InterpolateBatch, InterpolationWeightsBatch).
+  template <class Single, class Group>
+  void ForEachGroup(std::span<const Vec3> p, const GridValues* values, Single&& single,
+                    Group&& group) const;
   // The cell of the interpolation grid holding p, or -1 outside the grid.
   [[nodiscard]] int64_t CellAt(Vec3 p) const;
 
   PointSetOptions options_;
+  uint64_t id_ = 0;
   std::vector<uint32_t> buildIndex_;  // per record number: build index
   std::vector<uint32_t> recordOf_;    // per build index: record number (~0u if left out)
   std::vector<float> radius_;         // per build index

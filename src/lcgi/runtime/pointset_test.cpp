@@ -170,6 +170,17 @@ TEST(PointSet, BatchEqualsOneByOne) {
     }
     std::vector<Rgb> out(count, Rgb(-1));
     set.InterpolateBatch(p, n, laidOut, out);
+    // The batch's weights (a renderer's plan) give the same values.
+    std::vector<uint32_t> index, ends{0};
+    std::vector<float> weight;
+    set.InterpolationWeightsBatch(p, n, index, weight, ends);
+    ASSERT_EQ(ends.size(), count + 1);
+    for (size_t i = 0; i < count; ++i) {
+      Rgb planned;
+      for (uint32_t k = ends[i]; k < ends[i + 1]; ++k) planned += values[index[k]] * weight[k];
+      for (int c = 0; c < 3; ++c)
+        ASSERT_NEAR(planned[c], out[i][c], 1e-5f * std::max(1.0f, out[i][c])) << batch << " " << i;
+    }
     for (size_t i = 0; i < count; ++i) {
       const Rgb one = set.Interpolate(p[i], n[i], laidOut);
       if (at[i] >= 0) {
@@ -195,6 +206,50 @@ TEST(PointSet, BatchEqualsOneByOne) {
   Rgb out[2];
   set.InterpolateBatch(p, n, other.Layout(values), out);
   EXPECT_TRUE(out[0].IsBlack() && out[1].IsBlack());
+}
+
+// The weights of a lookup (for a renderer's plan) give its interpolation: exact values at
+// points, nothing (black) far away, the fallback's point, a mixture elsewhere; for another
+// normal exponent too.
+TEST(PointSet, WeightsGiveTheInterpolation) {
+  Rng rng(9);
+  std::vector<SurfacePoint> points(2000);
+  std::vector<Rgb> values(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    points[i].position = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
+    points[i].normal = UniformSphere(rng);
+    points[i].radius = 0.05f;
+    values[i] = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
+  }
+  for (const float exponent : {2.0f, 3.0f}) {
+    PointSetOptions options;
+    options.normalExponent = exponent;
+    const PointSet set(points, options);
+    int mixed = 0, single = 0, none = 0;
+    for (int q = 0; q < 6000; ++q) {
+      const size_t j = rng.NextBelow(static_cast<uint32_t>(points.size()));
+      Vec3 p = points[j].position, n = points[j].normal;
+      if (q % 3 == 1) p = p + UniformSphere(rng) * 0.03f;
+      if (q % 3 == 2) p = p + UniformSphere(rng) * 0.03f, n = UniformSphere(rng);
+      if (q % 50 == 0) p = {1000, 0, 0};
+      std::vector<uint32_t> index;
+      std::vector<float> weight;
+      set.InterpolationWeights(p, n, index, weight);
+      Rgb e;
+      for (size_t k = 0; k < index.size(); ++k) e += values[index[k]] * weight[k];
+      const Rgb one = set.Interpolate(p, n, values);
+      for (int c = 0; c < 3; ++c) ASSERT_NEAR(e[c], one[c], 1e-5f) << q;
+      if (q % 3 == 0 && q % 50 != 0) {
+        ASSERT_EQ(index.size(), 1u);
+        EXPECT_EQ(index[0], j);
+        EXPECT_EQ(weight[0], 1.0f);
+      }
+      (index.size() > 1 ? mixed : index.size() == 1 ? single : none) += 1;
+    }
+    EXPECT_GT(mixed, 1000);
+    EXPECT_GT(none, 50);  // the far queries
+    EXPECT_GT(single, 2000);
+  }
 }
 
 TEST(PointSet, LinearFieldOnAPlaneIsReproduced) {
