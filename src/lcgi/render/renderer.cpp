@@ -277,31 +277,31 @@ void UnpackHits(const FrameContext& f, TileWork& w, int lanes) {
   }
 }
 
+/// The per-lane surface arrays of the first lanes, from a TileWork to a TileHits or back.
+template <class To, class From>
+void CopySurfaces(To& to, const From& from, int lanes) {
+  auto copy = [lanes](float* dst, const float* src) { std::copy(src, src + lanes, dst); };
+  copy(to.px, from.px), copy(to.py, from.py), copy(to.pz, from.pz);
+  copy(to.nx, from.nx), copy(to.ny, from.ny), copy(to.nz, from.nz);
+  copy(to.gx, from.gx), copy(to.gy, from.gy), copy(to.gz, from.gz);
+  copy(to.vx, from.vx), copy(to.vy, from.vy), copy(to.vz, from.vz);
+  copy(to.ar, from.ar), copy(to.ag, from.ag), copy(to.ab, from.ab);
+  to.anySpecular = from.anySpecular;
+}
+
 /// Keeps the surfaces at the primary hits that UnpackHits left in w.
 void SaveHits(const FrameContext& f, const TileWork& w, int lanes, TileHits& t) {
-  auto copy = [lanes](float* dst, const float* src) { std::copy(src, src + lanes, dst); };
-  copy(t.px, w.px), copy(t.py, w.py), copy(t.pz, w.pz);
-  copy(t.nx, w.nx), copy(t.ny, w.ny), copy(t.nz, w.nz);
-  copy(t.gx, w.gx), copy(t.gy, w.gy), copy(t.gz, w.gz);
-  copy(t.vx, w.vx), copy(t.vy, w.vy), copy(t.vz, w.vz);
-  copy(t.ar, w.ar), copy(t.ag, w.ag), copy(t.ab, w.ab);
+  CopySurfaces(t, w, lanes);
   const Material* materials = f.scene.materials.data();
   for (int i = 0; i < lanes; ++i)
     t.material[i] = w.hit[i] ? static_cast<int32_t>(w.material[i] - materials) : -1;
-  t.anySpecular = w.anySpecular;
   t.plan.source = 0;  // the lookups of other hits
 }
 
 /// The surfaces at the primary hits from SaveHits, and the sample's radiance started with
 /// emission or the background, as UnpackHits leaves them.
 void LoadHits(const FrameContext& f, TileWork& w, int lanes, const TileHits& t) {
-  auto copy = [lanes](float* dst, const float* src) { std::copy(src, src + lanes, dst); };
-  copy(w.px, t.px), copy(w.py, t.py), copy(w.pz, t.pz);
-  copy(w.nx, t.nx), copy(w.ny, t.ny), copy(w.nz, t.nz);
-  copy(w.gx, t.gx), copy(w.gy, t.gy), copy(w.gz, t.gz);
-  copy(w.vx, t.vx), copy(w.vy, t.vy), copy(w.vz, t.vz);
-  copy(w.ar, t.ar), copy(w.ag, t.ag), copy(w.ab, t.ab);
-  w.anySpecular = t.anySpecular;
+  CopySurfaces(w, t, lanes);
   const Rgb background = f.options.background;
   for (int i = 0; i < lanes; ++i) {
     const int32_t m = t.material[i];

@@ -89,16 +89,23 @@ TEST(PointSet, NearestMatchesBruteForceWithNormals) {
   }
 }
 
-TEST(PointSet, ExactValueAtEveryPoint) {
-  Rng rng(3);
-  std::vector<SurfacePoint> points(2000);
-  std::vector<Rgb> values(points.size());
+// 2000 points in the unit cube with random normals (Poisson radius 5 cm) and random values.
+void RandomCloud(Rng& rng, std::vector<SurfacePoint>& points, std::vector<Rgb>& values) {
+  points.assign(2000, SurfacePoint{});
+  values.resize(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
     points[i].position = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
     points[i].normal = UniformSphere(rng);
     points[i].radius = 0.05f;
     values[i] = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
   }
+}
+
+TEST(PointSet, ExactValueAtEveryPoint) {
+  Rng rng(3);
+  std::vector<SurfacePoint> points;
+  std::vector<Rgb> values;
+  RandomCloud(rng, points, values);
   const PointSet set(points);
   const PointSet::GridValues laidOut = set.Layout(values);
   int interpolated = 0;
@@ -213,14 +220,9 @@ TEST(PointSet, BatchEqualsOneByOne) {
 // normal exponent too.
 TEST(PointSet, WeightsGiveTheInterpolation) {
   Rng rng(9);
-  std::vector<SurfacePoint> points(2000);
-  std::vector<Rgb> values(points.size());
-  for (size_t i = 0; i < points.size(); ++i) {
-    points[i].position = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
-    points[i].normal = UniformSphere(rng);
-    points[i].radius = 0.05f;
-    values[i] = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
-  }
+  std::vector<SurfacePoint> points;
+  std::vector<Rgb> values;
+  RandomCloud(rng, points, values);
   for (const float exponent : {2.0f, 3.0f}) {
     PointSetOptions options;
     options.normalExponent = exponent;
