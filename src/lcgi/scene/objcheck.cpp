@@ -65,6 +65,14 @@ bool IsTextureStatement(std::string_view line) {
   return false;
 }
 
+/// assimp 5.2's MTL reader also writes an "a" (anisotropy) statement's value, which it reads
+/// on from the next lines if need be, into the current material ("a\n1 1 1" before any newmtl:
+/// SIGSEGV, found by tests/fuzz/mesh_fuzz.cpp); no other statement's first letter did. Matched
+/// ignoring case and leading blanks, as the textures.
+bool IsAnisotropyStatement(std::string_view line) {
+  return StartsWithNoCase(line, "a");
+}
+
 bool IsLineEnd(char c) {
   return c == '\n' || c == '\r' || c == '\f' || c == '\0';
 }
@@ -115,7 +123,8 @@ void CheckMtl(std::string_view mtl, const std::string& objPath, const std::strin
     // assimp starts a material only at "newmtl" at the very start of a line.
     if (line.starts_with("newmtl")) return;
     line = TrimmedFront(line);
-    if (IsTextureStatement(line)) {
+    const bool texture = IsTextureStatement(line);
+    if (texture || IsAnisotropyStatement(line)) {
       std::string word(line.substr(0, std::min<size_t>(line.find_first_of(" \t\v"), 32)));
       for (char& c : word)
         if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
@@ -126,7 +135,8 @@ void CheckMtl(std::string_view mtl, const std::string& objPath, const std::strin
         number += before[k] == '\n' ||
                   (before[k] == '\r' && (k + 1 == before.size() || before[k + 1] != '\n'));
       throw Error(objPath + ": material library " + mtlPath + ", line " + std::to_string(number) +
-                  ": texture statement '" + word + "' before the first newmtl");
+                  (texture ? ": texture statement '" : ": material statement '") + word +
+                  "' before the first newmtl");
     }
   }
 }

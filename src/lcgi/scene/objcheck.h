@@ -19,7 +19,8 @@ std::string MaterialLibraryLines(std::istream& in, size_t chunkBytes = size_t{1}
 /// file assimp would read for the OBJ file `objPath` (`obj`: its bytes, or only its mtllib
 /// lines, MaterialLibraryLines) gives a texture statement
 /// (map_*, bump, norm, disp, refl, decal) before its first newmtl: assimp 5.2's MTL reader sets
-/// that texture on a material that does not exist (SIGSEGV, found by tests/fuzz/mesh_fuzz.cpp).
+/// that texture on a material that does not exist (SIGSEGV, found by tests/fuzz/mesh_fuzz.cpp);
+/// likewise an anisotropy statement ("a..."; "material statement" in the message).
 /// The files checked are those of every `mtllib` line (the rest of the line and each of its
 /// words, beside the OBJ file unless absolute) and assimp's fallback, the OBJ's path with its
 /// last three characters replaced by "mtl"; names that are no readable file are skipped, as

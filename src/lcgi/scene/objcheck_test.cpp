@@ -122,6 +122,37 @@ TEST(ObjCheck, TheFuzzersCrashIsRefusedByTheMeshLoader) {
                 ", line 1: texture statement 'map_bumptl' before the first newmtl");
 }
 
+TEST(ObjCheck, AnisotropyBeforeTheFirstMaterialIsRefused) {
+  // Found by lcgi_fuzz_mesh (seed obj_anisotropy_before_newmtl): "a", then a number on a later
+  // line, before any newmtl; assimp wrote the value into a material that did not exist.
+  std::ifstream in(LCGI_SOURCE_DIR "/tests/fuzz/seeds/mesh/obj_anisotropy_before_newmtl",
+                   std::ios::binary);
+  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const size_t at = bytes.find("\n#MTL\n");
+  ASSERT_NE(at, std::string::npos);
+  const fs::path dir = test::ScratchFolder();
+  Write(dir / "fuzz.obj", bytes.substr(1, at));
+  Write(dir / "fuzz.mtl", bytes.substr(at + 6));
+  const std::string e = LoadError(dir / "fuzz.obj");
+  EXPECT_EQ(e, (dir / "fuzz.obj").string() + ": material library " + (dir / "fuzz.mtl").string() +
+                   ", line 4: material statement 'a' before the first newmtl");
+  const fs::path obj = dir / "m.obj", mtl = dir / "m.mtl";
+  Write(obj, std::string("mtllib m.mtl\n") + kTriangle);
+  const std::pair<const char*, const char*> statements[] = {
+      {"a\n1 1 1", "a"}, {"a 0.5 0.5 0.5", "a"}, {"  aniso 1", "aniso"}, {"A 1", "A"}};
+  for (const auto& [statement, word] : statements) {
+    Write(mtl, std::string(statement) + "\nnewmtl a\nKd 0.5 0.5 0.5\n");
+    EXPECT_EQ(LoadError(obj), obj.string() + ": material library " + mtl.string() +
+                                  ", line 1: material statement '" + word +
+                                  "' before the first newmtl")
+        << statement;
+  }
+  // After a newmtl it is a material's anisotropy (lcgi ignores it).
+  Write(obj, std::string("mtllib m.mtl\nusemtl a\n") + kTriangle);
+  Write(mtl, "newmtl a\na 0.5\nKd 0.5 0.25 0.5\n");
+  EXPECT_EQ(LoadMeshFile(obj.string()).mesh.slots.size(), 1u);
+}
+
 /// MaterialLibraryLines computed another way: the whole text split into lines at once.
 std::string MtllibLinesOfTheWhole(const std::string& bytes) {
   std::string out, line;
