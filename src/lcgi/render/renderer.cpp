@@ -432,6 +432,16 @@ void ShadeLight(const FrameContext& f, TileWork& w, int lanes, const Light& ligh
   }
 }
 
+/// Adds rho E / pi to the lanes idx[k] for the indirect irradiance e[k].
+void AddIndirect(TileWork& w, std::span<const int> idx, const Rgb* e) {
+  for (size_t k = 0; k < idx.size(); ++k) {
+    const int i = idx[k];
+    w.lr[i] += w.ar[i] * e[k].r * (1 / kPi);
+    w.lg[i] += w.ag[i] * e[k].g * (1 / kPi);
+    w.lb[i] += w.ab[i] * e[k].b * (1 / kPi);
+  }
+}
+
 /// Indirect light from the plug at every hit: rho * E_ind / pi (thesis §3.3), 16 at a time; or,
 /// with kept hits and a light that plans its lookups, the hits' plan evaluated (made first when
 /// the hits or the light are new).
@@ -458,12 +468,7 @@ void ShadeIndirect(const FrameContext& f, TileWork& w, int lanes, TileHits* hits
     }
     Rgb e[kMaxLanes];
     f.indirect->Evaluate(plan, std::span<Rgb>(e, count));
-    for (int k = 0; k < count; ++k) {
-      const int i = idx[k];
-      w.lr[i] += w.ar[i] * e[k].r * (1 / kPi);
-      w.lg[i] += w.ag[i] * e[k].g * (1 / kPi);
-      w.lb[i] += w.ab[i] * e[k].b * (1 / kPi);
-    }
+    AddIndirect(w, std::span<const int>(idx, count), e);
     return;
   }
   for (int base = 0; base < lanes; base += kPacket) {
@@ -480,12 +485,7 @@ void ShadeIndirect(const FrameContext& f, TileWork& w, int lanes, TileHits* hits
     if (count == 0) continue;
     f.indirect->IrradianceBatch(std::span<const Vec3>(ps, count), std::span<const Vec3>(ns, count),
                                 std::span<Rgb>(e, count));
-    for (int k = 0; k < count; ++k) {
-      const int i = idx[k];
-      w.lr[i] += w.ar[i] * e[k].r * (1 / kPi);
-      w.lg[i] += w.ag[i] * e[k].g * (1 / kPi);
-      w.lb[i] += w.ab[i] * e[k].b * (1 / kPi);
-    }
+    AddIndirect(w, std::span<const int>(idx, count), e);
   }
 }
 

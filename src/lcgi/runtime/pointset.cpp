@@ -297,20 +297,21 @@ void PointSet::InterpolationWeights(Vec3 p, Vec3 n, std::vector<uint32_t>& index
       return;
     }
   }
+  if (const int j = FallbackPoint(p, n); j >= 0)
+    index.push_back(static_cast<uint32_t>(j)), weight.push_back(1);
+}
+
+int PointSet::FallbackPoint(Vec3 p, Vec3 n) const {
+  // The nearest point with an agreeing normal, within fallbackScale * R_max.
   const float minDot = options_.minNormalDot;
-  const int j = nearest_.Nearest(
+  return nearest_.Nearest(
       p, [&](uint32_t i) { return Dot(normal_[i], n) > minDot; },
       options_.fallbackScale * maxRadius_);
-  if (j >= 0) index.push_back(static_cast<uint32_t>(j)), weight.push_back(1);
 }
 
 template <typename ValueOf>
 Rgb PointSet::Fallback(Vec3 p, Vec3 n, ValueOf&& valueOf) const {
-  // The nearest point with an agreeing normal, within fallbackScale * R_max.
-  const float minDot = options_.minNormalDot;
-  const int j = nearest_.Nearest(
-      p, [&](uint32_t i) { return Dot(normal_[i], n) > minDot; },
-      options_.fallbackScale * maxRadius_);
+  const int j = FallbackPoint(p, n);
   return j >= 0 ? valueOf(recordOf_[j]) : Rgb{};
 }
 
@@ -439,8 +440,9 @@ constexpr size_t kBatch = 16;  // queries grouped at a time
 
 // The weights of the k shared candidates at the queries lane[0..count) of p, n, kWidth queries
 // at a time in the lanes against one candidate after the other: per block of lanes
-// [l0, l0 + used), begin(), then add(j, weights, exact lanes' bits) for each candidate j, then
-// end(l0, used).
+// [l0, l0 + used), begin(), then add(j, weights) for each candidate j, then end(l0, used,
+// exact, exactAt): bit l of exact set when query l0 + l is at a point itself, exactAt[l] its
+// first such candidate (whose value it takes exactly).
 template <class Begin, class Add, class End>
 void WeighShared(const SharedCandidates& sh, uint32_t k, std::span<const Vec3> p,
                  std::span<const Vec3> n, const uint32_t* lane, uint32_t count, float minDot,
@@ -456,14 +458,17 @@ void WeighShared(const SharedCandidates& sh, uint32_t k, std::span<const Vec3> p
     const FW px = FW::Load(qx), py = FW::Load(qy), pz = FW::Load(qz);
     const FW nx = FW::Load(qnx), ny = FW::Load(qny), nz = FW::Load(qnz);
     const FW fMinDot(minDot), fSlope(slope);
+    uint32_t exact = 0, exactAt[kWidth];
     begin();
     for (uint32_t j = 0; j < k; ++j) {
       const ShepardTerm<FW> t =
           ShepardWeight(FW(sh.x[j]) - px, FW(sh.y[j]) - py, FW(sh.z[j]) - pz, FW(sh.radius[j]),
                         FW(sh.nx[j]), FW(sh.ny[j]), FW(sh.nz[j]), nx, ny, nz, fMinDot, fSlope);
-      add(j, t.weight, t.exact.Bits());
+      for (uint32_t e = t.exact.Bits() & ~exact; e; e &= e - 1) exactAt[std::countr_zero(e)] = j;
+      exact |= t.exact.Bits();
+      add(j, t.weight);
     }
-    end(l0, used);
+    end(l0, used, exact, exactAt);
   }
 }
 }  // namespace
@@ -540,23 +545,19 @@ void PointSet::InterpolateBatch(std::span<const Vec3> p, std::span<const Vec3> n
           // Interpolate's way, took 50% longer: a group shares about 17, which fill three 8-wide
           // vectors to 70%, and each query needs its sums added across the lanes.)
           FW sw, sr, sg, sb;
-          uint32_t exactLanes = 0, exactAt[kWidth];
           WeighShared(
               sh, k, p, n, lane, numLanes, options_.minNormalDot, options_.planeSlope,
-              [&] { sw = sr = sg = sb = FW(0.0f), exactLanes = 0; },
-              [&](uint32_t j, FW w, uint32_t exact) {
-                for (uint32_t e = exact & ~exactLanes; e; e &= e - 1)
-                  exactAt[std::countr_zero(e)] = j;
-                exactLanes |= exact;
+              [&] { sw = sr = sg = sb = FW(0.0f); },
+              [&](uint32_t j, FW w) {
                 sw = sw + w;
                 sr = sr + w * FW(sh.r[j]), sg = sg + w * FW(sh.g[j]), sb = sb + w * FW(sh.b[j]);
               },
-              [&](uint32_t l0, uint32_t used) {
+              [&](uint32_t l0, uint32_t used, uint32_t exact, const uint32_t* exactAt) {
                 alignas(64) float weight[kWidth], red[kWidth], green[kWidth], blue[kWidth];
                 sw.Store(weight), sr.Store(red), sg.Store(green), sb.Store(blue);
                 for (uint32_t l = 0; l < used; ++l) {
                   const size_t i = lane[l0 + l];
-                  out[i] = Resolve(exactLanes >> l & 1 ? sh.record[exactAt[l]] : ~0u, weight[l],
+                  out[i] = Resolve(exact >> l & 1 ? sh.record[exactAt[l]] : ~0u, weight[l],
                                    Rgb(red[l], green[l], blue[l]), p[i], n[i], v.values);
                 }
               });
@@ -586,20 +587,13 @@ void PointSet::InterpolationWeightsBatch(std::span<const Vec3> p, std::span<cons
           [&](uint32_t i) { InterpolationWeights(cp[i], cn[i], qIndex[i], qWeight[i]); },
           [&](const SharedCandidates& sh, uint32_t k, const uint32_t* lane, uint32_t numLanes) {
             column.resize(size_t{k} * kWidth);
-            uint32_t exactLanes = 0, exactAt[kWidth];
             WeighShared(
-                sh, k, cp, cn, lane, numLanes, options_.minNormalDot, options_.planeSlope,
-                [&] { exactLanes = 0; },
-                [&](uint32_t j, FW w, uint32_t exact) {
-                  for (uint32_t e = exact & ~exactLanes; e; e &= e - 1)
-                    exactAt[std::countr_zero(e)] = j;
-                  exactLanes |= exact;
-                  w.Store(&column[size_t{j} * kWidth]);
-                },
-                [&](uint32_t l0, uint32_t used) {
+                sh, k, cp, cn, lane, numLanes, options_.minNormalDot, options_.planeSlope, [] {},
+                [&](uint32_t j, FW w) { w.Store(&column[size_t{j} * kWidth]); },
+                [&](uint32_t l0, uint32_t used, uint32_t exact, const uint32_t* exactAt) {
                   for (uint32_t l = 0; l < used; ++l) {
                     const uint32_t i = lane[l0 + l];
-                    if (exactLanes >> l & 1) {  // at a point itself: its value, exactly
+                    if (exact >> l & 1) {  // at a point itself: its value, exactly
                       qIndex[i].push_back(buildIndex_[sh.record[exactAt[l]]]);
                       qWeight[i].push_back(1);
                       continue;
@@ -613,9 +607,8 @@ void PointSet::InterpolationWeightsBatch(std::span<const Vec3> p, std::span<cons
                       }
                     if (sumW > 0) {
                       for (float& w : qWeight[i]) w /= sumW;
-                    } else {
-                      qIndex[i].clear(), qWeight[i].clear();
-                      InterpolationWeights(cp[i], cn[i], qIndex[i], qWeight[i]);  // the fallback
+                    } else if (const int j = FallbackPoint(cp[i], cn[i]); j >= 0) {
+                      qIndex[i].assign(1, static_cast<uint32_t>(j)), qWeight[i].assign(1, 1.0f);
                     }
                   }
                 });

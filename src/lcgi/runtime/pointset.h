@@ -118,6 +118,9 @@ class PointSet {
   // No point has a positive weight: the nearest with an agreeing normal (see the file comment).
   template <typename ValueOf>
   Rgb Fallback(Vec3 p, Vec3 n, ValueOf&& valueOf) const;
+  // Its point: the build index of the nearest point with an agreeing normal within
+  // fallbackScale * R_max, or -1.
+  [[nodiscard]] int FallbackPoint(Vec3 p, Vec3 n) const;
   // An interpolation's result from its sums: the value of the point at p itself (exactRecord, or
   // ~0u), the weighted mean, or the fallback when no weight is positive.
   [[nodiscard]] Rgb Resolve(uint32_t exactRecord, float weight, Rgb weighted, Vec3 p, Vec3 n,

@@ -105,18 +105,25 @@ TEST(ObjCheck, EveryLibraryAssimpWouldReadIsChecked) {
   EXPECT_EQ(LoadError(obj).find("material library"), std::string::npos);
 }
 
+// A mesh fuzzer seed (tests/fuzz/seeds/mesh: first byte = the format, the MTL after a line
+// "#MTL") as dir/fuzz.obj and dir/fuzz.mtl, the files lcgi_fuzz_mesh makes; false when the seed
+// has no MTL part.
+bool WriteFuzzSeed(const std::string& name, const fs::path& dir) {
+  std::ifstream in(LCGI_SOURCE_DIR "/tests/fuzz/seeds/mesh/" + name, std::ios::binary);
+  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const size_t at = bytes.find("\n#MTL\n");
+  if (at == std::string::npos) return false;
+  Write(dir / "fuzz.obj", bytes.substr(1, at));
+  Write(dir / "fuzz.mtl", bytes.substr(at + 6));
+  return true;
+}
+
 TEST(ObjCheck, TheFuzzersCrashIsRefusedByTheMeshLoader) {
   // Found by lcgi_fuzz_mesh (tests/fuzz/seeds/mesh, first byte = the format, the MTL after a
   // line "#MTL"): an OBJ naming "fu'z.mtl", which is not there, so assimp read its fallback
   // fuzz.mtl, whose first statement after NUL bytes was "map_bumptl red" (SIGSEGV).
-  std::ifstream in(LCGI_SOURCE_DIR "/tests/fuzz/seeds/mesh/obj_texture_before_newmtl",
-                   std::ios::binary);
-  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  const size_t at = bytes.find("\n#MTL\n");
-  ASSERT_NE(at, std::string::npos);
   const fs::path dir = test::ScratchFolder();
-  Write(dir / "fuzz.obj", bytes.substr(1, at));
-  Write(dir / "fuzz.mtl", bytes.substr(at + 6));
+  ASSERT_TRUE(WriteFuzzSeed("obj_texture_before_newmtl", dir));
   EXPECT_EQ(LoadError(dir / "fuzz.obj"),
             (dir / "fuzz.obj").string() + ": material library " + (dir / "fuzz.mtl").string() +
                 ", line 1: texture statement 'map_bumptl' before the first newmtl");
@@ -125,14 +132,8 @@ TEST(ObjCheck, TheFuzzersCrashIsRefusedByTheMeshLoader) {
 TEST(ObjCheck, AnisotropyBeforeTheFirstMaterialIsRefused) {
   // Found by lcgi_fuzz_mesh (seed obj_anisotropy_before_newmtl): "a", then a number on a later
   // line, before any newmtl; assimp wrote the value into a material that did not exist.
-  std::ifstream in(LCGI_SOURCE_DIR "/tests/fuzz/seeds/mesh/obj_anisotropy_before_newmtl",
-                   std::ios::binary);
-  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  const size_t at = bytes.find("\n#MTL\n");
-  ASSERT_NE(at, std::string::npos);
   const fs::path dir = test::ScratchFolder();
-  Write(dir / "fuzz.obj", bytes.substr(1, at));
-  Write(dir / "fuzz.mtl", bytes.substr(at + 6));
+  ASSERT_TRUE(WriteFuzzSeed("obj_anisotropy_before_newmtl", dir));
   const std::string e = LoadError(dir / "fuzz.obj");
   EXPECT_EQ(e, (dir / "fuzz.obj").string() + ": material library " + (dir / "fuzz.mtl").string() +
                    ", line 4: material statement 'a' before the first newmtl");
