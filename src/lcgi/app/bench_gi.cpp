@@ -60,6 +60,7 @@ struct BenchGiArgs {
   std::string cacheDir;         ///< --cache-dir: pre-processes kept there across runs
   double step = 0;              ///< animation time between frames, s; 0: spread over the period
   bool temporalCuts = false;    ///< GiOptions::temporalCuts
+  bool keepCells = true;        ///< VplEnergyOptions::keepCells
 };
 
 // A comma-separated list of numbers in [lo, hi] (whole numbers for an integral T). Read as
@@ -199,9 +200,10 @@ int Run(const BenchGiArgs& args) {
         o.cuts.visibilityBound = args.visibilityBound;
         o.termCacheBytes = size_t{args.termCacheMb} << 20;
         o.temporalCuts = args.temporalCuts;
+        o.energy.keepCells = args.keepCells;
         GiPipeline cuts(tracer, pre, o);
         std::vector<double> vplMs, treeMs, cutMs, cutCpu, frameCpu, meanCut, errMean, errP99;
-        std::vector<double> vplCpu, shadowCpu, escapeCpu, cellsCpu, sites;
+        std::vector<double> vplCpu, shadowCpu, escapeCpu, cellsCpu, sites, cellsKept;
         double nodes = 0, exactLights = 0, groupNodes = 0, exactStored = 0, firstCuts = 0,
                startNodes = 0, boundEvaluations = 0;
         int restarts = 0;
@@ -215,6 +217,7 @@ int Run(const BenchGiArgs& args) {
           escapeCpu.push_back(s.energy.escapeMs);
           cellsCpu.push_back(s.energy.cellsMs);
           sites.push_back(s.energy.sites + s.energy.escapeSites + s.energy.hitSamples);
+          cellsKept.push_back(s.energy.cellsKept);
           treeMs.push_back(s.treeMs);
           cutMs.push_back(s.cutsMs);
           if (f == 0) firstCuts = s.cutsMs;
@@ -263,6 +266,8 @@ int Run(const BenchGiArgs& args) {
             {"vpl_escape_cpu_ms", Median(escapeCpu)},
             {"vpl_cells_cpu_ms", Median(cellsCpu)},
             {"voronoi_sites", Median(sites)},
+            {"kept_cells", args.keepCells},
+            {"voronoi_cells_kept", Median(cellsKept)},
             {"tree_refresh_ms", Median(treeMs)},
             {"cuts_ms", cutMedian},
             {"frame_ms", Median(vplMs) + Median(treeMs) + cutMedian},
@@ -318,6 +323,7 @@ const BenchRegistrar kRegistrar{
            ->check(Unsigned());
        app.add_flag("!--no-scalar", args->scalar, "skip the scalar brute-force baseline");
        AddCutSwitches(app, args->reuseCuts, args->visibilityBound);
+       AddKeptCellsOption(app, args->keepCells);
        AddTermCacheOption(app, args->termCacheMb);
        app.add_option("--step", args->step,
                       "animation time between frames, s: consecutive poses as the viewer moves "

@@ -64,8 +64,15 @@ void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch) {
           },
           "auto|off|VALUE"));
   AddCutSwitches(app, args.gi.cuts.reuseCuts, args.gi.cuts.visibilityBound);
+  AddKeptCellsOption(app, args.gi.energy.keepCells);
   AddTermCacheOption(app, args.termCacheMb);
   app.add_flag("--nearest", args.nearest, "nearest-point lookup instead of interpolation");
+}
+
+void AddKeptCellsOption(CLI::App& app, bool& keepCells) {
+  app.add_flag("!--no-kept-cells", keepCells,
+               "every frame's Voronoi cells of a spot searched afresh (not started from the last "
+               "frame's neighbours; the same light to rounding)");
 }
 
 void AddTermCacheOption(CLI::App& app, uint32_t& megabytes) {

@@ -37,11 +37,14 @@ void AddPrecomputeOptions(CLI::App& app, PrecomputeOptions& options,
                           const std::string& seedName = "--seed");
 
 /// Adds --gi (when withSwitch), --cache, --rebuild, the pre-process options, --tau, --bound,
-/// --max-cut, --clamp, the cut switches, --term-cache (default args.termCacheMb), --nearest.
+/// --max-cut, --clamp, the cut switches, --no-kept-cells, --term-cache (default args.termCacheMb),
+/// --nearest.
 void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch = true);
 /// Adds --no-cut-reuse and --no-visibility-bound (CutOptions::reuseCuts, visibilityBound):
 /// the parts of the cut loop that can be switched off for comparison.
 void AddCutSwitches(CLI::App& app, bool& reuseCuts, bool& visibilityBound);
+/// Adds --no-kept-cells (VplEnergyOptions::keepCells).
+void AddKeptCellsOption(CLI::App& app, bool& keepCells);
 /// Adds --term-cache MB.
 void AddTermCacheOption(CLI::App& app, uint32_t& megabytes);
 /// Adds --temporal-cuts / --no-temporal-cuts (GiOptions::temporalCuts; the default is the

@@ -102,7 +102,7 @@ void GiPipeline::UpdateLighting(std::span<const Light> lights, GiFrameStats* sta
   if (options_.method == GiMethod::kAuto) brute_ = auto_.BeginFrame();
   const StageTimer vpl;
   s.energy = VplEnergyStats{};
-  power_ = ComputeVplPower(tracer_, *in_.vpls, lights, options_.energy, &s.energy);
+  power_ = ComputeVplPower(tracer_, *in_.vpls, lights, options_.energy, &s.energy, &energyHistory_);
   intensity_ = VplIntensities(*in_.vpls, power_);
   vpl.Stop(s.vplMs, s.vplCpuMs);
 

@@ -169,6 +169,7 @@ class GiPipeline {
   TreeLighting lighting_;
   ExactTermCache terms_;
   CutHistory history_;
+  VplEnergyHistory energyHistory_;  // the last frame's Voronoi cells
   std::vector<Rgb> power_, intensity_, irradiance_;
 };
 

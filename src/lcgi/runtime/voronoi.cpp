@@ -702,7 +702,15 @@ VoronoiAreas DiscVoronoiAreas(std::span<const Point2> points, double radius,
           std::lower_bound(valid.begin(), valid.end(), options.cellsNeeded,
                            [](int i, size_t n) { return static_cast<size_t>(i) < n; }) -
           valid.begin());
-      if (ClipDiscCells(all, radius, local, needed) && ClippedAreasValid(local, needed, total)) {
+      bool clipped = false;
+      if (options.history && options.keys.size() == points.size()) {
+        std::vector<uint32_t> keys(valid.size());
+        for (size_t k = 0; k < valid.size(); ++k) keys[k] = options.keys[valid[k]];
+        clipped = ClipDiscCells(all, keys, radius, local, *options.history);
+      } else {
+        clipped = ClipDiscCells(all, radius, local, needed);
+      }
+      if (clipped && ClippedAreasValid(local, needed, total)) {
         for (int k = 0; k < numReal; ++k) out.area[valid[k]] = local[k];
         out.method = VoronoiMethod::kClipping;
         if (needed >= valid.size()) Normalise(out.area, total);

@@ -40,6 +40,8 @@ enum class VoronoiAlgorithm : uint8_t {
   kClipping,  ///< per-cell clipping, then the Qhull chain when a cell does not fit it
 };
 
+class CellHistory;
+
 /// Options of the Voronoi area computations.
 struct VoronoiOptions {
   /// Samples of the dense nearest-site assignment used when Qhull fails (the count is lowered
@@ -57,6 +59,12 @@ struct VoronoiOptions {
   /// Clipping then computes just those cells (the others' areas are 0, and the areas sum to
   /// the domain's area minus the others' share); Qhull computes all anyway.
   size_t cellsNeeded = SIZE_MAX;
+  /// Disc cells by clipping only: the last call's cells' neighbours (voronoicells.h), which
+  /// start this call's cells and are replaced by them, and one unique key per input site that
+  /// names the same site from call to call. All cells are then computed (cellsNeeded is
+  /// ignored); the same areas to rounding.
+  CellHistory* history = nullptr;
+  std::span<const uint32_t> keys;
 };
 
 /// Cell areas and how they were obtained.

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #if defined(__AVX2__)
 #include <immintrin.h>
@@ -26,6 +27,9 @@ constexpr int kMaxVertices = 256;
 // Half-side of the initial square in the gnomonic plane: cells up to atan(8) = 83 degrees from
 // their site along the axes.
 constexpr double kGnomonicHalfSide = 8;
+// The id of a polygon edge that lies on no site's bisector (the starting square, the disc's
+// tangent).
+constexpr uint32_t kDomainLine = 0x3fffffffu;
 
 #if defined(__AVX512F__)
 // Masks of the first m (<= 16) of two 8-lane registers.
@@ -72,16 +76,22 @@ class CellPolygon {
     double* x = buf_[0][0];
     double* y = buf_[0][1];
     x[0] = x0, y[0] = y0, x[1] = x1, y[1] = y0, x[2] = x1, y[2] = y1, x[3] = x0, y[3] = y1;
+    for (int i = 0; i < 4; ++i) id_[0][i] = kDomainLine;
   }
   /// Keeps the part with a x + b y <= c: 1 when the polygon changed, 0 when it did not, -1 when
-  /// the vertex buffer overflowed (Sutherland-Hodgman clipping of a convex polygon).
-  int Clip(double a, double b, double c) {
+  /// the vertex buffer overflowed (Sutherland-Hodgman clipping of a convex polygon). The new
+  /// edge on the line gets the given id (the site whose bisector it is).
+  /// Test first: most lines do not cut (the search's candidates); a line that most likely cuts
+  /// (a hint) skips the vector test, whose wide loads would also wait for the scalar stores of
+  /// the clip before.
+  template <bool kTestFirst = true>
+  int Clip(double a, double b, double c, uint32_t line = kDomainLine) {
     const double* x = buf_[cur_][0];
     const double* y = buf_[cur_][1];
 #if defined(__AVX512F__)
-    if (m_ <= 16 && !AnyAbove(x, y, m_, a, b, c)) return 0;
+    if (kTestFirst && m_ <= 16 && !AnyAbove(x, y, m_, a, b, c)) return 0;
 #elif defined(__AVX2__)
-    if (!AnyAbove(x, y, m_, a, b, c)) return 0;
+    if (kTestFirst && !AnyAbove(x, y, m_, a, b, c)) return 0;
 #endif
     double f[kMaxVertices];
     bool outside = false;
@@ -92,16 +102,19 @@ class CellPolygon {
     if (!outside) return 0;
     double* nx = buf_[cur_ ^ 1][0];
     double* ny = buf_[cur_ ^ 1][1];
+    const uint32_t* id = id_[cur_];
+    uint32_t* nid = id_[cur_ ^ 1];
     int n = 0;
     for (int i = 0; i < m_; ++i) {
       const int j = i + 1 == m_ ? 0 : i + 1;
       const bool inI = f[i] <= 0, inJ = f[j] <= 0;
       if (n + 2 > kMaxVertices) return -1;
-      if (inI) nx[n] = x[i], ny[n++] = y[i];
-      if (inI != inJ) {
+      if (inI) nx[n] = x[i], ny[n] = y[i], nid[n++] = id[i];
+      if (inI != inJ) {  // leaving: on along the new line; entering: on along edge i
         const double t = f[i] / (f[i] - f[j]);
         nx[n] = x[i] + t * (x[j] - x[i]);
-        ny[n++] = y[i] + t * (y[j] - y[i]);
+        ny[n] = y[i] + t * (y[j] - y[i]);
+        nid[n++] = inI ? line : id[i];
       }
     }
     for (int i = n; i < n + 3 && n > 0; ++i) nx[i] = nx[0], ny[i] = ny[0];  // AnyAbove's padding
@@ -124,9 +137,14 @@ class CellPolygon {
   [[nodiscard]] const double* y() const {
     return buf_[cur_][1];
   }
+  /// The line of edge i (from vertex i to vertex i + 1): a site's id, or kDomainLine.
+  [[nodiscard]] const uint32_t* ids() const {
+    return id_[cur_];
+  }
 
  private:
   alignas(64) double buf_[2][2][kMaxVertices + 4];  // + AnyAbove's padding
+  uint32_t id_[2][kMaxVertices];
   int cur_ = 0, m_ = 0;
 };
 
@@ -313,38 +331,55 @@ void Perpendicular(const double* a, double* t) {
   for (int k = 0; k < 3; ++k) t[k] *= inv;
 }
 
-}  // namespace
+// The disc's cells: sites as interleaved xy, their grid (about 0.7 sites per cell over their
+// bounding box: the ring search then visits the near sites about in order of distance; one
+// thread, cells ms per frame with 0.7 / 2 sites per cell: colourful 65611 VPLs (26474 sites)
+// 26.6 / 30.0, maze 30k (4499) 5.9 / 7.3; 20000 uniform random sites 17.6 / 18.5 (a Zen 1
+// machine, before the tangent cut; 0.15-0.7 made no difference on Zen 3 after it).
+// Sites are numbered by their grid entry (grid order: neighbours have near numbers).
+struct DiscSites {
+  std::vector<double> p;  // 2 per input site
+  double radius = 1;
+  SiteGrid<2> grid;
+  const double* pos = nullptr;  // grid.pos: 2 per entry
 
-bool ClipDiscCells(std::span<const Point2> points, double radius, std::vector<double>& area,
-                   size_t needed) {
-  const size_t n = points.size();
-  area.assign(n, 0.0);
-  if (n == 0) return true;
-  std::vector<double> p(2 * n);
-  for (size_t i = 0; i < n; ++i) p[2 * i] = points[i].x, p[2 * i + 1] = points[i].y;
-  // About 0.7 sites per cell over their bounding box: the ring search then visits the near
-  // sites about in order of distance. One thread, cells ms per frame with 0.7 / 2 sites per cell:
-  // colourful 65611 VPLs (26474 sites) 26.6 / 30.0, maze 30k (4499) 5.9 / 7.3; 20000 uniform
-  // random sites 17.6 / 18.5 (a Zen 1 machine, before the tangent cut; 0.15-0.7 made no
-  // difference on Zen 3 after it).
-  double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf};
-  for (size_t i = 0; i < n; ++i)
-    for (int a = 0; a < 2; ++a)
-      lo[a] = std::min(lo[a], p[2 * i + a]), hi[a] = std::max(hi[a], p[2 * i + a]);
-  const double measure = std::max((hi[0] - lo[0]) * (hi[1] - lo[1]), 1e-12 * radius * radius);
-  const SiteGrid<2> grid(p, measure, 0.7, size_t{1} << 22);
-  const double r2 = radius * radius;
-  return ForEachCell(grid, needed, area, [&](size_t e, CellPolygon& poly, double& out) {
-    const double sx = grid.pos[2 * e], sy = grid.pos[2 * e + 1];
-    const uint32_t self = grid.index[e];
-    // The square around the disc, relative to the site, cut by the disc's tangent at the site's
-    // direction (x.u <= radius for the unit u towards the site: a half-plane that holds the disc,
-    // so the area inside the disc is the same). Near the rim the cell would otherwise reach out
-    // to the square's sides: a large polygon, and every site within twice its reach examined.
+  static std::vector<double> Interleave(std::span<const Point2> points) {
+    std::vector<double> p(2 * points.size());
+    for (size_t i = 0; i < points.size(); ++i) p[2 * i] = points[i].x, p[2 * i + 1] = points[i].y;
+    return p;
+  }
+  static double Measure(const std::vector<double>& p, double radius) {
+    double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf};
+    for (size_t i = 0; i < p.size() / 2; ++i)
+      for (int a = 0; a < 2; ++a)
+        lo[a] = std::min(lo[a], p[2 * i + a]), hi[a] = std::max(hi[a], p[2 * i + a]);
+    return std::max((hi[0] - lo[0]) * (hi[1] - lo[1]), 1e-12 * radius * radius);
+  }
+  DiscSites(std::span<const Point2> points, double r)
+      : p(Interleave(points)),
+        radius(r),
+        grid(p, Measure(p, r), 0.7, size_t{1} << 22),
+        pos(grid.pos.data()) {}
+
+  // The square around the disc, relative to site e, cut by the disc's tangent at the site's
+  // direction (x.u <= radius for the unit u towards the site: a half-plane that holds the disc,
+  // so the area inside the disc is the same). Near the rim the cell would otherwise reach out
+  // to the square's sides: a large polygon, and every site within twice its reach examined.
+  void Start(size_t e, CellPolygon& poly) const {
+    const double sx = pos[2 * e], sy = pos[2 * e + 1];
     poly.Square(-radius - sx, -radius - sy, radius - sx, radius - sy);
     if (const double d = std::sqrt(sx * sx + sy * sy); d > 0) poly.Clip(sx / d, sy / d, radius - d);
+  }
+
+  // Cell of site e, searched in the grid (edges' ids: site numbers). False on overflow; *owned
+  // false when an earlier exact duplicate (by input index) owns the cell.
+  bool Search(size_t e, CellPolygon& poly, bool* owned) const {
+    const size_t self = grid.index[e];
+    const double sx = pos[2 * e], sy = pos[2 * e + 1];
+    Start(e, poly);
     double q = poly.MaxRadius2();  // R^2: a site farther than 2R cannot cut the polygon
-    bool owned = true, overflow = false;
+    bool overflow = false;
+    *owned = true;
     SearchNeighbours(
         grid, &grid.pos[2 * e], [&] { return q; },
         [&](uint32_t f) {
@@ -355,37 +390,350 @@ bool ClipDiscCells(std::span<const Point2> points, double radius, std::vector<do
           if (f == e) return true;
           const double dx = grid.pos[2 * f] - sx, dy = grid.pos[2 * f + 1] - sy;
           if (half == 0) {
-            owned = grid.index[f] > self;  // an earlier duplicate owns the cell
-            return owned;
+            *owned = grid.index[f] > self;  // an earlier duplicate owns the cell
+            return *owned;
           }
-          const int changed = poly.Clip(dx, dy, half);
+          const int changed = poly.Clip(dx, dy, half, f);
           if (changed < 0) return !(overflow = true);
           if (changed > 0) q = poly.size() >= 3 ? poly.MaxRadius2() : 0;
           return true;
         });
-    if (overflow) return false;
-    out = 0;
-    if (!owned || poly.size() < 3) return true;
+    return !overflow;
+  }
+
+  // Cell of site e clipped only by the bisectors of the given sites (a superset of its cell).
+  // False when a clip overflowed, a hint duplicates the site or the polygon vanished: the cell
+  // must then be searched.
+  bool Clip(size_t e, std::span<const uint32_t> hints, CellPolygon& poly) const {
+    const double sx = pos[2 * e], sy = pos[2 * e + 1];
+    Start(e, poly);
+    for (const uint32_t j : hints) {
+      const double dx = pos[2 * j] - sx, dy = pos[2 * j + 1] - sy;
+      const double half = 0.5 * (dx * dx + dy * dy);
+      if (!(half > 0) || poly.Clip<false>(dx, dy, half, j) < 0) return false;
+    }
+    return poly.size() >= 3;
+  }
+
+  // Area of site e's cell (poly, relative to the site) inside the disc.
+  [[nodiscard]] double Area(size_t e, const CellPolygon& poly) const {
+    if (poly.size() < 3) return 0;
+    const double sx = pos[2 * e], sy = pos[2 * e + 1], r2 = radius * radius;
     const int m = poly.size();
     const double* x = poly.x();
     const double* y = poly.y();
     bool inside = true;
-    for (int i = 0; i < m && inside; ++i)
-      inside = (sx + x[i]) * (sx + x[i]) + (sy + y[i]) * (sy + y[i]) <= r2;
+    for (int k = 0; k < m && inside; ++k)
+      inside = (sx + x[k]) * (sx + x[k]) + (sy + y[k]) * (sy + y[k]) <= r2;
     if (inside) {
       double twice = 0;  // shoelace
-      for (int i = 0; i < m; ++i) {
-        const int j = i + 1 == m ? 0 : i + 1;
-        twice += x[i] * y[j] - x[j] * y[i];
+      for (int k = 0; k < m; ++k) {
+        const int l = k + 1 == m ? 0 : k + 1;
+        twice += x[k] * y[l] - x[l] * y[k];
       }
-      out = 0.5 * std::abs(twice);
-      return true;
+      return 0.5 * std::abs(twice);
     }
     Point2 abs[kMaxVertices];
-    for (int i = 0; i < m; ++i) abs[i] = {sx + x[i], sy + y[i]};
-    out = CirclePolygonArea(std::span<const Point2>(abs, m), radius);
+    for (int k = 0; k < m; ++k) abs[k] = {sx + x[k], sy + y[k]};
+    return CirclePolygonArea(std::span<const Point2>(abs, m), radius);
+  }
+};
+
+// The cells' edges for the check of CellHistory: per cell the line ids of its edges in order (a
+// row of kSlots, one cache line; larger cells beside), the vertices that lie inside the disc
+// (bit k: the first vertex of edge k) and the edges that cross the disc with both ends outside
+// it (bit 16 + k).
+class CellEdges {
+ public:
+  static constexpr int kSlots = 16;
+  explicit CellEdges(size_t n) : ids_(n * kSlots), flags_(n), count_(n), large_(n) {}
+
+  // Site i's cell, poly relative to the site.
+  void Set(const DiscSites& s, size_t i, const CellPolygon& poly) {
+    const double sx = s.pos[2 * i], sy = s.pos[2 * i + 1], r2 = s.radius * s.radius;
+    const int m = poly.size();
+    const double* x = poly.x();
+    const double* y = poly.y();
+    count_[i] = m;
+    std::vector<uint32_t>& large = large_[i];
+    large.clear();
+    uint32_t flags = 0;
+    for (int k = 0; k < m; ++k) {
+      const int l = k + 1 == m ? 0 : k + 1;
+      const double ax = sx + x[k], ay = sy + y[k], bx = sx + x[l], by = sy + y[l];
+      const uint32_t id = poly.ids()[k];
+      const bool aIn = ax * ax + ay * ay < r2, bIn = bx * bx + by * by < r2;
+      bool chord = false;
+      if (!aIn && !bIn && id != kDomainLine) {
+        // Nearest point of the segment to the disc's centre.
+        const double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
+        const double t = len2 > 0 ? std::clamp(-(ax * dx + ay * dy) / len2, 0.0, 1.0) : 0.0;
+        const double cx = ax + t * dx, cy = ay + t * dy;
+        chord = cx * cx + cy * cy < r2;
+      }
+      if (m <= kSlots) {
+        ids_[i * kSlots + k] = id;
+        flags |= (aIn ? 1u << k : 0u) | (chord ? 1u << (16 + k) : 0u);
+      } else {
+        large.push_back(id | (aIn ? kLargeInside : 0u) | (chord ? kLargeChord : 0u));
+      }
+    }
+    flags_[i] = flags;
+  }
+  void SetEmpty(size_t i) {
+    count_[i] = 0;
+    large_[i].clear();
+  }
+
+  [[nodiscard]] int Count(size_t i) const { return count_[i]; }
+  [[nodiscard]] uint32_t Id(size_t i, int k) const {
+    return count_[i] <= kSlots ? ids_[i * kSlots + k] : large_[i][k] & kIdMask;
+  }
+  [[nodiscard]] bool Inside(size_t i, int k) const {
+    return count_[i] <= kSlots ? (flags_[i] >> k) & 1 : (large_[i][k] & kLargeInside) != 0;
+  }
+  [[nodiscard]] bool Chord(size_t i, int k) const {
+    return count_[i] <= kSlots ? (flags_[i] >> (16 + k)) & 1 : (large_[i][k] & kLargeChord) != 0;
+  }
+
+  // Whether lines a and b are consecutive edges of cell c (either order, cyclically).
+  [[nodiscard]] bool Adjacent(size_t c, uint32_t a, uint32_t b) const {
+    const int m = count_[c];
+#if defined(__AVX512F__)
+    if (m <= kSlots) {
+      if (m < 2) return false;
+      const __m512i v = _mm512_loadu_si512(&ids_[c * kSlots]);
+      const auto valid = static_cast<__mmask16>((1u << m) - 1);
+      const uint32_t ma = _mm512_mask_cmpeq_epi32_mask(valid, v, _mm512_set1_epi32(int(a)));
+      const uint32_t mb = _mm512_mask_cmpeq_epi32_mask(valid, v, _mm512_set1_epi32(int(b)));
+      // Bit k of Next(x): bit k + 1 of x, cyclically.
+      auto next = [m](uint32_t x) { return (x >> 1) | ((x & 1) << (m - 1)); };
+      return ((ma & next(mb)) | (mb & next(ma))) != 0;
+    }
+#endif
+    for (int k = 0; k < m; ++k) {
+      const uint32_t x = Id(c, k), y = Id(c, k + 1 == m ? 0 : k + 1);
+      if ((x == a && y == b) || (x == b && y == a)) return true;
+    }
+    return false;
+  }
+  // Whether line a is an edge of cell c.
+  [[nodiscard]] bool HasEdge(size_t c, uint32_t a) const {
+    const int m = count_[c];
+    for (int k = 0; k < m; ++k)
+      if (Id(c, k) == a) return true;
+    return false;
+  }
+
+ private:
+  static constexpr uint32_t kIdMask = 0x3fffffffu;  // the line id of a large cell's entry
+  static constexpr uint32_t kLargeInside = 1u << 30, kLargeChord = 1u << 31;
+  std::vector<uint32_t> ids_;
+  std::vector<uint32_t> flags_;
+  std::vector<int> count_;
+  std::vector<std::vector<uint32_t>> large_;  // cells of more than kSlots edges: id | flags
+};
+
+}  // namespace
+
+bool ClipDiscCells(std::span<const Point2> points, double radius, std::vector<double>& area,
+                   size_t needed) {
+  const size_t n = points.size();
+  area.assign(n, 0.0);
+  if (n == 0) return true;
+  const DiscSites sites(points, radius);
+  return ForEachCell(sites.grid, needed, area, [&](size_t e, CellPolygon& poly, double& out) {
+    bool owned = true;
+    if (!sites.Search(e, poly, &owned)) return false;
+    out = owned ? sites.Area(e, poly) : 0;
     return true;
   });
+}
+
+// Why the check suffices. Every cell C_i computed here contains the site's true cell V_i (it is
+// clipped by some of the bisectors), and the true cells cover the disc. Suppose that, inside
+// the open disc, every vertex of every C_i where the bisectors of j and k meet is also a vertex
+// of C_j (between its edges on the bisectors of i and k) and of C_k, and that every edge of C_i
+// on the bisector of j that crosses the disc with both ends outside it is an edge of C_j. Then
+// the cells meet edge to edge and vertex to vertex inside the disc, so every point of the disc
+// away from the edges lies in the same number m of cells; m >= 1 as the C_i contain the V_i,
+// and the areas sum to m times the disc's (checked: m = 1). With m = 1 no C_i can hold a point
+// of another V_j, so C_i = V_i. A searched cell is exact by itself; a failed check marks the
+// cells of the vertex or edge that were clipped from hints, and they are searched. The check of
+// a cell depends on its own edges and those of its edges' cells only, so after a round only the
+// redone cells and the cells of their old and new edges are checked again.
+bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> keys, double radius,
+                   std::vector<double>& area, CellHistory& history) {
+  const size_t n = points.size();
+  area.assign(n, 0.0);
+  CellHistory::Stats stats;
+  if (n == 0 || keys.size() != n) {
+    history.Clear();
+    return keys.size() == n;
+  }
+  const DiscSites sites(points, radius);  // sites numbered by grid entry from here on
+  std::vector<uint32_t> keyOf(n);
+  uint32_t maxKey = 0;
+  for (size_t e = 0; e < n; ++e) {
+    keyOf[e] = keys[sites.grid.index[e]];
+    maxKey = std::max(maxKey, keyOf[e]);
+  }
+  std::vector<uint32_t> siteOfKey(static_cast<size_t>(maxKey) + 1, UINT32_MAX);
+  for (size_t e = 0; e < n; ++e) {
+    if (siteOfKey[keyOf[e]] != UINT32_MAX) {  // keys not unique: nothing to keep
+      history.Clear();
+      return ClipDiscCells(points, radius, area);
+    }
+    siteOfKey[keyOf[e]] = static_cast<uint32_t>(e);
+  }
+
+  CellEdges edges(n);
+  std::vector<double> cellArea(n, 0.0);
+  std::vector<uint8_t> searched(n, 0);  // exact (no hints)
+  std::vector<std::atomic<uint8_t>> redo(n);
+  std::atomic<bool> failed = false;
+
+  // Computes the cells of the listed sites (ascending), from hints where allowed.
+  auto compute = [&](const std::vector<uint32_t>& list, bool useHints) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, list.size(), 128), [&](const auto& r) {
+      if (failed.load(std::memory_order_relaxed)) return;
+      CellPolygon poly;
+      uint32_t hints[kMaxVertices];
+      for (size_t t = r.begin(); t < r.end(); ++t) {
+        const uint32_t e = list[t];
+        bool clipped = false;
+        if (useHints) {
+          int count = 0;
+          for (const uint32_t key : history.Neighbours(keyOf[e]))
+            if (key <= maxKey && siteOfKey[key] != UINT32_MAX && count < kMaxVertices)
+              hints[count++] = siteOfKey[key];
+          clipped = count > 0 && sites.Clip(e, std::span<const uint32_t>(hints, count), poly);
+        }
+        bool owned = true;
+        if (!clipped) {
+          if (!sites.Search(e, poly, &owned)) {
+            failed = true;
+            return;
+          }
+          searched[e] = 1;
+        }
+        cellArea[e] = owned ? sites.Area(e, poly) : 0;
+        if (owned) {
+          edges.Set(sites, e, poly);
+        } else {
+          edges.SetEmpty(e);
+        }
+      }
+    });
+  };
+  auto mark = [&](uint32_t e) {  // true when e is a clipped cell (an exact one is not redone)
+    if (e >= n || searched[e]) return false;
+    redo[e].store(1, std::memory_order_relaxed);
+    return true;
+  };
+  // Checks the listed cells' vertices and chords inside the disc; marks the clipped cells
+  // involved in a failure. True when nothing was marked.
+  auto check = [&](const std::vector<uint32_t>& list) {
+    std::atomic<bool> clean = true;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, list.size(), 256), [&](const auto& r) {
+      for (size_t t = r.begin(); t < r.end(); ++t) {
+        const uint32_t i = list[t];
+        const int m = edges.Count(i);
+        for (int k = 0; k < m; ++k) {
+          const uint32_t cur = edges.Id(i, k);
+          if (cur == kDomainLine) continue;
+          bool ok = true, marked = false;
+          if (edges.Inside(i, k)) {
+            const uint32_t prev = edges.Id(i, k == 0 ? m - 1 : k - 1);
+            if (prev != kDomainLine)
+              ok = edges.Adjacent(prev, i, cur) && edges.Adjacent(cur, i, prev);
+            if (!ok) marked |= mark(prev);
+          }
+          if (ok && edges.Chord(i, k)) ok = edges.HasEdge(cur, i);
+          if (!ok) {
+            marked |= mark(i);
+            marked |= mark(cur);
+          }
+          if (marked) clean = false;
+        }
+      }
+    });
+    return clean.load();
+  };
+
+  std::vector<uint32_t> list(n), toCheck;
+  for (size_t e = 0; e < n; ++e) list[e] = static_cast<uint32_t>(e);
+  const bool hinted = !history.Empty();
+  compute(list, hinted);
+  if (hinted) toCheck = list;
+  std::vector<uint8_t> listed(n, 0);
+  constexpr int kMaxRounds = 8;
+  for (int round = 0; hinted && !failed; ++round) {
+    list.clear();
+    if (round == kMaxRounds) {  // give up on the hints
+      for (size_t e = 0; e < n; ++e)
+        if (!searched[e]) list.push_back(static_cast<uint32_t>(e));
+    } else if (!check(toCheck)) {
+      for (size_t e = 0; e < n; ++e)
+        if (redo[e].exchange(0, std::memory_order_relaxed))
+          list.push_back(static_cast<uint32_t>(e));
+    } else {
+      // Consistent: the areas must sum to the disc's once (m = 1 above), else search them all.
+      double sum = 0;
+      for (const double a : cellArea) sum += a;
+      if (sum <= std::numbers::pi * radius * radius * (1 + 1e-9)) break;
+      for (size_t e = 0; e < n; ++e)
+        if (!searched[e]) list.push_back(static_cast<uint32_t>(e));
+    }
+    if (list.empty()) break;
+    // To check again: the redone cells and the cells of their old and new edges.
+    toCheck.clear();
+    auto addEdges = [&] {
+      for (const uint32_t r : list) {
+        for (int k = -1; k < edges.Count(r); ++k) {
+          const uint32_t c = k < 0 ? r : edges.Id(r, k);
+          if (c < n && !listed[c]) listed[c] = 1, toCheck.push_back(c);
+        }
+      }
+    };
+    addEdges();
+    compute(list, false);
+    addEdges();
+    for (const uint32_t c : toCheck) listed[c] = 0;
+    std::sort(toCheck.begin(), toCheck.end());
+    stats.rounds = round + 1;
+  }
+  if (failed) {
+    history.Clear();
+    return false;
+  }
+  for (size_t e = 0; e < n; ++e) {
+    area[sites.grid.index[e]] = cellArea[e];
+    (searched[e] ? stats.searched : stats.clipped) += 1;
+  }
+  // The neighbours' keys of every cell, in this call's grid order, found by key.
+  std::vector<uint32_t> begin(static_cast<size_t>(maxKey) + 1, 0), count(begin.size(), 0);
+  std::vector<uint32_t> offset(n + 1, 0);
+  for (size_t e = 0; e < n; ++e) {
+    uint32_t c = 0;
+    for (int k = 0; k < edges.Count(e); ++k) c += edges.Id(e, k) != kDomainLine;
+    offset[e + 1] = offset[e] + c;
+    begin[keyOf[e]] = offset[e];
+    count[keyOf[e]] = c;
+  }
+  std::vector<uint32_t> neighbours(offset[n]);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const auto& r) {
+    for (size_t e = r.begin(); e < r.end(); ++e) {
+      uint32_t at = offset[e];
+      for (int k = 0; k < edges.Count(e); ++k)
+        if (const uint32_t id = edges.Id(e, k); id != kDomainLine) neighbours[at++] = keyOf[id];
+    }
+  });
+  history.begin_.swap(begin);
+  history.count_.swap(count);
+  history.neighbours_.swap(neighbours);
+  history.stats_ = stats;
+  return true;
 }
 
 bool ClipSphereCells(std::span<const double> unitXyz, std::vector<double>& area, size_t needed) {

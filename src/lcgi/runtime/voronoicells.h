@@ -16,6 +16,10 @@
 //   (sparse or one-sided sites) cannot be represented: the whole computation then reports
 //   failure and the caller uses Qhull.
 // Exact duplicates: the first of them (lowest index) gets the cell, the others 0, as with Qhull.
+// From frame to frame (CellHistory, disc only): each cell is first clipped by its last frame's
+// neighbours alone and the cells are checked against each other; a vertex inside the disc must
+// be a vertex of all three cells that meet there (why that makes them exact: the .cpp). Only the
+// cells that fail are searched in the grid.
 #pragma once
 
 #include <cstddef>
@@ -41,5 +45,45 @@ namespace lcgi {
 /// needed are computed (the others get area 0).
 [[nodiscard]] bool ClipDiscCells(std::span<const Point2> points, double radius,
                                  std::vector<double>& area, size_t needed = SIZE_MAX);
+
+/// The neighbours of the cells of the last diagram, by site key, from which the cells of the
+/// next diagram of similar sites (the next frame's, after the light moved) start.
+class CellHistory {
+ public:
+  /// What the last call did.
+  struct Stats {
+    size_t clipped = 0;   ///< cells clipped only by their last neighbours and checked
+    size_t searched = 0;  ///< cells searched in the grid (no history, or the check failed)
+    int rounds = 0;       ///< rounds of checks that found cells to search
+  };
+  void Clear() {
+    begin_.clear();
+    count_.clear();
+    neighbours_.clear();
+    stats_ = {};
+  }
+  [[nodiscard]] bool Empty() const { return begin_.empty(); }
+  /// The keys of the last diagram's neighbours of the site with this key (none if unknown).
+  [[nodiscard]] std::span<const uint32_t> Neighbours(uint32_t key) const {
+    if (key >= begin_.size()) return {};
+    return std::span<const uint32_t>(neighbours_).subspan(begin_[key], count_[key]);
+  }
+  [[nodiscard]] const Stats& stats() const { return stats_; }
+
+ private:
+  friend bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> keys,
+                            double radius, std::vector<double>& area, CellHistory& history);
+  std::vector<uint32_t> begin_, count_;  ///< per key: its range of neighbours_ (0 if unknown)
+  std::vector<uint32_t> neighbours_;     ///< neighbours' keys, in the last call's grid order
+  Stats stats_;
+};
+
+/// ClipDiscCells for all sites, each cell first clipped only by the bisectors of the sites
+/// (matched by key: one unique key per site) that were its neighbours in history's last call,
+/// then all cells checked against each other (see the .cpp): the cells that fail the check, or
+/// have no history, are searched in the grid. The same cells to rounding; history then holds
+/// this call's neighbours. Much faster when few neighbours changed.
+[[nodiscard]] bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> keys,
+                                 double radius, std::vector<double>& area, CellHistory& history);
 
 }  // namespace lcgi

@@ -183,6 +183,79 @@ TEST(VoronoiCells, DiscEqualsQhull) {
   }
 }
 
+// Cells started from the last frame's neighbours against the cells searched afresh and against
+// Qhull, over frames of small moves, a jump, sites that leave and come, duplicates, lattice
+// sites (co-circular) and wrong hints (keys handed to other sites).
+TEST(VoronoiCells, DiscCellsFromTheLastFrameEqualSearchedCells) {
+  Rng rng(43);
+  struct Site {
+    Point2 p;
+    uint32_t key;
+  };
+  std::vector<Site> sites;
+  uint32_t nextKey = 0;
+  auto randomInDisc = [&](double r) {
+    for (;;) {
+      const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
+      if (x * x + y * y <= 1) return Point2{r * x, r * y};
+    }
+  };
+  while (sites.size() < 4000) sites.push_back({randomInDisc(0.8), nextKey++});
+  for (int i = 0; i < 12; ++i)
+    for (int j = 0; j < 12; ++j) sites.push_back({{0.3 + 0.01 * i, -0.2 + 0.01 * j}, nextKey++});
+  sites.push_back({{0.85, 0.1}, nextKey++});  // outside the disc
+  CellHistory history;
+  const double total = kPiD * 0.64;
+  for (int frame = 0; frame < 8; ++frame) {
+    if (frame == 3)  // a jump: half the sites move by about twice their spacing
+      for (size_t k = 0; k < sites.size(); k += 2)
+        sites[k].p = {sites[k].p.x + 0.04 * (rng.NextFloat() - 0.5), sites[k].p.y};
+    else if (frame == 4) {  // a tenth leave, as many new ones come, one duplicates another
+      for (size_t k = 0; k < sites.size(); k += 10) sites[k] = {randomInDisc(0.8), nextKey++};
+      sites.push_back({sites[7].p, nextKey++});
+    } else if (frame == 6) {  // every key handed to the next site: all hints wrong
+      const uint32_t first = sites[0].key;
+      for (size_t k = 0; k + 1 < sites.size(); ++k) sites[k].key = sites[k + 1].key;
+      sites.back().key = first;
+    } else if (frame > 0) {  // small moves, a tenth of the spacing
+      for (Site& s : sites)
+        s.p = {s.p.x + 0.002 * (rng.NextFloat() - 0.5), s.p.y + 0.002 * (rng.NextFloat() - 0.5)};
+    }
+    std::vector<Point2> points;
+    std::vector<uint32_t> keys;
+    for (const Site& s : sites) points.push_back(s.p), keys.push_back(s.key);
+    std::vector<double> kept, fresh;
+    ASSERT_TRUE(ClipDiscCells(points, keys, 0.8, kept, history)) << "frame " << frame;
+    ASSERT_TRUE(ClipDiscCells(points, 0.8, fresh));
+    const VoronoiAreas q = DiscVoronoiAreas(points, 0.8);
+    double sum = 0;
+    const bool same = points[7].x == points.back().x && points[7].y == points.back().y;
+    const size_t dup = same ? points.size() - 1 : points.size();  // frame 4: site 7 twice
+    for (size_t k = 0; k < points.size(); ++k) {
+      EXPECT_NEAR(kept[k], fresh[k], 1e-12 * total) << "frame " << frame << " site " << k;
+      if (k != 7 && k != dup) {  // Qhull may give the pair's cell to the other one
+        EXPECT_NEAR(kept[k], q.area[k], 1e-9 * total) << "frame " << frame << " site " << k;
+      }
+      sum += kept[k];
+    }
+    if (dup < points.size()) {
+      EXPECT_NEAR(kept[7] + kept[dup], q.area[7] + q.area[dup], 1e-9 * total);
+      EXPECT_EQ(kept[7] == 0, kept[dup] != 0);
+    }
+    EXPECT_NEAR(sum, total, 1e-9 * total);
+    const CellHistory::Stats& st = history.stats();
+    EXPECT_EQ(st.clipped + st.searched, points.size());
+    if (frame == 0) {
+      EXPECT_EQ(st.searched, points.size());
+    }
+    // Small moves keep most cells (random sites have many short Voronoi edges, and a cell is
+    // searched again when a vertex of it or of a neighbour changed: 63% kept here).
+    if (frame == 1 || frame == 2 || frame == 7) {
+      EXPECT_GT(st.clipped, points.size() / 2);
+    }
+  }
+}
+
 TEST(VoronoiCells, DiscClosedFormsAndDuplicates) {
   // Three sites on a line: cuts at x = -0.25 and 0.25.
   const std::vector<Point2> line = {{-0.5, 0}, {0, 0}, {0.5, 0}};

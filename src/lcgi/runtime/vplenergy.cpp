@@ -159,6 +159,10 @@ struct EscapeSamples {
   std::vector<Vec3> hit;         // hitting directions next to escaping ones: their cells' power
                                  // goes back to the nearest VPL site
   std::vector<uint8_t> refined;  // per grid cell: sampled finely (the silhouette band)
+  // Per sample of escape and hit: the same number for the same sample of the grid in every
+  // frame (cell * refine^2 + sub-sample; a coarse site is its cell's sub-sample 0), for the
+  // Voronoi cells' history.
+  std::vector<uint32_t> escapeKey, hitKey;
 };
 
 // Escape sites (see the header): a coarse grid of samples over the domain; a cell whose centre
@@ -205,6 +209,7 @@ EscapeSamples FindEscapes(const RayTracer& tracer, const Light& light, const Dom
   EscapeSamples out;
   out.refined.assign(state.size(), 0);
   std::vector<Vec3> fine;
+  std::vector<uint32_t> fineKey;
   for (int f = 0; f < d.faces; ++f)
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
@@ -218,20 +223,27 @@ EscapeSamples FindEscapes(const RayTracer& tracer, const Light& light, const Dom
         const uint8_t st = state[cellIndex(f, i, j)];
         const int32_t c = centre[cellIndex(f, i, j)];
         if (!nearMixed && st == 0) continue;  // all hit: the VPLs' cells cover it
+        const uint32_t key = static_cast<uint32_t>(cellIndex(f, i, j) * refine * refine);
         if (!nearMixed && st == 1 && c >= 0) {
           out.escape.push_back(dirs[c]);  // wholly escaping: one coarse site
+          out.escapeKey.push_back(key);
           continue;
         }
         out.refined[cellIndex(f, i, j)] = 1;
         for (int t = 0; t < refine; ++t)
           for (int s = 0; s < refine; ++s) {
             Vec3 dir;
-            if (d.Direction(f, i + (s + 0.5) / refine, j + (t + 0.5) / refine, dir))
+            if (d.Direction(f, i + (s + 0.5) / refine, j + (t + 0.5) / refine, dir)) {
               fine.push_back(dir);
+              fineKey.push_back(key + static_cast<uint32_t>(t * refine + s));
+            }
           }
       }
   const std::vector<uint8_t> fineHit = TraceFromLight(tracer, light.position, fine);
-  for (size_t k = 0; k < fine.size(); ++k) (fineHit[k] ? out.hit : out.escape).push_back(fine[k]);
+  for (size_t k = 0; k < fine.size(); ++k) {
+    (fineHit[k] ? out.hit : out.escape).push_back(fine[k]);
+    (fineHit[k] ? out.hitKey : out.escapeKey).push_back(fineKey[k]);
+  }
   return out;
 }
 
@@ -239,7 +251,8 @@ EscapeSamples FindEscapes(const RayTracer& tracer, const Light& light, const Dom
 
 std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const Vpl> vpls,
                                         const Light& light, const VplEnergyOptions& options,
-                                        double* escaped, VplEnergyStats* stats) {
+                                        double* escaped, VplEnergyStats* stats,
+                                        CellHistory* history) {
   std::vector<double> fraction(vpls.size(), 0.0);
   if (escaped) *escaped = 0;
   if (!IsFinite(light.position)) return fraction;
@@ -306,6 +319,17 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
   VoronoiOptions voronoi = options.voronoi;
   voronoi.algorithm = options.method;
   voronoi.cellsNeeded = numKept;
+  // Keys for the cells' history: a VPL's index, or the number of VPLs plus a sample's key.
+  std::vector<uint32_t> keys;
+  if (history && spot) {
+    keys.resize(numAll);
+    const auto base = static_cast<uint32_t>(vpls.size());
+    for (size_t m = 0; m < numVplSites; ++m) keys[m] = siteIndex[inDiagram[m]];
+    for (size_t k = 0; k < numHit; ++k) keys[numVplSites + k] = base + escapes.hitKey[k];
+    for (size_t k = 0; k < numEscape; ++k) keys[numKept + k] = base + escapes.escapeKey[k];
+    voronoi.history = history;
+    voronoi.keys = keys;
+  }
   if (spot) {
     std::vector<Point2> points(numAll);
     for (size_t k = 0; k < numAll; ++k) {
@@ -353,6 +377,7 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
     local.sites = static_cast<int>(numSites);
     local.escapeSites = static_cast<int>(numEscape);
     local.hitSamples = static_cast<int>(escapes.hit.size());
+    if (!keys.empty()) local.cellsKept = static_cast<int>(history->stats().clipped);
     local.methods.push_back(cells.method);
     local.slabs.push_back(cells.slabs);
     stats->Add(local);
@@ -364,6 +389,7 @@ void VplEnergyStats::Add(const VplEnergyStats& o) {
   sites += o.sites;
   escapeSites += o.escapeSites;
   hitSamples += o.hitSamples;
+  cellsKept += o.cellsKept;
   emitted += o.emitted;
   escaped += o.escaped;
   methods.insert(methods.end(), o.methods.begin(), o.methods.end());
@@ -378,15 +404,18 @@ void VplEnergyStats::Add(const VplEnergyStats& o) {
 
 std::vector<Rgb> ComputeVplPower(const RayTracer& tracer, std::span<const Vpl> vpls,
                                  std::span<const Light> lights, const VplEnergyOptions& options,
-                                 VplEnergyStats* stats) {
+                                 VplEnergyStats* stats, VplEnergyHistory* history) {
   // The lights are independent: their updates run in parallel (each one parallel inside too).
   const size_t numLights = lights.size();
   std::vector<std::vector<double>> fraction(numLights);
   std::vector<double> escaped(numLights, 0.0);
   std::vector<VplEnergyStats> perLight(numLights);
+  if (!options.keepCells) history = nullptr;
+  if (history) history->lights.resize(numLights);
   tbb::parallel_for(size_t{0}, numLights, [&](size_t l) {
     if (lights[l].Power().IsBlack()) return;
-    fraction[l] = LightPowerFractions(tracer, vpls, lights[l], options, &escaped[l], &perLight[l]);
+    fraction[l] = LightPowerFractions(tracer, vpls, lights[l], options, &escaped[l], &perLight[l],
+                                      history ? &history->lights[l] : nullptr);
   });
   std::vector<Rgb> power(vpls.size());
   for (size_t l = 0; l < numLights; ++l) {

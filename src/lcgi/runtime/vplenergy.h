@@ -30,8 +30,9 @@
 // grid neighbours' bisectors (voronoicells.h). This is exact, not a quadrature: the cells equal
 // Qhull's Delaunay duals to rounding (1e-14 sr on 65k random sites; voronoicells_test checks
 // every cell to 1e-9 of the domain's area, VplEnergy.* run with both methods or with the new
-// default), and the cells are independent, so they are computed in parallel. Only the cells
-// whose power is kept (VPL sites and hit samples) are computed; the escape sites only bound
+// default), and the cells are independent, so they are computed in parallel. With a
+// VplEnergyHistory a spot's cells start from their last frame's neighbours (CellHistory). Only the
+// cells whose power is kept (VPL sites and hit samples) are computed; the escape sites only bound
 // them, and their share is what the others do not get. Qhull (kQhull) costs 6-9 us of CPU per
 // site whatever its options and is the fallback when a spherical cell does not fit the
 // clipping (VPL directions on one side of the sphere only, e.g. escapeSamples = 0 in an open
@@ -47,6 +48,7 @@
 #include "lcgi/precompute/surfacepoint.h"
 #include "lcgi/rt/raytracer.h"
 #include "lcgi/runtime/voronoi.h"
+#include "lcgi/runtime/voronoicells.h"
 #include "lcgi/scene/scene.h"
 
 namespace lcgi {
@@ -63,6 +65,10 @@ struct VplEnergyOptions {
   VoronoiAlgorithm method = VoronoiAlgorithm::kClipping;
   /// Voronoi fallback settings (dense sampling when Qhull fails on degenerate input).
   VoronoiOptions voronoi;
+  /// With a VplEnergyHistory (the pipeline's): each frame's spot cells start from their last
+  /// frame's neighbours (ClipDiscCells with a CellHistory). Off for comparisons: the same powers
+  /// to rounding.
+  bool keepCells = true;
 };
 
 /// What happened in one update, for tests and diagnostics.
@@ -70,6 +76,7 @@ struct VplEnergyStats {
   int sites = 0;        ///< VPL sites, summed over the lights
   int escapeSites = 0;  ///< escape sites, summed over the lights
   int hitSamples = 0;   ///< silhouette samples that hit geometry, summed over the lights
+  int cellsKept = 0;    ///< Voronoi cells that kept their last frame's neighbours (history)
   Rgb emitted;          ///< total power of the lights, W, RGB
   Rgb escaped;          ///< power given to escape sites (discarded), W, RGB
   std::vector<VoronoiMethod> methods;  ///< per light: how the cell areas were computed
@@ -87,19 +94,30 @@ struct VplEnergyStats {
   void Add(const VplEnergyStats& o);
 };
 
+/// What the update keeps from frame to frame to go faster: per light, the neighbours of the
+/// Voronoi cells (voronoicells.h; spots' discs only), from which the next frame's cells start.
+/// The same powers to rounding as without it.
+struct VplEnergyHistory {
+  std::vector<CellHistory> lights;
+};
+
 /// The fraction of one light's power (0..1) that each VPL receives; fractions of the escape
 /// sites are reported in *escaped. Zero for VPLs that cannot see the light or face away.
+/// history: this light's cells of the last frame (the same VPLs), replaced by this frame's.
 [[nodiscard]] std::vector<double> LightPowerFractions(const RayTracer& tracer,
                                                       std::span<const Vpl> vpls, const Light& light,
                                                       const VplEnergyOptions& options = {},
                                                       double* escaped = nullptr,
-                                                      VplEnergyStats* stats = nullptr);
+                                                      VplEnergyStats* stats = nullptr,
+                                                      CellHistory* history = nullptr);
 
 /// Power Phi_i (W, RGB) each VPL receives from the real lights, summed over the lights.
+/// history: the last frame's (the same VPLs; resized to the lights), replaced by this frame's.
 [[nodiscard]] std::vector<Rgb> ComputeVplPower(const RayTracer& tracer, std::span<const Vpl> vpls,
                                                std::span<const Light> lights,
                                                const VplEnergyOptions& options = {},
-                                               VplEnergyStats* stats = nullptr);
+                                               VplEnergyStats* stats = nullptr,
+                                               VplEnergyHistory* history = nullptr);
 
 /// Radiant intensity along the normal of each VPL, W/sr, RGB: I_i = albedo_i Phi_i / pi (the
 /// VPL re-emits albedo_i Phi_i as a cosine emitter, I_i(w) = I_i max(0, dot(w, n_i))).

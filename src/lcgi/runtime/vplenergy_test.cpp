@@ -363,6 +363,45 @@ TEST(VplEnergy, TwoLightsGiveTheSumOfEach) {
   }
 }
 
+TEST(VplEnergy, KeptCellsGiveTheSamePowerAsFreshCells) {
+  // A spot in the open scene (escape sites and silhouette samples among the sites), moving in
+  // small steps, then jumping and turning; its cells start from the last frame's neighbours.
+  const OpenScene open;
+  const RayTracer tracer(open.scene);
+  CellHistory history;
+  for (int frame = 0; frame < 7; ++frame) {
+    const float t = frame < 4 ? 0.004f * frame : 0.1f * frame;
+    const float turn = frame < 4 ? 0 : t;
+    const Light light = SpotLight({0.2f + t, 0.8f, 0.3f - 0.5f * t}, {0.3f + turn, -1, -0.5f});
+    VplEnergyStats kept, fresh;
+    double escapedKept = 0, escapedFresh = 0;
+    const std::vector<double> a =
+        LightPowerFractions(tracer, open.vpls, light, {}, &escapedKept, &kept, &history);
+    const std::vector<double> b =
+        LightPowerFractions(tracer, open.vpls, light, {}, &escapedFresh, &fresh);
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-12) << "frame " << frame;
+    EXPECT_NEAR(escapedKept, escapedFresh, 1e-12);
+    EXPECT_GT(kept.hitSamples, 0);
+    if (frame == 0) {
+      EXPECT_EQ(kept.cellsKept, 0);
+    } else if (frame < 4) {  // small steps keep most cells
+      EXPECT_GT(kept.cellsKept, (kept.sites + kept.escapeSites + kept.hitSamples) / 2);
+    }
+  }
+  // Through ComputeVplPower, with a point light beside (no history of its own is used).
+  VplEnergyHistory lights;
+  const std::vector<Light> both = {SpotLight({0.2f, 0.8f, 0.3f}, {0.3f, -1, -0.5f}),
+                                   PointLight({-0.4f, 0.7f, 0.1f})};
+  for (int frame = 0; frame < 3; ++frame) {
+    const std::vector<Rgb> a = ComputeVplPower(tracer, open.vpls, both, {}, nullptr, &lights);
+    const std::vector<Rgb> b = ComputeVplPower(tracer, open.vpls, both);
+    for (size_t i = 0; i < a.size(); ++i)
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(a[i][c], b[i][c], 1e-6f * (1 + b[i][c]));
+  }
+  EXPECT_EQ(lights.lights.size(), 2u);
+}
+
 TEST(VplEnergy, TinyLightStepGivesTinyChange) {
   const Scene s = IcoSphere(2, 4);
   const RayTracer tracer(s);
