@@ -3,6 +3,7 @@
 #include "lcgi/runtime/voronoicells.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -121,6 +122,12 @@ class CellPolygon {
     cur_ ^= 1;
     m_ = n;
     return 1;
+  }
+  /// Sets the polygon to the given vertices and edge ids (m <= kMaxVertices).
+  void Set(const double* x, const double* y, const uint32_t* ids, int m) {
+    cur_ = 0, m_ = m;
+    for (int i = 0; i < m; ++i) buf_[0][0][i] = x[i], buf_[0][1][i] = y[i], id_[0][i] = ids[i];
+    for (int i = m; i < m + 3 && m > 0; ++i) buf_[0][0][i] = x[0], buf_[0][1][i] = y[0];
   }
   /// Largest squared distance of a vertex from the local origin (the site).
   [[nodiscard]] double MaxRadius2() const {
@@ -401,16 +408,69 @@ struct DiscSites {
     return !overflow;
   }
 
+  // Cell of site e when the bisectors of the given sites are exactly its edges, in
+  // counter-clockwise order (its last frame's neighbours, none of them changed): vertex k where
+  // the lines of hints k - 1 and k meet, accepted when the lines turn left at every vertex and
+  // every vertex keeps to every line and to the starting domain (Start's square and tangent), as
+  // the intersection of those half-planes then is this polygon. False otherwise (the caller
+  // clips instead): O(m) vertices and one O(m^2) test, against m clips of O(m) each.
+  bool FromEdges(size_t e, std::span<const uint32_t> hints, CellPolygon& poly) const {
+    constexpr int kLines = 32;
+    const int m = static_cast<int>(hints.size());
+    if (m < 3 || m + 5 > kLines) return false;
+    const double sx = pos[2 * e], sy = pos[2 * e + 1];
+    alignas(64) double a[kLines], b[kLines], c[kLines];
+    for (int k = 0; k < m; ++k) {
+      const uint32_t j = hints[k];
+      a[k] = pos[2 * j] - sx, b[k] = pos[2 * j + 1] - sy;
+      c[k] = 0.5 * (a[k] * a[k] + b[k] * b[k]);
+      if (!(c[k] > 0)) return false;  // a duplicate
+    }
+    // The domain: the square x, -x, y, -y <= radius -+ s, and the tangent.
+    const double d = std::sqrt(sx * sx + sy * sy);
+    const double da[5] = {1, -1, 0, 0, d > 0 ? sx / d : 0};
+    const double db[5] = {0, 0, 1, -1, d > 0 ? sy / d : 0};
+    const double dc[5] = {radius - sx, radius + sx, radius - sy, radius + sy,
+                          d > 0 ? radius - d : kInf};
+    for (int k = 0; k < 5; ++k) a[m + k] = da[k], b[m + k] = db[k], c[m + k] = dc[k];
+    const int lines = m + 5;
+    double x[kLines], y[kLines];
+    for (int k = 0; k < m; ++k) {
+      const int p = k == 0 ? m - 1 : k - 1;
+      const double det = a[p] * b[k] - b[p] * a[k];  // > 0: a left turn from line p to line k
+      if (!(det > 0)) return false;
+      x[k] = (c[p] * b[k] - c[k] * b[p]) / det;
+      y[k] = (a[p] * c[k] - a[k] * c[p]) / det;
+    }
+    for (int k = 0; k < m; ++k) {
+      const int p = k == 0 ? m - 1 : k - 1;
+      double worst = -kInf;
+      for (int j = 0; j < lines; ++j) {
+        const double f = a[j] * x[k] + b[j] * y[k] - c[j];
+        worst = std::max(worst, j == k || j == p ? -kInf : f);
+      }
+      if (worst > 0) return false;
+    }
+    poly.Set(x, y, hints.data(), m);
+    return true;
+  }
+
   // Cell of site e clipped only by the bisectors of the given sites (a superset of its cell).
   // False when a clip overflowed, a hint duplicates the site or the polygon vanished: the cell
   // must then be searched.
-  bool Clip(size_t e, std::span<const uint32_t> hints, CellPolygon& poly) const {
+  // Hints from index `likely` on are tested first (they seldom cut).
+  bool Clip(size_t e, std::span<const uint32_t> hints, CellPolygon& poly,
+            size_t likely = SIZE_MAX) const {
     const double sx = pos[2 * e], sy = pos[2 * e + 1];
     Start(e, poly);
-    for (const uint32_t j : hints) {
+    for (size_t k = 0; k < hints.size(); ++k) {
+      const uint32_t j = hints[k];
       const double dx = pos[2 * j] - sx, dy = pos[2 * j + 1] - sy;
       const double half = 0.5 * (dx * dx + dy * dy);
-      if (!(half > 0) || poly.Clip<false>(dx, dy, half, j) < 0) return false;
+      if (!(half > 0)) return false;
+      const int changed =
+          k < likely ? poly.Clip<false>(dx, dy, half, j) : poly.Clip<true>(dx, dy, half, j);
+      if (changed < 0) return false;
     }
     return poly.size() >= 3;
   }
@@ -486,6 +546,9 @@ class CellEdges {
   }
 
   [[nodiscard]] int Count(size_t i) const { return count_[i]; }
+  /// A cell of at most kSlots edges: its ids and flags.
+  [[nodiscard]] const uint32_t* Row(size_t i) const { return &ids_[i * kSlots]; }
+  [[nodiscard]] uint32_t Flags(size_t i) const { return flags_[i]; }
   [[nodiscard]] uint32_t Id(size_t i, int k) const {
     return count_[i] <= kSlots ? ids_[i * kSlots + k] : large_[i][k] & kIdMask;
   }
@@ -558,10 +621,14 @@ bool ClipDiscCells(std::span<const Point2> points, double radius, std::vector<do
 // the cells meet edge to edge and vertex to vertex inside the disc, so every point of the disc
 // away from the edges lies in the same number m of cells; m >= 1 as the C_i contain the V_i,
 // and the areas sum to m times the disc's (checked: m = 1). With m = 1 no C_i can hold a point
-// of another V_j, so C_i = V_i. A searched cell is exact by itself; a failed check marks the
-// cells of the vertex or edge that were clipped from hints, and they are searched. The check of
+// of another V_j, so C_i = V_i. (A cell with disc area but no vertex or edge in the disc holds
+// the whole disc: m = 2 unless it is the only site, so such a clipped cell is redone at once.)
+// A searched cell is exact by itself. A failed check marks the clipped cells of its vertex or
+// edge, which are clipped again by their edges and their edges' edges (after one flip of a
+// diagonal the new neighbour is among them) and searched if they fail once more. The check of
 // a cell depends on its own edges and those of its edges' cells only, so after a round only the
-// redone cells and the cells of their old and new edges are checked again.
+// redone cells, the cells of their old and new edges and the cells whose check failed (a redone
+// cell may still lack the site that found it wrong) are checked again.
 bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> keys, double radius,
                    std::vector<double>& area, CellHistory& history) {
   const size_t n = points.size();
@@ -590,11 +657,17 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
   CellEdges edges(n);
   std::vector<double> cellArea(n, 0.0);
   std::vector<uint8_t> searched(n, 0);  // exact (no hints)
-  std::vector<std::atomic<uint8_t>> redo(n);
+  std::vector<std::atomic<uint8_t>> redo(n), recheck(n);
   std::atomic<bool> failed = false;
 
-  // Computes the cells of the listed sites (ascending), from hints where allowed.
-  auto compute = [&](const std::vector<uint32_t>& list, bool useHints) {
+  // Computes the cells of the listed sites (ascending): from the last call's neighbours
+  // (kHistory), from the ring hints gathered for them (kRing: ringHints, kRingSlots per site of
+  // the list, their own edges first, ringOwn of them), or searched.
+  enum class Mode { kHistory, kRing, kSearch };
+  constexpr int kRingSlots = 64;
+  std::vector<uint32_t> ringHints;
+  std::vector<uint8_t> ringCount, ringOwn;
+  auto compute = [&](const std::vector<uint32_t>& list, Mode mode) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, list.size(), 128), [&](const auto& r) {
       if (failed.load(std::memory_order_relaxed)) return;
       CellPolygon poly;
@@ -602,12 +675,16 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
       for (size_t t = r.begin(); t < r.end(); ++t) {
         const uint32_t e = list[t];
         bool clipped = false;
-        if (useHints) {
+        if (mode == Mode::kHistory) {
           int count = 0;
           for (const uint32_t key : history.Neighbours(keyOf[e]))
             if (key <= maxKey && siteOfKey[key] != UINT32_MAX && count < kMaxVertices)
               hints[count++] = siteOfKey[key];
-          clipped = count > 0 && sites.Clip(e, std::span<const uint32_t>(hints, count), poly);
+          const std::span<const uint32_t> h(hints, count);
+          clipped = count > 0 && (sites.FromEdges(e, h, poly) || sites.Clip(e, h, poly));
+        } else if (mode == Mode::kRing) {
+          const std::span<const uint32_t> h(&ringHints[t * kRingSlots], ringCount[t]);
+          clipped = !h.empty() && sites.Clip(e, h, poly, ringOwn[t]);
         }
         bool owned = true;
         if (!clipped) {
@@ -639,23 +716,43 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
       for (size_t t = r.begin(); t < r.end(); ++t) {
         const uint32_t i = list[t];
         const int m = edges.Count(i);
-        for (int k = 0; k < m; ++k) {
-          const uint32_t cur = edges.Id(i, k);
-          if (cur == kDomainLine) continue;
-          bool ok = true, marked = false;
-          if (edges.Inside(i, k)) {
-            const uint32_t prev = edges.Id(i, k == 0 ? m - 1 : k - 1);
+        bool failedHere = false, marked = false, features = false;
+        auto visit = [&](uint32_t prev, uint32_t cur, bool inside, bool chord) {
+          if (cur == kDomainLine) return;
+          bool ok = true;
+          if (inside) {
+            features = true;
             if (prev != kDomainLine)
               ok = edges.Adjacent(prev, i, cur) && edges.Adjacent(cur, i, prev);
             if (!ok) marked |= mark(prev);
           }
-          if (ok && edges.Chord(i, k)) ok = edges.HasEdge(cur, i);
+          if (ok && chord) {
+            features = true;
+            ok = edges.HasEdge(cur, i);
+          }
           if (!ok) {
+            failedHere = true;
             marked |= mark(i);
             marked |= mark(cur);
           }
-          if (marked) clean = false;
+        };
+        if (m <= CellEdges::kSlots) {  // the row and its flags read once
+          const uint32_t* row = edges.Row(i);
+          const uint32_t flags = edges.Flags(i);
+          for (int k = 0; k < m; ++k)
+            visit(row[k == 0 ? m - 1 : k - 1], row[k], (flags >> k) & 1, (flags >> (16 + k)) & 1);
+        } else {
+          for (int k = 0; k < m; ++k)
+            visit(edges.Id(i, k == 0 ? m - 1 : k - 1), edges.Id(i, k), edges.Inside(i, k),
+                  edges.Chord(i, k));
         }
+        // A cell with disc area but no vertex or edge inside the disc holds all of it: wrong
+        // unless it is the only site.
+        if (!features && n > 1 && cellArea[i] > 0) failedHere = true, marked |= mark(i);
+        // A failure marks clipped cells only; the cell that found it is checked again once
+        // they are redone (they may come back still wrong, and only its check can tell).
+        if (failedHere) recheck[i].store(1, std::memory_order_relaxed);
+        if (marked) clean = false;
       }
     });
     return clean.load();
@@ -664,26 +761,29 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
   std::vector<uint32_t> list(n), toCheck;
   for (size_t e = 0; e < n; ++e) list[e] = static_cast<uint32_t>(e);
   const bool hinted = !history.Empty();
-  compute(list, hinted);
+  compute(list, hinted ? Mode::kHistory : Mode::kSearch);
   if (hinted) toCheck = list;
-  std::vector<uint8_t> listed(n, 0);
+  std::vector<uint8_t> listed(n, 0), repaired(n, 0);
+  std::vector<uint32_t> ringList, searchList;
+  size_t stampBase = 0;
+  tbb::enumerable_thread_specific<std::vector<uint32_t>> stamps(std::vector<uint32_t>(n, 0));
   constexpr int kMaxRounds = 8;
   for (int round = 0; hinted && !failed; ++round) {
     list.clear();
     if (round == kMaxRounds) {  // give up on the hints
       for (size_t e = 0; e < n; ++e)
-        if (!searched[e]) list.push_back(static_cast<uint32_t>(e));
+        if (!searched[e]) list.push_back(static_cast<uint32_t>(e)), repaired[e] = 1;
     } else if (!check(toCheck)) {
-      for (size_t e = 0; e < n; ++e)
-        if (redo[e].exchange(0, std::memory_order_relaxed))
-          list.push_back(static_cast<uint32_t>(e));
+      for (size_t e = 0; e < n; ++e)  // (plain loads: an exchange locks the bus)
+        if (redo[e].load(std::memory_order_relaxed))
+          redo[e].store(0, std::memory_order_relaxed), list.push_back(static_cast<uint32_t>(e));
     } else {
       // Consistent: the areas must sum to the disc's once (m = 1 above), else search them all.
       double sum = 0;
       for (const double a : cellArea) sum += a;
       if (sum <= std::numbers::pi * radius * radius * (1 + 1e-9)) break;
       for (size_t e = 0; e < n; ++e)
-        if (!searched[e]) list.push_back(static_cast<uint32_t>(e));
+        if (!searched[e]) list.push_back(static_cast<uint32_t>(e)), repaired[e] = 1;
     }
     if (list.empty()) break;
     // To check again: the redone cells and the cells of their old and new edges.
@@ -697,8 +797,40 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
       }
     };
     addEdges();
-    compute(list, false);
+    // A cell is first clipped again by its edges and theirs (after a flip of the diagonal of
+    // two cells the new neighbour is a neighbour's neighbour), then searched if it fails again.
+    ringList.clear(), searchList.clear();
+    for (const uint32_t e : list) (repaired[e] ? searchList : ringList).push_back(e);
+    ringHints.assign(ringList.size() * kRingSlots, 0);
+    ringCount.assign(ringList.size(), 0), ringOwn.assign(ringList.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, ringList.size(), 64), [&](const auto& r) {
+      std::vector<uint32_t>& stamp = stamps.local();
+      for (size_t t = r.begin(); t < r.end(); ++t) {
+        const uint32_t e = ringList[t];
+        uint32_t* h = &ringHints[t * kRingSlots];
+        int count = 0;
+        const auto mark = static_cast<uint32_t>(stampBase + t + 1);
+        stamp[e] = mark;
+        auto add = [&](uint32_t c) {
+          if (c < n && stamp[c] != mark && count < kRingSlots) stamp[c] = mark, h[count++] = c;
+        };
+        for (int k = 0; k < edges.Count(e); ++k) add(edges.Id(e, k));
+        ringOwn[t] = static_cast<uint8_t>(count);
+        for (int k = 0; k < ringOwn[t]; ++k)
+          for (int l = 0; l < edges.Count(h[k]); ++l) add(edges.Id(h[k], l));
+        ringCount[t] = static_cast<uint8_t>(count);
+        repaired[e] = 1;
+      }
+    });
+    stampBase += ringList.size();
+    compute(ringList, Mode::kRing);
+    compute(searchList, Mode::kSearch);
     addEdges();
+    for (size_t e = 0; e < n; ++e) {
+      if (!recheck[e].load(std::memory_order_relaxed)) continue;
+      recheck[e].store(0, std::memory_order_relaxed);
+      if (!listed[e]) listed[e] = 1, toCheck.push_back(static_cast<uint32_t>(e));
+    }
     for (const uint32_t c : toCheck) listed[c] = 0;
     std::sort(toCheck.begin(), toCheck.end());
     stats.rounds = round + 1;
@@ -711,27 +843,30 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
     area[sites.grid.index[e]] = cellArea[e];
     (searched[e] ? stats.searched : stats.clipped) += 1;
   }
-  // The neighbours' keys of every cell, in this call's grid order, found by key.
-  std::vector<uint32_t> begin(static_cast<size_t>(maxKey) + 1, 0), count(begin.size(), 0);
+  // The neighbours' keys of every cell, in this call's grid order, found by key (into the
+  // history's own vectors: the last call's neighbours are no longer read).
   std::vector<uint32_t> offset(n + 1, 0);
-  for (size_t e = 0; e < n; ++e) {
-    uint32_t c = 0;
-    for (int k = 0; k < edges.Count(e); ++k) c += edges.Id(e, k) != kDomainLine;
-    offset[e + 1] = offset[e] + c;
-    begin[keyOf[e]] = offset[e];
-    count[keyOf[e]] = c;
-  }
-  std::vector<uint32_t> neighbours(offset[n]);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const auto& r) {
     for (size_t e = r.begin(); e < r.end(); ++e) {
-      uint32_t at = offset[e];
-      for (int k = 0; k < edges.Count(e); ++k)
-        if (const uint32_t id = edges.Id(e, k); id != kDomainLine) neighbours[at++] = keyOf[id];
+      uint32_t c = 0;
+      for (int k = 0; k < edges.Count(e); ++k) c += edges.Id(e, k) != kDomainLine;
+      offset[e + 1] = c;
     }
   });
-  history.begin_.swap(begin);
-  history.count_.swap(count);
-  history.neighbours_.swap(neighbours);
+  for (size_t e = 0; e < n; ++e) offset[e + 1] += offset[e];
+  history.begin_.assign(static_cast<size_t>(maxKey) + 1, 0);
+  history.count_.assign(history.begin_.size(), 0);
+  history.neighbours_.resize(offset[n]);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const auto& r) {
+    for (size_t e = r.begin(); e < r.end(); ++e) {
+      history.begin_[keyOf[e]] = offset[e];  // keys are unique
+      history.count_[keyOf[e]] = offset[e + 1] - offset[e];
+      uint32_t at = offset[e];
+      for (int k = 0; k < edges.Count(e); ++k)
+        if (const uint32_t id = edges.Id(e, k); id != kDomainLine)
+          history.neighbours_[at++] = keyOf[id];
+    }
+  });
   history.stats_ = stats;
   return true;
 }
