@@ -71,7 +71,7 @@ void AddGiOptions(CLI::App& app, GiArgs& args, bool withSwitch) {
 
 void AddKeptCellsOption(CLI::App& app, bool& keepCells) {
   app.add_flag("!--no-kept-cells", keepCells,
-               "every frame's Voronoi cells of a spot searched afresh (not started from the last "
+               "every frame's Voronoi cells searched afresh (not started from the last "
                "frame's neighbours; the same light to rounding)");
 }
 

@@ -640,7 +640,15 @@ VoronoiAreas SphereVoronoiAreas(std::span<const Vec3> directions, const VoronoiO
           std::lower_bound(valid.begin(), valid.end(), options.cellsNeeded,
                            [](int i, size_t n) { return static_cast<size_t>(i) < n; }) -
           valid.begin());
-      if (ClipSphereCells(unit, local, needed) && ClippedAreasValid(local, needed, 4 * kPiD)) {
+      bool clipped = false;
+      if (options.history && options.keys.size() == directions.size()) {
+        std::vector<uint32_t> keys(valid.size());
+        for (size_t k = 0; k < valid.size(); ++k) keys[k] = options.keys[valid[k]];
+        clipped = ClipSphereCells(unit, keys, local, *options.history);
+      } else {
+        clipped = ClipSphereCells(unit, local, needed);
+      }
+      if (clipped && ClippedAreasValid(local, needed, 4 * kPiD)) {
         for (size_t k = 0; k < valid.size(); ++k) out.area[valid[k]] = local[k];
         out.method = VoronoiMethod::kClipping;
         if (needed >= valid.size()) Normalise(out.area, 4 * kPiD);

@@ -59,7 +59,7 @@ struct VoronoiOptions {
   /// Clipping then computes just those cells (the others' areas are 0, and the areas sum to
   /// the domain's area minus the others' share); Qhull computes all anyway.
   size_t cellsNeeded = SIZE_MAX;
-  /// Disc cells by clipping only: the last call's cells' neighbours (voronoicells.h), which
+  /// Cells by clipping only: the last call's cells' neighbours (voronoicells.h), which
   /// start this call's cells and are replaced by them, and one unique key per input site that
   /// names the same site from call to call. All cells are then computed (cellsNeeded is
   /// ignored); the same areas to rounding.

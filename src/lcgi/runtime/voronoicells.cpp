@@ -338,17 +338,27 @@ void Perpendicular(const double* a, double* t) {
   for (int k = 0; k < 3; ++k) t[k] *= inv;
 }
 
+// A site's bisector with another, in the site's local frame: a x + b y <= c.
+struct Line {
+  double a = 0, b = 0, c = 0;
+};
+
 // The disc's cells: sites as interleaved xy, their grid (about 0.7 sites per cell over their
 // bounding box: the ring search then visits the near sites about in order of distance; one
 // thread, cells ms per frame with 0.7 / 2 sites per cell: colourful 65611 VPLs (26474 sites)
 // 26.6 / 30.0, maze 30k (4499) 5.9 / 7.3; 20000 uniform random sites 17.6 / 18.5 (a Zen 1
 // machine, before the tangent cut; 0.15-0.7 made no difference on Zen 3 after it).
-// Sites are numbered by their grid entry (grid order: neighbours have near numbers).
+// Sites are numbered by their grid entry (grid order: neighbours have near numbers). The local
+// frame of a site is the plane shifted to it.
 struct DiscSites {
   std::vector<double> p;  // 2 per input site
   double radius = 1;
   SiteGrid<2> grid;
   const double* pos = nullptr;  // grid.pos: 2 per entry
+
+  struct Local {
+    double x = 0, y = 0;
+  };
 
   static std::vector<double> Interleave(std::span<const Point2> points) {
     std::vector<double> p(2 * points.size());
@@ -368,39 +378,56 @@ struct DiscSites {
         grid(p, Measure(p, r), 0.7, size_t{1} << 22),
         pos(grid.pos.data()) {}
 
-  // The square around the disc, relative to site e, cut by the disc's tangent at the site's
-  // direction (x.u <= radius for the unit u towards the site: a half-plane that holds the disc,
-  // so the area inside the disc is the same). Near the rim the cell would otherwise reach out
-  // to the square's sides: a large polygon, and every site within twice its reach examined.
-  void Start(size_t e, CellPolygon& poly) const {
-    const double sx = pos[2 * e], sy = pos[2 * e + 1];
-    poly.Square(-radius - sx, -radius - sy, radius - sx, radius - sy);
-    if (const double d = std::sqrt(sx * sx + sy * sy); d > 0) poly.Clip(sx / d, sy / d, radius - d);
+  [[nodiscard]] size_t size() const { return grid.index.size(); }
+  [[nodiscard]] double Total() const { return std::numbers::pi * radius * radius; }
+  [[nodiscard]] Local LocalOf(size_t e) const { return {pos[2 * e], pos[2 * e + 1]}; }
+  [[nodiscard]] Line Bisector(const Local& s, uint32_t f) const {
+    const double dx = pos[2 * f] - s.x, dy = pos[2 * f + 1] - s.y;
+    return {dx, dy, 0.5 * (dx * dx + dy * dy)};  // p.d <= |d|^2 / 2
   }
+  // The starting polygon: the square around the disc, relative to the site, cut by the disc's
+  // tangent at the site's direction (x.u <= radius for the unit u towards the site: a
+  // half-plane that holds the disc, so the area inside the disc is the same). Near the rim the
+  // cell would otherwise reach out to the square's sides: a large polygon, and every site within
+  // twice its reach examined. Its lines into out (5); returns their count.
+  int DomainLines(const Local& s, Line* out) const {
+    const double d = std::sqrt(s.x * s.x + s.y * s.y);
+    out[0] = {1, 0, radius - s.x}, out[1] = {-1, 0, radius + s.x};
+    out[2] = {0, 1, radius - s.y}, out[3] = {0, -1, radius + s.y};
+    out[4] = d > 0 ? Line{s.x / d, s.y / d, radius - d} : Line{0, 0, kInf};
+    return 5;
+  }
+  void Start(const Local& s, CellPolygon& poly) const {
+    poly.Square(-radius - s.x, -radius - s.y, radius - s.x, radius - s.y);
+    if (const double d = std::sqrt(s.x * s.x + s.y * s.y); d > 0)
+      poly.Clip(s.x / d, s.y / d, radius - d);
+  }
+  // Whether a cell clipped from hints can stand (any cell can in the disc).
+  [[nodiscard]] bool Acceptable(const CellPolygon& poly) const { return poly.size() >= 3; }
 
   // Cell of site e, searched in the grid (edges' ids: site numbers). False on overflow; *owned
   // false when an earlier exact duplicate (by input index) owns the cell.
   bool Search(size_t e, CellPolygon& poly, bool* owned) const {
     const size_t self = grid.index[e];
-    const double sx = pos[2 * e], sy = pos[2 * e + 1];
-    Start(e, poly);
+    const Local s = LocalOf(e);
+    Start(s, poly);
     double q = poly.MaxRadius2();  // R^2: a site farther than 2R cannot cut the polygon
     bool overflow = false;
     *owned = true;
     SearchNeighbours(
         grid, &grid.pos[2 * e], [&] { return q; },
         [&](uint32_t f) {
-          const double dx = grid.pos[2 * f] - sx, dy = grid.pos[2 * f + 1] - sy;
+          const double dx = grid.pos[2 * f] - s.x, dy = grid.pos[2 * f + 1] - s.y;
           return 0.5 * (dx * dx + dy * dy);
         },
-        [&](uint32_t f, double half) {  // bisector: p.d <= |d|^2 / 2
+        [&](uint32_t f, double half) {
           if (f == e) return true;
-          const double dx = grid.pos[2 * f] - sx, dy = grid.pos[2 * f + 1] - sy;
           if (half == 0) {
             *owned = grid.index[f] > self;  // an earlier duplicate owns the cell
             return *owned;
           }
-          const int changed = poly.Clip(dx, dy, half, f);
+          const Line l = Bisector(s, f);
+          const int changed = poly.Clip(l.a, l.b, half, f);
           if (changed < 0) return !(overflow = true);
           if (changed > 0) q = poly.size() >= 3 ? poly.MaxRadius2() : 0;
           return true;
@@ -408,83 +435,17 @@ struct DiscSites {
     return !overflow;
   }
 
-  // Cell of site e when the bisectors of the given sites are exactly its edges, in
-  // counter-clockwise order (its last frame's neighbours, none of them changed): vertex k where
-  // the lines of hints k - 1 and k meet, accepted when the lines turn left at every vertex and
-  // every vertex keeps to every line and to the starting domain (Start's square and tangent), as
-  // the intersection of those half-planes then is this polygon. False otherwise (the caller
-  // clips instead): O(m) vertices and one O(m^2) test, against m clips of O(m) each.
-  bool FromEdges(size_t e, std::span<const uint32_t> hints, CellPolygon& poly) const {
-    constexpr int kLines = 32;
-    const int m = static_cast<int>(hints.size());
-    if (m < 3 || m + 5 > kLines) return false;
-    const double sx = pos[2 * e], sy = pos[2 * e + 1];
-    alignas(64) double a[kLines], b[kLines], c[kLines];
-    for (int k = 0; k < m; ++k) {
-      const uint32_t j = hints[k];
-      a[k] = pos[2 * j] - sx, b[k] = pos[2 * j + 1] - sy;
-      c[k] = 0.5 * (a[k] * a[k] + b[k] * b[k]);
-      if (!(c[k] > 0)) return false;  // a duplicate
-    }
-    // The domain: the square x, -x, y, -y <= radius -+ s, and the tangent.
-    const double d = std::sqrt(sx * sx + sy * sy);
-    const double da[5] = {1, -1, 0, 0, d > 0 ? sx / d : 0};
-    const double db[5] = {0, 0, 1, -1, d > 0 ? sy / d : 0};
-    const double dc[5] = {radius - sx, radius + sx, radius - sy, radius + sy,
-                          d > 0 ? radius - d : kInf};
-    for (int k = 0; k < 5; ++k) a[m + k] = da[k], b[m + k] = db[k], c[m + k] = dc[k];
-    const int lines = m + 5;
-    double x[kLines], y[kLines];
-    for (int k = 0; k < m; ++k) {
-      const int p = k == 0 ? m - 1 : k - 1;
-      const double det = a[p] * b[k] - b[p] * a[k];  // > 0: a left turn from line p to line k
-      if (!(det > 0)) return false;
-      x[k] = (c[p] * b[k] - c[k] * b[p]) / det;
-      y[k] = (a[p] * c[k] - a[k] * c[p]) / det;
-    }
-    for (int k = 0; k < m; ++k) {
-      const int p = k == 0 ? m - 1 : k - 1;
-      double worst = -kInf;
-      for (int j = 0; j < lines; ++j) {
-        const double f = a[j] * x[k] + b[j] * y[k] - c[j];
-        worst = std::max(worst, j == k || j == p ? -kInf : f);
-      }
-      if (worst > 0) return false;
-    }
-    poly.Set(x, y, hints.data(), m);
-    return true;
-  }
-
-  // Cell of site e clipped only by the bisectors of the given sites (a superset of its cell).
-  // False when a clip overflowed, a hint duplicates the site or the polygon vanished: the cell
-  // must then be searched.
-  // Hints from index `likely` on are tested first (they seldom cut).
-  bool Clip(size_t e, std::span<const uint32_t> hints, CellPolygon& poly,
-            size_t likely = SIZE_MAX) const {
-    const double sx = pos[2 * e], sy = pos[2 * e + 1];
-    Start(e, poly);
-    for (size_t k = 0; k < hints.size(); ++k) {
-      const uint32_t j = hints[k];
-      const double dx = pos[2 * j] - sx, dy = pos[2 * j + 1] - sy;
-      const double half = 0.5 * (dx * dx + dy * dy);
-      if (!(half > 0)) return false;
-      const int changed =
-          k < likely ? poly.Clip<false>(dx, dy, half, j) : poly.Clip<true>(dx, dy, half, j);
-      if (changed < 0) return false;
-    }
-    return poly.size() >= 3;
-  }
-
   // Area of site e's cell (poly, relative to the site) inside the disc.
   [[nodiscard]] double Area(size_t e, const CellPolygon& poly) const {
     if (poly.size() < 3) return 0;
-    const double sx = pos[2 * e], sy = pos[2 * e + 1], r2 = radius * radius;
+    const Local s = LocalOf(e);
+    const double r2 = radius * radius;
     const int m = poly.size();
     const double* x = poly.x();
     const double* y = poly.y();
     bool inside = true;
     for (int k = 0; k < m && inside; ++k)
-      inside = (sx + x[k]) * (sx + x[k]) + (sy + y[k]) * (sy + y[k]) <= r2;
+      inside = (s.x + x[k]) * (s.x + x[k]) + (s.y + y[k]) * (s.y + y[k]) <= r2;
     if (inside) {
       double twice = 0;  // shoelace
       for (int k = 0; k < m; ++k) {
@@ -494,13 +455,217 @@ struct DiscSites {
       return 0.5 * std::abs(twice);
     }
     Point2 abs[kMaxVertices];
-    for (int k = 0; k < m; ++k) abs[k] = {sx + x[k], sy + y[k]};
+    for (int k = 0; k < m; ++k) abs[k] = {s.x + x[k], s.y + y[k]};
     return CirclePolygonArea(std::span<const Point2>(abs, m), radius);
+  }
+
+  // For the check: whether vertex k lies inside the disc, and whether edge k (from vertex k)
+  // crosses the disc with both ends outside it.
+  void EdgeFlags(const Local& s, const CellPolygon& poly, int k, bool* inside, bool* chord) const {
+    const int m = poly.size(), l = k + 1 == m ? 0 : k + 1;
+    const double r2 = radius * radius;
+    const double ax = s.x + poly.x()[k], ay = s.y + poly.y()[k];
+    const double bx = s.x + poly.x()[l], by = s.y + poly.y()[l];
+    const bool aIn = ax * ax + ay * ay < r2, bIn = bx * bx + by * by < r2;
+    *inside = aIn;
+    *chord = false;
+    if (!aIn && !bIn && poly.ids()[k] != kDomainLine) {
+      // Nearest point of the segment to the disc's centre.
+      const double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
+      const double t = len2 > 0 ? std::clamp(-(ax * dx + ay * dy) / len2, 0.0, 1.0) : 0.0;
+      const double cx = ax + t * dx, cy = ay + t * dy;
+      *chord = cx * cx + cy * cy < r2;
+    }
   }
 };
 
+// The sphere's cells, in the gnomonic projection onto the tangent plane of each site (frame
+// t1, t2): great circles map to lines, the bisector plane of unit sites s and t is the line
+// u (t1.d) + v (t2.d) <= |d|^2 / 2 with d = t - s. About 1.5 sites per cell of the grid that the
+// sphere crosses (one thread, cornell 65k VPLs, 47892 sites: 59 ms of cells per frame, 65 ms
+// with 3 sites per cell, 61 ms with 0.75). A cell that reaches the starting square (83 degrees
+// from its site along the axes) cannot be represented.
+struct SphereSites {
+  SiteGrid<3> grid;
+  const double* pos = nullptr;  // grid.pos: 3 per entry
+
+  struct Local {
+    double s[3], t1[3], t2[3];
+  };
+
+  explicit SphereSites(std::span<const double> unitXyz)
+      : grid(unitXyz, 4 * std::numbers::pi, 1.5, size_t{1} << 22), pos(grid.pos.data()) {}
+
+  [[nodiscard]] size_t size() const { return grid.index.size(); }
+  [[nodiscard]] static double Total() { return 4 * std::numbers::pi; }
+  [[nodiscard]] Local LocalOf(size_t e) const {
+    Local l;
+    for (int k = 0; k < 3; ++k) l.s[k] = pos[3 * e + k];
+    Perpendicular(l.s, l.t1);
+    l.t2[0] = l.s[1] * l.t1[2] - l.s[2] * l.t1[1];
+    l.t2[1] = l.s[2] * l.t1[0] - l.s[0] * l.t1[2];
+    l.t2[2] = l.s[0] * l.t1[1] - l.s[1] * l.t1[0];
+    return l;
+  }
+  [[nodiscard]] Line Bisector(const Local& l, uint32_t f) const {
+    const double* t = &pos[3 * f];
+    const double d[3] = {t[0] - l.s[0], t[1] - l.s[1], t[2] - l.s[2]};
+    // x.s >= x.t for x = s + u t1 + v t2: u (t1.d) + v (t2.d) <= 1 - s.t = |d|^2 / 2.
+    return {l.t1[0] * d[0] + l.t1[1] * d[1] + l.t1[2] * d[2],
+            l.t2[0] * d[0] + l.t2[1] * d[1] + l.t2[2] * d[2],
+            0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2])};
+  }
+  static int DomainLines(const Local&, Line* out) {
+    constexpr double L = kGnomonicHalfSide;
+    out[0] = {1, 0, L}, out[1] = {-1, 0, L}, out[2] = {0, 1, L}, out[3] = {0, -1, L};
+    return 4;
+  }
+  static void Start(const Local&, CellPolygon& poly) {
+    constexpr double L = kGnomonicHalfSide;
+    poly.Square(-L, -L, L, L);
+  }
+  static bool TouchesSquare(const CellPolygon& poly) {
+    constexpr double L = kGnomonicHalfSide;
+    for (int i = 0; i < poly.size(); ++i)
+      if (std::max(std::abs(poly.x()[i]), std::abs(poly.y()[i])) >= L * (1 - 1e-9)) return true;
+    return false;
+  }
+  [[nodiscard]] static bool Acceptable(const CellPolygon& poly) {
+    return poly.size() >= 3 && !TouchesSquare(poly);
+  }
+
+  // Cell of site e, searched in the grid. False on overflow or when the cell is too large for
+  // the projection (the whole computation then fails); *owned as for the disc.
+  bool Search(size_t e, CellPolygon& poly, bool* owned) const {
+    const Local l = LocalOf(e);
+    const uint32_t self = grid.index[e];
+    Start(l, poly);
+    // sin^2 of the largest angle of a vertex from the site: rho^2 / (1 + rho^2) in the
+    // gnomonic plane. A site t at chord |t - s| cuts the cell only if |t - s| / 2 <= sin of it.
+    auto sin2 = [&] {
+      const double r2 = poly.MaxRadius2();
+      return r2 / (1 + r2);
+    };
+    double q = sin2();
+    bool overflow = false, tooLarge = false;
+    *owned = true;
+    int visited = 0;  // candidates examined: a cell still unbounded after many is too large
+    SearchNeighbours(
+        grid, l.s, [&] { return q; },
+        [&](uint32_t f) {
+          const double* t = &pos[3 * f];
+          const double d[3] = {t[0] - l.s[0], t[1] - l.s[1], t[2] - l.s[2]};
+          return 0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);  // 1 - s.t
+        },
+        [&](uint32_t f, double half) {
+          if (f == e) return true;
+          if (++visited == 4096 && TouchesSquare(poly)) return !(tooLarge = true);
+          if (half == 0) {
+            *owned = grid.index[f] > self;  // an earlier duplicate owns the cell
+            return *owned;
+          }
+          const Line b = Bisector(l, f);
+          const int changed = poly.Clip(b.a, b.b, half, f);
+          if (changed < 0) return !(overflow = true);
+          if (changed > 0) q = sin2();
+          return true;
+        });
+    return !overflow && !tooLarge && !(*owned && TouchesSquare(poly));
+  }
+
+  // Fan of spherical triangles (s, x_i, x_j): tan(E / 2) = num / den with, for x = (u, v, 1)
+  // / w and w = |(u, v, 1)|, num = u_i v_j - v_i u_j and den = w_i w_j + w_i + w_j + u_i u_j +
+  // v_i v_j + 1 (both scaled by w_i w_j > 0). The half angles add up as the argument of the
+  // product of the complex numbers den + i num (the cell lies in the site's hemisphere, so
+  // the sum stays below pi).
+  [[nodiscard]] static double Area(size_t, const CellPolygon& poly) {
+    const int m = poly.size();
+    if (m < 3) return 0;
+    const double* x = poly.x();
+    const double* y = poly.y();
+    double w[kMaxVertices];
+    for (int i = 0; i < m; ++i) w[i] = std::sqrt(1 + x[i] * x[i] + y[i] * y[i]);
+    double zr = 1, zi = 0;
+    for (int i = 0; i < m; ++i) {
+      const int j = i + 1 == m ? 0 : i + 1;
+      const double num = x[i] * y[j] - y[i] * x[j];
+      const double den = w[i] * w[j] + w[i] + w[j] + x[i] * x[j] + y[i] * y[j] + 1;
+      const double r = zr * den - zi * num;
+      zi = zr * num + zi * den;
+      zr = r;
+    }
+    return 2 * std::atan2(zi, zr);
+  }
+
+  // Every vertex is inside the domain (the whole sphere), no edge is a chord.
+  static void EdgeFlags(const Local&, const CellPolygon&, int, bool* inside, bool* chord) {
+    *inside = true, *chord = false;
+  }
+};
+
+// Cell of site e when the bisectors of the given sites are exactly its edges, in
+// counter-clockwise order (its last frame's neighbours, none of them changed): vertex k where
+// the lines of hints k - 1 and k meet, accepted when the lines turn left at every vertex and
+// every vertex keeps to every line and to the starting domain, as the intersection of those
+// half-planes then is this polygon. False otherwise (the caller clips instead): O(m) vertices
+// and one O(m^2) test, against m clips of O(m) each.
+template <class Sites>
+bool FromEdges(const Sites& sites, size_t e, std::span<const uint32_t> hints, CellPolygon& poly) {
+  constexpr int kLines = 32;
+  const int m = static_cast<int>(hints.size());
+  if (m < 3 || m + 5 > kLines) return false;
+  const typename Sites::Local s = sites.LocalOf(e);
+  alignas(64) double a[kLines], b[kLines], c[kLines];
+  for (int k = 0; k < m; ++k) {
+    const Line l = sites.Bisector(s, hints[k]);
+    if (!(l.c > 0)) return false;  // a duplicate
+    a[k] = l.a, b[k] = l.b, c[k] = l.c;
+  }
+  Line domain[5];
+  const int lines = m + sites.DomainLines(s, domain);
+  for (int k = m; k < lines; ++k)
+    a[k] = domain[k - m].a, b[k] = domain[k - m].b, c[k] = domain[k - m].c;
+  double x[kLines], y[kLines];
+  for (int k = 0; k < m; ++k) {
+    const int p = k == 0 ? m - 1 : k - 1;
+    const double det = a[p] * b[k] - b[p] * a[k];  // > 0: a left turn from line p to line k
+    if (!(det > 0)) return false;
+    x[k] = (c[p] * b[k] - c[k] * b[p]) / det;
+    y[k] = (a[p] * c[k] - a[k] * c[p]) / det;
+  }
+  for (int k = 0; k < m; ++k) {
+    const int p = k == 0 ? m - 1 : k - 1;
+    double worst = -kInf;
+    for (int j = 0; j < lines; ++j) {
+      const double f = a[j] * x[k] + b[j] * y[k] - c[j];
+      worst = std::max(worst, j == k || j == p ? -kInf : f);
+    }
+    if (worst > 0) return false;
+  }
+  poly.Set(x, y, hints.data(), m);
+  return sites.Acceptable(poly);
+}
+
+// Cell of site e clipped only by the bisectors of the given sites (a superset of its cell);
+// hints from index `likely` on are tested first (they seldom cut). False when a clip
+// overflowed, a hint duplicates the site or the cell cannot stand: it must then be searched.
+template <class Sites>
+bool ClipHints(const Sites& sites, size_t e, std::span<const uint32_t> hints, CellPolygon& poly,
+               size_t likely = SIZE_MAX) {
+  const typename Sites::Local s = sites.LocalOf(e);
+  sites.Start(s, poly);
+  for (size_t k = 0; k < hints.size(); ++k) {
+    const Line l = sites.Bisector(s, hints[k]);
+    if (!(l.c > 0)) return false;
+    const int changed = k < likely ? poly.Clip<false>(l.a, l.b, l.c, hints[k])
+                                   : poly.Clip<true>(l.a, l.b, l.c, hints[k]);
+    if (changed < 0) return false;
+  }
+  return sites.Acceptable(poly);
+}
+
 // The cells' edges for the check of CellHistory: per cell the line ids of its edges in order (a
-// row of kSlots, one cache line; larger cells beside), the vertices that lie inside the disc
+// row of kSlots, one cache line; larger cells beside), the vertices that lie inside the domain
 // (bit k: the first vertex of edge k) and the edges that cross the disc with both ends outside
 // it (bit 16 + k).
 class CellEdges {
@@ -508,34 +673,24 @@ class CellEdges {
   static constexpr int kSlots = 16;
   explicit CellEdges(size_t n) : ids_(n * kSlots), flags_(n), count_(n), large_(n) {}
 
-  // Site i's cell, poly relative to the site.
-  void Set(const DiscSites& s, size_t i, const CellPolygon& poly) {
-    const double sx = s.pos[2 * i], sy = s.pos[2 * i + 1], r2 = s.radius * s.radius;
+  // Site i's cell, poly in the site's local frame.
+  template <class Sites>
+  void Set(const Sites& sites, size_t i, const CellPolygon& poly) {
+    const typename Sites::Local s = sites.LocalOf(i);
     const int m = poly.size();
-    const double* x = poly.x();
-    const double* y = poly.y();
     count_[i] = m;
     std::vector<uint32_t>& large = large_[i];
     large.clear();
     uint32_t flags = 0;
     for (int k = 0; k < m; ++k) {
-      const int l = k + 1 == m ? 0 : k + 1;
-      const double ax = sx + x[k], ay = sy + y[k], bx = sx + x[l], by = sy + y[l];
       const uint32_t id = poly.ids()[k];
-      const bool aIn = ax * ax + ay * ay < r2, bIn = bx * bx + by * by < r2;
-      bool chord = false;
-      if (!aIn && !bIn && id != kDomainLine) {
-        // Nearest point of the segment to the disc's centre.
-        const double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
-        const double t = len2 > 0 ? std::clamp(-(ax * dx + ay * dy) / len2, 0.0, 1.0) : 0.0;
-        const double cx = ax + t * dx, cy = ay + t * dy;
-        chord = cx * cx + cy * cy < r2;
-      }
+      bool inside = false, chord = false;
+      sites.EdgeFlags(s, poly, k, &inside, &chord);
       if (m <= kSlots) {
         ids_[i * kSlots + k] = id;
-        flags |= (aIn ? 1u << k : 0u) | (chord ? 1u << (16 + k) : 0u);
+        flags |= (inside ? 1u << k : 0u) | (chord ? 1u << (16 + k) : 0u);
       } else {
-        large.push_back(id | (aIn ? kLargeInside : 0u) | (chord ? kLargeChord : 0u));
+        large.push_back(id | (inside ? kLargeInside : 0u) | (chord ? kLargeChord : 0u));
       }
     }
     flags_[i] = flags;
@@ -613,6 +768,18 @@ bool ClipDiscCells(std::span<const Point2> points, double radius, std::vector<do
   });
 }
 
+// The history's storage, for KeptCells.
+struct CellHistoryAccess {
+  static std::vector<uint32_t>& Begin(CellHistory& h) { return h.begin_; }
+  static std::vector<uint32_t>& Count(CellHistory& h) { return h.count_; }
+  static std::vector<uint32_t>& Neighbours(CellHistory& h) { return h.neighbours_; }
+  static CellHistory::Stats& Stats(CellHistory& h) { return h.stats_; }
+};
+
+namespace {
+
+enum class KeptResult { kDone, kFailed, kKeysNotUnique };
+
 // Why the check suffices. Every cell C_i computed here contains the site's true cell V_i (it is
 // clipped by some of the bisectors), and the true cells cover the disc. Suppose that, inside
 // the open disc, every vertex of every C_i where the bisectors of j and k meet is also a vertex
@@ -629,16 +796,11 @@ bool ClipDiscCells(std::span<const Point2> points, double radius, std::vector<do
 // a cell depends on its own edges and those of its edges' cells only, so after a round only the
 // redone cells, the cells of their old and new edges and the cells whose check failed (a redone
 // cell may still lack the site that found it wrong) are checked again.
-bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> keys, double radius,
-                   std::vector<double>& area, CellHistory& history) {
-  const size_t n = points.size();
-  area.assign(n, 0.0);
+template <class Sites>
+KeptResult KeptCells(const Sites& sites, std::span<const uint32_t> keys, std::vector<double>& area,
+                     CellHistory& history) {
+  const size_t n = sites.size();  // sites numbered by grid entry from here on
   CellHistory::Stats stats;
-  if (n == 0 || keys.size() != n) {
-    history.Clear();
-    return keys.size() == n;
-  }
-  const DiscSites sites(points, radius);  // sites numbered by grid entry from here on
   std::vector<uint32_t> keyOf(n);
   uint32_t maxKey = 0;
   for (size_t e = 0; e < n; ++e) {
@@ -649,7 +811,7 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
   for (size_t e = 0; e < n; ++e) {
     if (siteOfKey[keyOf[e]] != UINT32_MAX) {  // keys not unique: nothing to keep
       history.Clear();
-      return ClipDiscCells(points, radius, area);
+      return KeptResult::kKeysNotUnique;
     }
     siteOfKey[keyOf[e]] = static_cast<uint32_t>(e);
   }
@@ -681,10 +843,10 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
             if (key <= maxKey && siteOfKey[key] != UINT32_MAX && count < kMaxVertices)
               hints[count++] = siteOfKey[key];
           const std::span<const uint32_t> h(hints, count);
-          clipped = count > 0 && (sites.FromEdges(e, h, poly) || sites.Clip(e, h, poly));
+          clipped = count > 0 && (FromEdges(sites, e, h, poly) || ClipHints(sites, e, h, poly));
         } else if (mode == Mode::kRing) {
           const std::span<const uint32_t> h(&ringHints[t * kRingSlots], ringCount[t]);
-          clipped = !h.empty() && sites.Clip(e, h, poly, ringOwn[t]);
+          clipped = !h.empty() && ClipHints(sites, e, h, poly, ringOwn[t]);
         }
         bool owned = true;
         if (!clipped) {
@@ -781,7 +943,7 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
       // Consistent: the areas must sum to the disc's once (m = 1 above), else search them all.
       double sum = 0;
       for (const double a : cellArea) sum += a;
-      if (sum <= std::numbers::pi * radius * radius * (1 + 1e-9)) break;
+      if (sum <= sites.Total() * (1 + 1e-9)) break;
       for (size_t e = 0; e < n; ++e)
         if (!searched[e]) list.push_back(static_cast<uint32_t>(e)), repaired[e] = 1;
     }
@@ -837,7 +999,7 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
   }
   if (failed) {
     history.Clear();
-    return false;
+    return KeptResult::kFailed;
   }
   for (size_t e = 0; e < n; ++e) {
     area[sites.grid.index[e]] = cellArea[e];
@@ -854,104 +1016,66 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
     }
   });
   for (size_t e = 0; e < n; ++e) offset[e + 1] += offset[e];
-  history.begin_.assign(static_cast<size_t>(maxKey) + 1, 0);
-  history.count_.assign(history.begin_.size(), 0);
-  history.neighbours_.resize(offset[n]);
+  std::vector<uint32_t>& begin = CellHistoryAccess::Begin(history);
+  std::vector<uint32_t>& count = CellHistoryAccess::Count(history);
+  std::vector<uint32_t>& neighbours = CellHistoryAccess::Neighbours(history);
+  begin.assign(static_cast<size_t>(maxKey) + 1, 0);
+  count.assign(begin.size(), 0);
+  neighbours.resize(offset[n]);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const auto& r) {
     for (size_t e = r.begin(); e < r.end(); ++e) {
-      history.begin_[keyOf[e]] = offset[e];  // keys are unique
-      history.count_[keyOf[e]] = offset[e + 1] - offset[e];
+      begin[keyOf[e]] = offset[e];  // keys are unique
+      count[keyOf[e]] = offset[e + 1] - offset[e];
       uint32_t at = offset[e];
       for (int k = 0; k < edges.Count(e); ++k)
-        if (const uint32_t id = edges.Id(e, k); id != kDomainLine)
-          history.neighbours_[at++] = keyOf[id];
+        if (const uint32_t id = edges.Id(e, k); id != kDomainLine) neighbours[at++] = keyOf[id];
     }
   });
-  history.stats_ = stats;
-  return true;
+  CellHistoryAccess::Stats(history) = stats;
+  return KeptResult::kDone;
+}
+
+}  // namespace
+
+bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> keys, double radius,
+                   std::vector<double>& area, CellHistory& history) {
+  const size_t n = points.size();
+  area.assign(n, 0.0);
+  if (n == 0 || keys.size() != n) {
+    history.Clear();
+    return keys.size() == n;
+  }
+  const DiscSites sites(points, radius);
+  const KeptResult r = KeptCells(sites, keys, area, history);
+  if (r == KeptResult::kKeysNotUnique) return ClipDiscCells(points, radius, area);
+  return r == KeptResult::kDone;
 }
 
 bool ClipSphereCells(std::span<const double> unitXyz, std::vector<double>& area, size_t needed) {
   const size_t n = unitXyz.size() / 3;
   area.assign(n, 0.0);
   if (n == 0) return true;
-  // About 1.5 sites per cell of the grid that the sphere crosses (one thread, cornell 65k VPLs,
-  // 47892 sites: 59 ms of cells per frame, 65 ms with 3 sites per cell, 61 ms with 0.75).
-  const SiteGrid<3> grid(unitXyz, 4 * 3.14159265358979323846, 1.5, size_t{1} << 22);
-  constexpr double L = kGnomonicHalfSide;
-  return ForEachCell(grid, needed, area, [&](size_t e, CellPolygon& poly, double& out) {
-    const double* s = &grid.pos[3 * e];
-    const uint32_t self = grid.index[e];
-    double t1[3], t2[3];
-    Perpendicular(s, t1);
-    t2[0] = s[1] * t1[2] - s[2] * t1[1];
-    t2[1] = s[2] * t1[0] - s[0] * t1[2];
-    t2[2] = s[0] * t1[1] - s[1] * t1[0];
-    poly.Square(-L, -L, L, L);
-    // sin^2 of the largest angle of a vertex from the site: rho^2 / (1 + rho^2) in the
-    // gnomonic plane. A site t at chord |t - s| cuts the cell only if |t - s| / 2 <= sin of it.
-    auto sin2 = [&] {
-      const double r2 = poly.MaxRadius2();
-      return r2 / (1 + r2);
-    };
-    double q = sin2();
-    bool owned = true, overflow = false, tooLarge = false;
-    auto touchesSquare = [&] {
-      for (int i = 0; i < poly.size(); ++i)
-        if (std::max(std::abs(poly.x()[i]), std::abs(poly.y()[i])) >= L * (1 - 1e-9)) return true;
-      return false;
-    };
-    int visited = 0;  // candidates examined: a cell still unbounded after many is too large
-    SearchNeighbours(
-        grid, s, [&] { return q; },
-        [&](uint32_t f) {
-          const double* t = &grid.pos[3 * f];
-          const double d[3] = {t[0] - s[0], t[1] - s[1], t[2] - s[2]};
-          return 0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);  // 1 - s.t
-        },
-        [&](uint32_t f, double half) {
-          if (f == e) return true;
-          if (++visited == 4096 && touchesSquare()) return !(tooLarge = true);
-          const double* t = &grid.pos[3 * f];
-          const double d[3] = {t[0] - s[0], t[1] - s[1], t[2] - s[2]};
-          if (half == 0) {
-            owned = grid.index[f] > self;  // an earlier duplicate owns the cell
-            return owned;
-          }
-          // x.s >= x.t for x = s + u t1 + v t2: u (t1.d) + v (t2.d) <= 1 - s.t.
-          const double a = t1[0] * d[0] + t1[1] * d[1] + t1[2] * d[2];
-          const double bb = t2[0] * d[0] + t2[1] * d[1] + t2[2] * d[2];
-          const int changed = poly.Clip(a, bb, half);
-          if (changed < 0) return !(overflow = true);
-          if (changed > 0) q = sin2();
-          return true;
-        });
-    if (overflow || tooLarge) return false;
-    out = 0;
-    if (!owned) return true;
-    if (touchesSquare()) return false;
-    // Fan of spherical triangles (s, x_i, x_j): tan(E / 2) = num / den with, for x = (u, v, 1)
-    // / w and w = |(u, v, 1)|, num = u_i v_j - v_i u_j and den = w_i w_j + w_i + w_j + u_i u_j +
-    // v_i v_j + 1 (both scaled by w_i w_j > 0). The half angles add up as the argument of the
-    // product of the complex numbers den + i num (the cell lies in the site's hemisphere, so
-    // the sum stays below pi).
-    const int m = poly.size();
-    const double* x = poly.x();
-    const double* y = poly.y();
-    double w[kMaxVertices];
-    for (int i = 0; i < m; ++i) w[i] = std::sqrt(1 + x[i] * x[i] + y[i] * y[i]);
-    double zr = 1, zi = 0;
-    for (int i = 0; i < m; ++i) {
-      const int j = i + 1 == m ? 0 : i + 1;
-      const double num = x[i] * y[j] - y[i] * x[j];
-      const double den = w[i] * w[j] + w[i] + w[j] + x[i] * x[j] + y[i] * y[j] + 1;
-      const double r = zr * den - zi * num;
-      zi = zr * num + zi * den;
-      zr = r;
-    }
-    out = 2 * std::atan2(zi, zr);
+  const SphereSites sites(unitXyz);
+  return ForEachCell(sites.grid, needed, area, [&](size_t e, CellPolygon& poly, double& out) {
+    bool owned = true;
+    if (!sites.Search(e, poly, &owned)) return false;
+    out = owned ? sites.Area(e, poly) : 0;
     return true;
   });
+}
+
+bool ClipSphereCells(std::span<const double> unitXyz, std::span<const uint32_t> keys,
+                     std::vector<double>& area, CellHistory& history) {
+  const size_t n = unitXyz.size() / 3;
+  area.assign(n, 0.0);
+  if (n == 0 || keys.size() != n) {
+    history.Clear();
+    return keys.size() == n;
+  }
+  const SphereSites sites(unitXyz);
+  const KeptResult r = KeptCells(sites, keys, area, history);
+  if (r == KeptResult::kKeysNotUnique) return ClipSphereCells(unitXyz, area);
+  return r == KeptResult::kDone;
 }
 
 }  // namespace lcgi

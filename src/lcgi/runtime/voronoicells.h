@@ -16,7 +16,7 @@
 //   (sparse or one-sided sites) cannot be represented: the whole computation then reports
 //   failure and the caller uses Qhull.
 // Exact duplicates: the first of them (lowest index) gets the cell, the others 0, as with Qhull.
-// From frame to frame (CellHistory, disc only): each cell is first clipped by its last frame's
+// From frame to frame (CellHistory): each cell is first clipped by its last frame's
 // neighbours alone and the cells are checked against each other; a vertex inside the disc must
 // be a vertex of all three cells that meet there (why that makes them exact: the .cpp). Only the
 // cells that fail are searched in the grid.
@@ -71,8 +71,7 @@ class CellHistory {
   [[nodiscard]] const Stats& stats() const { return stats_; }
 
  private:
-  friend bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> keys,
-                            double radius, std::vector<double>& area, CellHistory& history);
+  friend struct CellHistoryAccess;
   std::vector<uint32_t> begin_, count_;  ///< per key: its range of neighbours_ (0 if unknown)
   std::vector<uint32_t> neighbours_;     ///< neighbours' keys, in the last call's grid order
   Stats stats_;
@@ -85,5 +84,9 @@ class CellHistory {
 /// this call's neighbours. Much faster when few neighbours changed.
 [[nodiscard]] bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> keys,
                                  double radius, std::vector<double>& area, CellHistory& history);
+
+/// ClipSphereCells for all sites from the last call's neighbours, as the ClipDiscCells above.
+[[nodiscard]] bool ClipSphereCells(std::span<const double> unitXyz, std::span<const uint32_t> keys,
+                                   std::vector<double>& area, CellHistory& history);
 
 }  // namespace lcgi

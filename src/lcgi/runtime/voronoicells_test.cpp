@@ -256,6 +256,77 @@ TEST(VoronoiCells, DiscCellsFromTheLastFrameEqualSearchedCells) {
   }
 }
 
+// The same on the sphere: random directions, a fine lattice patch (co-circular quads), small
+// moves, a jump, sites that leave and come, a duplicate and wrong hints.
+TEST(VoronoiCells, SphereCellsFromTheLastFrameEqualSearchedCells) {
+  Rng rng(47);
+  struct Site {
+    Vec3 d;
+    uint32_t key;
+  };
+  std::vector<Site> sites;
+  uint32_t nextKey = 0;
+  while (sites.size() < 4000) sites.push_back({UniformSphere(rng), nextKey++});
+  for (int i = 0; i < 12; ++i)
+    for (int j = 0; j < 12; ++j)
+      sites.push_back({Normalize(Vec3(0.9f, -0.1f + 0.01f * i, -0.1f + 0.01f * j)), nextKey++});
+  auto nudge = [&](Vec3 d, float step) {
+    return Normalize(
+        d + Vec3(rng.NextFloat() - 0.5f, rng.NextFloat() - 0.5f, rng.NextFloat() - 0.5f) * step);
+  };
+  CellHistory history;
+  const double total = 4 * kPiD;
+  for (int frame = 0; frame < 8; ++frame) {
+    if (frame == 3) {  // a jump: half the sites move by about their spacing
+      for (size_t k = 0; k < sites.size(); k += 2) sites[k].d = nudge(sites[k].d, 0.06f);
+    } else if (frame == 4) {  // a tenth leave, as many new ones come, one duplicates another
+      for (size_t k = 0; k < sites.size(); k += 10) sites[k] = {UniformSphere(rng), nextKey++};
+      sites.push_back({sites[7].d, nextKey++});
+    } else if (frame == 6) {  // every key handed to the next site: all hints wrong
+      const uint32_t first = sites[0].key;
+      for (size_t k = 0; k + 1 < sites.size(); ++k) sites[k].key = sites[k + 1].key;
+      sites.back().key = first;
+    } else if (frame > 0) {  // small moves, a tenth of the spacing
+      for (Site& st : sites) st.d = nudge(st.d, 0.006f);
+    }
+    std::vector<Vec3> dirs;
+    std::vector<double> xyz;
+    std::vector<uint32_t> keys;
+    for (const Site& st : sites) {
+      dirs.push_back(st.d), keys.push_back(st.key);
+      // As SphereVoronoiAreas normalises them, in double.
+      const double x = st.d.x, y = st.d.y, z = st.d.z, inv = 1 / std::sqrt(x * x + y * y + z * z);
+      xyz.insert(xyz.end(), {x * inv, y * inv, z * inv});
+    }
+    std::vector<double> kept, fresh;
+    ASSERT_TRUE(ClipSphereCells(xyz, keys, kept, history)) << "frame " << frame;
+    ASSERT_TRUE(ClipSphereCells(xyz, fresh));
+    const VoronoiAreas q = SphereVoronoiAreas(dirs);
+    const bool same = dirs[7] == dirs.back();
+    const size_t dup = same ? dirs.size() - 1 : dirs.size();  // frame 4: site 7 twice
+    double sum = 0;
+    for (size_t k = 0; k < dirs.size(); ++k) {
+      EXPECT_NEAR(kept[k], fresh[k], 1e-12 * total) << "frame " << frame << " site " << k;
+      if (k != 7 && k != dup) {  // Qhull may give the pair's cell to the other one
+        EXPECT_NEAR(kept[k], q.area[k], 1e-9 * total) << "frame " << frame << " site " << k;
+      }
+      sum += kept[k];
+    }
+    if (dup < dirs.size()) {
+      EXPECT_NEAR(kept[7] + kept[dup], q.area[7] + q.area[dup], 1e-9 * total);
+    }
+    EXPECT_NEAR(sum, total, 1e-9 * total);
+    const CellHistory::Stats& st = history.stats();
+    EXPECT_EQ(st.clipped + st.searched, dirs.size());
+    if (frame == 0) {
+      EXPECT_EQ(st.searched, dirs.size());
+    }
+    if (frame == 1 || frame == 2 || frame == 7) {
+      EXPECT_GT(st.clipped, dirs.size() / 2);
+    }
+  }
+}
+
 TEST(VoronoiCells, DiscClosedFormsAndDuplicates) {
   // Three sites on a line: cuts at x = -0.25 and 0.25.
   const std::vector<Point2> line = {{-0.5, 0}, {0, 0}, {0.5, 0}};

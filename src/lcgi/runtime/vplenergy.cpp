@@ -321,7 +321,7 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
   voronoi.cellsNeeded = numKept;
   // Keys for the cells' history: a VPL's index, or the number of VPLs plus a sample's key.
   std::vector<uint32_t> keys;
-  if (history && spot) {
+  if (history) {
     keys.resize(numAll);
     const auto base = static_cast<uint32_t>(vpls.size());
     for (size_t m = 0; m < numVplSites; ++m) keys[m] = siteIndex[inDiagram[m]];

@@ -31,7 +31,7 @@
 // Qhull's Delaunay duals to rounding (1e-14 sr on 65k random sites; voronoicells_test checks
 // every cell to 1e-9 of the domain's area, VplEnergy.* run with both methods or with the new
 // default), and the cells are independent, so they are computed in parallel. With a
-// VplEnergyHistory a spot's cells start from their last frame's neighbours (CellHistory). Only the
+// VplEnergyHistory the cells start from their last frame's neighbours (CellHistory). Only the
 // cells whose power is kept (VPL sites and hit samples) are computed; the escape sites only bound
 // them, and their share is what the others do not get. Qhull (kQhull) costs 6-9 us of CPU per
 // site whatever its options and is the fallback when a spherical cell does not fit the
@@ -65,8 +65,8 @@ struct VplEnergyOptions {
   VoronoiAlgorithm method = VoronoiAlgorithm::kClipping;
   /// Voronoi fallback settings (dense sampling when Qhull fails on degenerate input).
   VoronoiOptions voronoi;
-  /// With a VplEnergyHistory (the pipeline's): each frame's spot cells start from their last
-  /// frame's neighbours (ClipDiscCells with a CellHistory). Off for comparisons: the same powers
+  /// With a VplEnergyHistory (the pipeline's): each frame's cells start from their last
+  /// frame's neighbours (voronoicells.h, CellHistory). Off for comparisons: the same powers
   /// to rounding.
   bool keepCells = true;
 };
@@ -95,7 +95,7 @@ struct VplEnergyStats {
 };
 
 /// What the update keeps from frame to frame to go faster: per light, the neighbours of the
-/// Voronoi cells (voronoicells.h; spots' discs only), from which the next frame's cells start.
+/// Voronoi cells (voronoicells.h), from which the next frame's cells start.
 /// The same powers to rounding as without it.
 struct VplEnergyHistory {
   std::vector<CellHistory> lights;

@@ -364,29 +364,35 @@ TEST(VplEnergy, TwoLightsGiveTheSumOfEach) {
 }
 
 TEST(VplEnergy, KeptCellsGiveTheSamePowerAsFreshCells) {
-  // A spot in the open scene (escape sites and silhouette samples among the sites), moving in
-  // small steps, then jumping and turning; its cells start from the last frame's neighbours.
+  // A spot and a point light in the open scene (escape sites and silhouette samples among the
+  // sites), each moving in small steps, then jumping (and the spot turning); their cells start
+  // from the last frame's neighbours.
   const OpenScene open;
   const RayTracer tracer(open.scene);
-  CellHistory history;
-  for (int frame = 0; frame < 7; ++frame) {
-    const float t = frame < 4 ? 0.004f * frame : 0.1f * frame;
-    const float turn = frame < 4 ? 0 : t;
-    const Light light = SpotLight({0.2f + t, 0.8f, 0.3f - 0.5f * t}, {0.3f + turn, -1, -0.5f});
-    VplEnergyStats kept, fresh;
-    double escapedKept = 0, escapedFresh = 0;
-    const std::vector<double> a =
-        LightPowerFractions(tracer, open.vpls, light, {}, &escapedKept, &kept, &history);
-    const std::vector<double> b =
-        LightPowerFractions(tracer, open.vpls, light, {}, &escapedFresh, &fresh);
-    ASSERT_EQ(a.size(), b.size());
-    for (size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-12) << "frame " << frame;
-    EXPECT_NEAR(escapedKept, escapedFresh, 1e-12);
-    EXPECT_GT(kept.hitSamples, 0);
-    if (frame == 0) {
-      EXPECT_EQ(kept.cellsKept, 0);
-    } else if (frame < 4) {  // small steps keep most cells
-      EXPECT_GT(kept.cellsKept, (kept.sites + kept.escapeSites + kept.hitSamples) / 2);
+  for (const bool spot : {true, false}) {
+    CellHistory history;
+    for (int frame = 0; frame < 7; ++frame) {
+      const float t = frame < 4 ? 0.004f * frame : 0.1f * frame;
+      const float turn = frame < 4 ? 0 : t;
+      const Vec3 pos(0.2f + t, 0.8f, 0.3f - 0.5f * t);
+      const Light light = spot ? SpotLight(pos, {0.3f + turn, -1, -0.5f}) : PointLight(pos);
+      VplEnergyStats kept, fresh;
+      double escapedKept = 0, escapedFresh = 0;
+      const std::vector<double> a =
+          LightPowerFractions(tracer, open.vpls, light, {}, &escapedKept, &kept, &history);
+      const std::vector<double> b =
+          LightPowerFractions(tracer, open.vpls, light, {}, &escapedFresh, &fresh);
+      ASSERT_EQ(a.size(), b.size());
+      for (size_t i = 0; i < a.size(); ++i)
+        EXPECT_NEAR(a[i], b[i], 1e-12) << (spot ? "spot" : "point") << " frame " << frame;
+      EXPECT_NEAR(escapedKept, escapedFresh, 1e-12);
+      EXPECT_GT(kept.hitSamples, 0);
+      EXPECT_EQ(kept.methods, std::vector<VoronoiMethod>{VoronoiMethod::kClipping});
+      if (frame == 0) {
+        EXPECT_EQ(kept.cellsKept, 0);
+      } else if (frame < 4) {  // small steps keep most cells
+        EXPECT_GT(kept.cellsKept, (kept.sites + kept.escapeSites + kept.hitSamples) / 2);
+      }
     }
   }
   // Through ComputeVplPower, with a point light beside (no history of its own is used).
