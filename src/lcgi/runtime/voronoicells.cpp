@@ -944,6 +944,7 @@ KeptResult KeptCells(const Sites& sites, std::span<const uint32_t> keys, std::ve
       double sum = 0;
       for (const double a : cellArea) sum += a;
       if (sum <= sites.Total() * (1 + 1e-9)) break;
+      ++stats.overlaps;
       for (size_t e = 0; e < n; ++e)
         if (!searched[e]) list.push_back(static_cast<uint32_t>(e)), repaired[e] = 1;
     }

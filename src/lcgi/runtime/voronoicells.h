@@ -55,6 +55,9 @@ class CellHistory {
     size_t clipped = 0;   ///< cells clipped only by their last neighbours and checked
     size_t searched = 0;  ///< cells searched in the grid (no history, or the check failed)
     int rounds = 0;       ///< rounds of checks that found cells to search
+    /// Times the cells passed the check but their areas summed to more than the domain's (a
+    /// gap in the check; every clipped cell is then searched): 0 unless something is wrong.
+    int overlaps = 0;
   };
   void Clear() {
     begin_.clear();

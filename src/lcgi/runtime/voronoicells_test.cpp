@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <vector>
 
@@ -184,147 +186,115 @@ TEST(VoronoiCells, DiscEqualsQhull) {
 }
 
 // Cells started from the last frame's neighbours against the cells searched afresh and against
-// Qhull, over frames of small moves, a jump, sites that leave and come, duplicates, lattice
-// sites (co-circular) and wrong hints (keys handed to other sites).
-TEST(VoronoiCells, DiscCellsFromTheLastFrameEqualSearchedCells) {
-  Rng rng(43);
-  struct Site {
-    Point2 p;
-    uint32_t key;
-  };
-  std::vector<Site> sites;
-  uint32_t nextKey = 0;
-  auto randomInDisc = [&](double r) {
-    for (;;) {
-      const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
-      if (x * x + y * y <= 1) return Point2{r * x, r * y};
-    }
-  };
-  while (sites.size() < 4000) sites.push_back({randomInDisc(0.8), nextKey++});
-  for (int i = 0; i < 12; ++i)
-    for (int j = 0; j < 12; ++j) sites.push_back({{0.3 + 0.01 * i, -0.2 + 0.01 * j}, nextKey++});
-  sites.push_back({{0.85, 0.1}, nextKey++});  // outside the disc
+// Qhull, over 8 frames of sites of type P: small moves (a tenth of the spacing), a jump (frame
+// 3: half the sites by about their spacing), a tenth leaving and as many coming with one site
+// duplicated (frame 4), every key handed to the next site (frame 6: all hints wrong).
+// move(p, step) moves a site, fresh() draws a new one; areas(sites, keys, kept, fresh, qhull)
+// computes the three.
+template <class P, class Move, class Fresh, class Areas>
+void ExpectKeptCellsOverFrames(std::vector<P> sites, double spacing, double total, Move&& move,
+                               Fresh&& fresh, Areas&& areas) {
+  std::vector<uint32_t> keys(sites.size());
+  for (size_t k = 0; k < keys.size(); ++k) keys[k] = static_cast<uint32_t>(k);
+  auto nextKey = static_cast<uint32_t>(keys.size());
   CellHistory history;
-  const double total = kPiD * 0.64;
   for (int frame = 0; frame < 8; ++frame) {
-    if (frame == 3)  // a jump: half the sites move by about twice their spacing
-      for (size_t k = 0; k < sites.size(); k += 2)
-        sites[k].p = {sites[k].p.x + 0.04 * (rng.NextFloat() - 0.5), sites[k].p.y};
-    else if (frame == 4) {  // a tenth leave, as many new ones come, one duplicates another
-      for (size_t k = 0; k < sites.size(); k += 10) sites[k] = {randomInDisc(0.8), nextKey++};
-      sites.push_back({sites[7].p, nextKey++});
-    } else if (frame == 6) {  // every key handed to the next site: all hints wrong
-      const uint32_t first = sites[0].key;
-      for (size_t k = 0; k + 1 < sites.size(); ++k) sites[k].key = sites[k + 1].key;
-      sites.back().key = first;
-    } else if (frame > 0) {  // small moves, a tenth of the spacing
-      for (Site& s : sites)
-        s.p = {s.p.x + 0.002 * (rng.NextFloat() - 0.5), s.p.y + 0.002 * (rng.NextFloat() - 0.5)};
+    if (frame == 3) {
+      for (size_t k = 0; k < sites.size(); k += 2) sites[k] = move(sites[k], 2 * spacing);
+    } else if (frame == 4) {
+      for (size_t k = 0; k < sites.size(); k += 10) sites[k] = fresh(), keys[k] = nextKey++;
+      sites.push_back(sites[7]), keys.push_back(nextKey++);
+    } else if (frame == 6) {
+      std::rotate(keys.begin(), keys.begin() + 1, keys.end());
+    } else if (frame > 0) {
+      for (P& p : sites) p = move(p, 0.1 * spacing);
     }
-    std::vector<Point2> points;
-    std::vector<uint32_t> keys;
-    for (const Site& s : sites) points.push_back(s.p), keys.push_back(s.key);
-    std::vector<double> kept, fresh;
-    ASSERT_TRUE(ClipDiscCells(points, keys, 0.8, kept, history)) << "frame " << frame;
-    ASSERT_TRUE(ClipDiscCells(points, 0.8, fresh));
-    const VoronoiAreas q = DiscVoronoiAreas(points, 0.8);
+    std::vector<double> kept, searched, qhull;
+    areas(sites, keys, history, kept, searched, qhull);
+    ASSERT_EQ(kept.size(), sites.size()) << "frame " << frame;
+    // From frame 4 on the last site may duplicate site 7 (until they move apart).
+    const size_t n = sites.size();
+    const bool dup = frame >= 4 && std::memcmp(&sites[7], &sites[n - 1], sizeof(P)) == 0;
     double sum = 0;
-    const bool same = points[7].x == points.back().x && points[7].y == points.back().y;
-    const size_t dup = same ? points.size() - 1 : points.size();  // frame 4: site 7 twice
-    for (size_t k = 0; k < points.size(); ++k) {
-      EXPECT_NEAR(kept[k], fresh[k], 1e-12 * total) << "frame " << frame << " site " << k;
-      if (k != 7 && k != dup) {  // Qhull may give the pair's cell to the other one
-        EXPECT_NEAR(kept[k], q.area[k], 1e-9 * total) << "frame " << frame << " site " << k;
+    for (size_t k = 0; k < n; ++k) {
+      EXPECT_NEAR(kept[k], searched[k], 1e-12 * total) << "frame " << frame << " site " << k;
+      if (!dup || (k != 7 && k != n - 1)) {  // Qhull may give the pair's cell to the other
+        EXPECT_NEAR(kept[k], qhull[k], 1e-9 * total) << "frame " << frame << " site " << k;
       }
       sum += kept[k];
     }
-    if (dup < points.size()) {
-      EXPECT_NEAR(kept[7] + kept[dup], q.area[7] + q.area[dup], 1e-9 * total);
-      EXPECT_EQ(kept[7] == 0, kept[dup] != 0);
+    if (dup) {
+      EXPECT_NEAR(kept[7] + kept[n - 1], qhull[7] + qhull[n - 1], 1e-9 * total);
+      EXPECT_EQ(kept[7] == 0, kept[n - 1] != 0);
     }
     EXPECT_NEAR(sum, total, 1e-9 * total);
     const CellHistory::Stats& st = history.stats();
-    EXPECT_EQ(st.clipped + st.searched, points.size());
+    EXPECT_EQ(st.clipped + st.searched, n);
+    EXPECT_EQ(st.overlaps, 0) << "frame " << frame;  // the check alone found every wrong cell
     if (frame == 0) {
-      EXPECT_EQ(st.searched, points.size());
+      EXPECT_EQ(st.searched, n);
     }
-    // Small moves keep most cells (random sites have many short Voronoi edges, and a cell is
-    // searched again when a vertex of it or of a neighbour changed: 63% kept here).
+    // Small moves keep most cells (random sites have many short Voronoi edges).
     if (frame == 1 || frame == 2 || frame == 7) {
-      EXPECT_GT(st.clipped, points.size() / 2);
+      EXPECT_GT(st.clipped, n / 2) << "frame " << frame;
     }
   }
 }
 
-// The same on the sphere: random directions, a fine lattice patch (co-circular quads), small
-// moves, a jump, sites that leave and come, a duplicate and wrong hints.
+TEST(VoronoiCells, DiscCellsFromTheLastFrameEqualSearchedCells) {
+  Rng rng(43);
+  auto randomInDisc = [&] {
+    for (;;) {
+      const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
+      if (x * x + y * y <= 1) return Point2{0.8 * x, 0.8 * y};
+    }
+  };
+  // Random sites, a lattice patch (co-circular quads) and a site outside the disc.
+  std::vector<Point2> sites;
+  while (sites.size() < 4000) sites.push_back(randomInDisc());
+  for (int i = 0; i < 12; ++i)
+    for (int j = 0; j < 12; ++j) sites.push_back({0.3 + 0.01 * i, -0.2 + 0.01 * j});
+  sites.push_back({0.85, 0.1});
+  ExpectKeptCellsOverFrames(
+      sites, 0.02, kPiD * 0.64,
+      [&](Point2 p, double step) {
+        return Point2{p.x + step * (rng.NextFloat() - 0.5), p.y + step * (rng.NextFloat() - 0.5)};
+      },
+      randomInDisc,
+      [](const std::vector<Point2>& p, const std::vector<uint32_t>& keys, CellHistory& history,
+         std::vector<double>& kept, std::vector<double>& searched, std::vector<double>& qhull) {
+        ASSERT_TRUE(ClipDiscCells(p, keys, 0.8, kept, history));
+        ASSERT_TRUE(ClipDiscCells(p, 0.8, searched));
+        qhull = DiscVoronoiAreas(p, 0.8).area;
+      });
+}
+
 TEST(VoronoiCells, SphereCellsFromTheLastFrameEqualSearchedCells) {
   Rng rng(47);
-  struct Site {
-    Vec3 d;
-    uint32_t key;
-  };
-  std::vector<Site> sites;
-  uint32_t nextKey = 0;
-  while (sites.size() < 4000) sites.push_back({UniformSphere(rng), nextKey++});
+  // Random directions and a fine lattice patch (co-circular quads).
+  std::vector<Vec3> sites;
+  while (sites.size() < 4000) sites.push_back(UniformSphere(rng));
   for (int i = 0; i < 12; ++i)
     for (int j = 0; j < 12; ++j)
-      sites.push_back({Normalize(Vec3(0.9f, -0.1f + 0.01f * i, -0.1f + 0.01f * j)), nextKey++});
-  auto nudge = [&](Vec3 d, float step) {
-    return Normalize(
-        d + Vec3(rng.NextFloat() - 0.5f, rng.NextFloat() - 0.5f, rng.NextFloat() - 0.5f) * step);
-  };
-  CellHistory history;
-  const double total = 4 * kPiD;
-  for (int frame = 0; frame < 8; ++frame) {
-    if (frame == 3) {  // a jump: half the sites move by about their spacing
-      for (size_t k = 0; k < sites.size(); k += 2) sites[k].d = nudge(sites[k].d, 0.06f);
-    } else if (frame == 4) {  // a tenth leave, as many new ones come, one duplicates another
-      for (size_t k = 0; k < sites.size(); k += 10) sites[k] = {UniformSphere(rng), nextKey++};
-      sites.push_back({sites[7].d, nextKey++});
-    } else if (frame == 6) {  // every key handed to the next site: all hints wrong
-      const uint32_t first = sites[0].key;
-      for (size_t k = 0; k + 1 < sites.size(); ++k) sites[k].key = sites[k + 1].key;
-      sites.back().key = first;
-    } else if (frame > 0) {  // small moves, a tenth of the spacing
-      for (Site& st : sites) st.d = nudge(st.d, 0.006f);
-    }
-    std::vector<Vec3> dirs;
-    std::vector<double> xyz;
-    std::vector<uint32_t> keys;
-    for (const Site& st : sites) {
-      dirs.push_back(st.d), keys.push_back(st.key);
-      // As SphereVoronoiAreas normalises them, in double.
-      const double x = st.d.x, y = st.d.y, z = st.d.z, inv = 1 / std::sqrt(x * x + y * y + z * z);
-      xyz.insert(xyz.end(), {x * inv, y * inv, z * inv});
-    }
-    std::vector<double> kept, fresh;
-    ASSERT_TRUE(ClipSphereCells(xyz, keys, kept, history)) << "frame " << frame;
-    ASSERT_TRUE(ClipSphereCells(xyz, fresh));
-    const VoronoiAreas q = SphereVoronoiAreas(dirs);
-    const bool same = dirs[7] == dirs.back();
-    const size_t dup = same ? dirs.size() - 1 : dirs.size();  // frame 4: site 7 twice
-    double sum = 0;
-    for (size_t k = 0; k < dirs.size(); ++k) {
-      EXPECT_NEAR(kept[k], fresh[k], 1e-12 * total) << "frame " << frame << " site " << k;
-      if (k != 7 && k != dup) {  // Qhull may give the pair's cell to the other one
-        EXPECT_NEAR(kept[k], q.area[k], 1e-9 * total) << "frame " << frame << " site " << k;
-      }
-      sum += kept[k];
-    }
-    if (dup < dirs.size()) {
-      EXPECT_NEAR(kept[7] + kept[dup], q.area[7] + q.area[dup], 1e-9 * total);
-    }
-    EXPECT_NEAR(sum, total, 1e-9 * total);
-    const CellHistory::Stats& st = history.stats();
-    EXPECT_EQ(st.clipped + st.searched, dirs.size());
-    if (frame == 0) {
-      EXPECT_EQ(st.searched, dirs.size());
-    }
-    if (frame == 1 || frame == 2 || frame == 7) {
-      EXPECT_GT(st.clipped, dirs.size() / 2);
-    }
-  }
+      sites.push_back(Normalize(Vec3(0.9f, -0.1f + 0.01f * i, -0.1f + 0.01f * j)));
+  ExpectKeptCellsOverFrames(
+      sites, 0.03, 4 * kPiD,
+      [&](Vec3 d, double step) {
+        const Vec3 r(rng.NextFloat() - 0.5f, rng.NextFloat() - 0.5f, rng.NextFloat() - 0.5f);
+        return Normalize(d + r * static_cast<float>(step));
+      },
+      [&] { return UniformSphere(rng); },
+      [](const std::vector<Vec3>& d, const std::vector<uint32_t>& keys, CellHistory& history,
+         std::vector<double>& kept, std::vector<double>& searched, std::vector<double>& qhull) {
+        std::vector<double> xyz;  // normalised in double, as SphereVoronoiAreas does
+        for (const Vec3& v : d) {
+          const double x = v.x, y = v.y, z = v.z, inv = 1 / std::sqrt(x * x + y * y + z * z);
+          xyz.insert(xyz.end(), {x * inv, y * inv, z * inv});
+        }
+        ASSERT_TRUE(ClipSphereCells(xyz, keys, kept, history));
+        ASSERT_TRUE(ClipSphereCells(xyz, searched));
+        qhull = SphereVoronoiAreas(d).area;
+      });
 }
 
 TEST(VoronoiCells, DiscClosedFormsAndDuplicates) {

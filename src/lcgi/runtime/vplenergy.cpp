@@ -377,7 +377,10 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
     local.sites = static_cast<int>(numSites);
     local.escapeSites = static_cast<int>(numEscape);
     local.hitSamples = static_cast<int>(escapes.hit.size());
-    if (!keys.empty()) local.cellsKept = static_cast<int>(history->stats().clipped);
+    if (!keys.empty()) {
+      local.cellsKept = static_cast<int>(history->stats().clipped);
+      local.cellOverlaps = history->stats().overlaps;
+    }
     local.methods.push_back(cells.method);
     local.slabs.push_back(cells.slabs);
     stats->Add(local);
@@ -390,6 +393,7 @@ void VplEnergyStats::Add(const VplEnergyStats& o) {
   escapeSites += o.escapeSites;
   hitSamples += o.hitSamples;
   cellsKept += o.cellsKept;
+  cellOverlaps += o.cellOverlaps;
   emitted += o.emitted;
   escaped += o.escaped;
   methods.insert(methods.end(), o.methods.begin(), o.methods.end());

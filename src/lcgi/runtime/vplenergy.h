@@ -73,12 +73,13 @@ struct VplEnergyOptions {
 
 /// What happened in one update, for tests and diagnostics.
 struct VplEnergyStats {
-  int sites = 0;        ///< VPL sites, summed over the lights
-  int escapeSites = 0;  ///< escape sites, summed over the lights
-  int hitSamples = 0;   ///< silhouette samples that hit geometry, summed over the lights
-  int cellsKept = 0;    ///< Voronoi cells that kept their last frame's neighbours (history)
-  Rgb emitted;          ///< total power of the lights, W, RGB
-  Rgb escaped;          ///< power given to escape sites (discarded), W, RGB
+  int sites = 0;         ///< VPL sites, summed over the lights
+  int escapeSites = 0;   ///< escape sites, summed over the lights
+  int hitSamples = 0;    ///< silhouette samples that hit geometry, summed over the lights
+  int cellsKept = 0;     ///< Voronoi cells that kept their last frame's neighbours (history)
+  int cellOverlaps = 0;  ///< CellHistory::Stats::overlaps, summed (0 unless the check has a gap)
+  Rgb emitted;           ///< total power of the lights, W, RGB
+  Rgb escaped;           ///< power given to escape sites (discarded), W, RGB
   std::vector<VoronoiMethod> methods;  ///< per light: how the cell areas were computed
   std::vector<int> slabs;              ///< per light: parallel Qhull runs used
   // For benchmarks: process CPU time of the stages (all threads), ms, summed over the lights

@@ -388,6 +388,7 @@ TEST(VplEnergy, KeptCellsGiveTheSamePowerAsFreshCells) {
       EXPECT_NEAR(escapedKept, escapedFresh, 1e-12);
       EXPECT_GT(kept.hitSamples, 0);
       EXPECT_EQ(kept.methods, std::vector<VoronoiMethod>{VoronoiMethod::kClipping});
+      EXPECT_EQ(kept.cellOverlaps, 0);  // the check alone found every wrong cell
       if (frame == 0) {
         EXPECT_EQ(kept.cellsKept, 0);
       } else if (frame < 4) {  // small steps keep most cells
