@@ -54,9 +54,13 @@ class ByteWriter {
   void Put(T v) {
     PutBytes(&v, sizeof(T));
   }
+  // (resize and copy: GCC 12 at -O3 -march=native on an AVX-512 EPYC took the range insert of
+  // a few bytes into the empty vector for an overflow, -Wstringop-overflow)
   void PutBytes(const void* data, size_t n) {
-    const auto* p = static_cast<const uint8_t*>(data);
-    out_.insert(out_.end(), p, p + n);
+    if (n == 0) return;
+    const size_t at = out_.size();
+    out_.resize(at + n);
+    std::memcpy(out_.data() + at, data, n);
   }
 
  private:
