@@ -963,7 +963,9 @@ KeptResult KeptCells(const Sites& sites, std::span<const uint32_t> keys, std::ve
     // A cell is first clipped again by its edges and theirs (after a flip of the diagonal of
     // two cells the new neighbour is a neighbour's neighbour), then searched if it fails again.
     ringList.clear(), searchList.clear();
-    for (const uint32_t e : list) (repaired[e] ? searchList : ringList).push_back(e);
+    // When most cells failed (the light jumped), their rings are no better hints: search.
+    const bool rings = list.size() <= n / 4;
+    for (const uint32_t e : list) (repaired[e] || !rings ? searchList : ringList).push_back(e);
     ringHints.assign(ringList.size() * kRingSlots, 0);
     ringCount.assign(ringList.size(), 0), ringOwn.assign(ringList.size(), 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, ringList.size(), 64), [&](const auto& r) {
