@@ -39,6 +39,7 @@
 #include "lcgi/runtime/lanes.h"
 #include "lcgi/runtime/lightcuts.h"
 #include "lcgi/runtime/receivergroups.h"
+#include "lcgi/runtime/vplenergy.h"
 #include "lcgi/util/error.h"
 #include "lcgi/util/threads.h"
 
@@ -203,7 +204,8 @@ int Run(const BenchGiArgs& args) {
         o.energy.keepCells = args.keepCells;
         GiPipeline cuts(tracer, pre, o);
         std::vector<double> vplMs, treeMs, cutMs, cutCpu, frameCpu, meanCut, errMean, errP99;
-        std::vector<double> vplCpu, shadowCpu, escapeCpu, cellsCpu, sites, cellsKept;
+        std::vector<double> vplCpu, shadowCpu, escapeCpu, cellsCpu, sites, cellsKept, freshMs,
+            freshCells;
         double nodes = 0, exactLights = 0, groupNodes = 0, exactStored = 0, firstCuts = 0,
                startNodes = 0, boundEvaluations = 0;
         int restarts = 0;
@@ -218,6 +220,12 @@ int Run(const BenchGiArgs& args) {
           cellsCpu.push_back(s.energy.cellsMs);
           sites.push_back(s.energy.sites + s.energy.escapeSites + s.energy.hitSamples);
           cellsKept.push_back(s.energy.cellsKept);
+          if (args.keepCells) {  // the same VPL update with every cell searched, side by side
+            VplEnergyStats fresh;
+            freshMs.push_back(TimeMs(
+                [&] { (void)ComputeVplPower(tracer, pre.vpls, poses[f], o.energy, &fresh); }));
+            freshCells.push_back(fresh.cellsMs);
+          }
           treeMs.push_back(s.treeMs);
           cutMs.push_back(s.cutsMs);
           if (f == 0) firstCuts = s.cutsMs;
@@ -268,6 +276,8 @@ int Run(const BenchGiArgs& args) {
             {"voronoi_sites", Median(sites)},
             {"kept_cells", args.keepCells},
             {"voronoi_cells_kept", Median(cellsKept)},
+            {"vpl_update_searched_ms", freshMs.empty() ? 0 : Median(freshMs)},
+            {"vpl_cells_searched_cpu_ms", freshCells.empty() ? 0 : Median(freshCells)},
             {"tree_refresh_ms", Median(treeMs)},
             {"cuts_ms", cutMedian},
             {"frame_ms", Median(vplMs) + Median(treeMs) + cutMedian},
