@@ -974,10 +974,10 @@ KeptResult KeptCells(const Sites& sites, std::span<const uint32_t> keys, std::ve
         const uint32_t e = ringList[t];
         uint32_t* h = &ringHints[t * kRingSlots];
         int count = 0;
-        const auto mark = static_cast<uint32_t>(stampBase + t + 1);
-        stamp[e] = mark;
+        const auto id = static_cast<uint32_t>(stampBase + t + 1);  // this gather's stamp
+        stamp[e] = id;
         auto add = [&](uint32_t c) {
-          if (c < n && stamp[c] != mark && count < kRingSlots) stamp[c] = mark, h[count++] = c;
+          if (c < n && stamp[c] != id && count < kRingSlots) stamp[c] = id, h[count++] = c;
         };
         for (int k = 0; k < edges.Count(e); ++k) add(edges.Id(e, k));
         ringOwn[t] = static_cast<uint8_t>(count);
