@@ -159,6 +159,13 @@ bool ClippedAreasValid(const std::vector<double>& area, size_t needed, double to
   return sum <= total * (1 + 1e-9);
 }
 
+// The cells' history keys (VoronoiOptions::keys) of the valid sites, in their order.
+std::vector<uint32_t> KeysOf(const VoronoiOptions& options, const std::vector<int>& valid) {
+  std::vector<uint32_t> keys(valid.size());
+  for (size_t k = 0; k < valid.size(); ++k) keys[k] = options.keys[valid[k]];
+  return keys;
+}
+
 // Clamps tiny negatives and rescales so the areas sum to exactly total.
 void Normalise(std::vector<double>& area, double total) {
   double sum = 0;
@@ -642,9 +649,7 @@ VoronoiAreas SphereVoronoiAreas(std::span<const Vec3> directions, const VoronoiO
           valid.begin());
       bool clipped = false;
       if (options.history && options.keys.size() == directions.size()) {
-        std::vector<uint32_t> keys(valid.size());
-        for (size_t k = 0; k < valid.size(); ++k) keys[k] = options.keys[valid[k]];
-        clipped = ClipSphereCells(unit, keys, local, *options.history);
+        clipped = ClipSphereCells(unit, KeysOf(options, valid), local, *options.history);
       } else {
         clipped = ClipSphereCells(unit, local, needed);
       }
@@ -712,9 +717,7 @@ VoronoiAreas DiscVoronoiAreas(std::span<const Point2> points, double radius,
           valid.begin());
       bool clipped = false;
       if (options.history && options.keys.size() == points.size()) {
-        std::vector<uint32_t> keys(valid.size());
-        for (size_t k = 0; k < valid.size(); ++k) keys[k] = options.keys[valid[k]];
-        clipped = ClipDiscCells(all, keys, radius, local, *options.history);
+        clipped = ClipDiscCells(all, KeysOf(options, valid), radius, local, *options.history);
       } else {
         clipped = ClipDiscCells(all, radius, local, needed);
       }

@@ -343,6 +343,17 @@ struct Line {
   double a = 0, b = 0, c = 0;
 };
 
+// The starting polygon of a site's cell: the square of the first four of its domain lines (x,
+// -x, y, -y <= c), clipped by the others.
+template <class Sites>
+void Start(const Sites& sites, const typename Sites::Local& s, CellPolygon& poly) {
+  Line domain[5];
+  const int lines = sites.DomainLines(s, domain);
+  poly.Square(-domain[1].c, -domain[3].c, domain[0].c, domain[2].c);
+  for (int k = 4; k < lines; ++k)
+    if (domain[k].c < kInf) poly.Clip(domain[k].a, domain[k].b, domain[k].c);
+}
+
 // The disc's cells: sites as interleaved xy, their grid (about 0.7 sites per cell over their
 // bounding box: the ring search then visits the near sites about in order of distance; one
 // thread, cells ms per frame with 0.7 / 2 sites per cell: colourful 65611 VPLs (26474 sites)
@@ -389,18 +400,13 @@ struct DiscSites {
   // tangent at the site's direction (x.u <= radius for the unit u towards the site: a
   // half-plane that holds the disc, so the area inside the disc is the same). Near the rim the
   // cell would otherwise reach out to the square's sides: a large polygon, and every site within
-  // twice its reach examined. Its lines into out (5); returns their count.
+  // twice its reach examined. Its lines into out (5; the square's first); returns their count.
   int DomainLines(const Local& s, Line* out) const {
     const double d = std::sqrt(s.x * s.x + s.y * s.y);
     out[0] = {1, 0, radius - s.x}, out[1] = {-1, 0, radius + s.x};
     out[2] = {0, 1, radius - s.y}, out[3] = {0, -1, radius + s.y};
     out[4] = d > 0 ? Line{s.x / d, s.y / d, radius - d} : Line{0, 0, kInf};
     return 5;
-  }
-  void Start(const Local& s, CellPolygon& poly) const {
-    poly.Square(-radius - s.x, -radius - s.y, radius - s.x, radius - s.y);
-    if (const double d = std::sqrt(s.x * s.x + s.y * s.y); d > 0)
-      poly.Clip(s.x / d, s.y / d, radius - d);
   }
   // Whether a cell clipped from hints can stand (any cell can in the disc).
   [[nodiscard]] bool Acceptable(const CellPolygon& poly) const { return poly.size() >= 3; }
@@ -410,7 +416,7 @@ struct DiscSites {
   bool Search(size_t e, CellPolygon& poly, bool* owned) const {
     const size_t self = grid.index[e];
     const Local s = LocalOf(e);
-    Start(s, poly);
+    Start(*this, s, poly);
     double q = poly.MaxRadius2();  // R^2: a site farther than 2R cannot cut the polygon
     bool overflow = false;
     *owned = true;
@@ -461,7 +467,8 @@ struct DiscSites {
 
   // For the check: whether vertex k lies inside the disc, and whether edge k (from vertex k)
   // crosses the disc with both ends outside it.
-  void EdgeFlags(const Local& s, const CellPolygon& poly, int k, bool* inside, bool* chord) const {
+  void EdgeFlags(size_t e, const CellPolygon& poly, int k, bool* inside, bool* chord) const {
+    const Local s = LocalOf(e);
     const int m = poly.size(), l = k + 1 == m ? 0 : k + 1;
     const double r2 = radius * radius;
     const double ax = s.x + poly.x()[k], ay = s.y + poly.y()[k];
@@ -515,14 +522,11 @@ struct SphereSites {
             l.t2[0] * d[0] + l.t2[1] * d[1] + l.t2[2] * d[2],
             0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2])};
   }
+  // The starting polygon: the square of half-side kGnomonicHalfSide.
   static int DomainLines(const Local&, Line* out) {
     constexpr double L = kGnomonicHalfSide;
     out[0] = {1, 0, L}, out[1] = {-1, 0, L}, out[2] = {0, 1, L}, out[3] = {0, -1, L};
     return 4;
-  }
-  static void Start(const Local&, CellPolygon& poly) {
-    constexpr double L = kGnomonicHalfSide;
-    poly.Square(-L, -L, L, L);
   }
   static bool TouchesSquare(const CellPolygon& poly) {
     constexpr double L = kGnomonicHalfSide;
@@ -539,7 +543,7 @@ struct SphereSites {
   bool Search(size_t e, CellPolygon& poly, bool* owned) const {
     const Local l = LocalOf(e);
     const uint32_t self = grid.index[e];
-    Start(l, poly);
+    Start(*this, l, poly);
     // sin^2 of the largest angle of a vertex from the site: rho^2 / (1 + rho^2) in the
     // gnomonic plane. A site t at chord |t - s| cuts the cell only if |t - s| / 2 <= sin of it.
     auto sin2 = [&] {
@@ -598,7 +602,7 @@ struct SphereSites {
   }
 
   // Every vertex is inside the domain (the whole sphere), no edge is a chord.
-  static void EdgeFlags(const Local&, const CellPolygon&, int, bool* inside, bool* chord) {
+  static void EdgeFlags(size_t, const CellPolygon&, int, bool* inside, bool* chord) {
     *inside = true, *chord = false;
   }
 };
@@ -653,7 +657,7 @@ template <class Sites>
 bool ClipHints(const Sites& sites, size_t e, std::span<const uint32_t> hints, CellPolygon& poly,
                size_t likely = SIZE_MAX) {
   const typename Sites::Local s = sites.LocalOf(e);
-  sites.Start(s, poly);
+  Start(sites, s, poly);
   for (size_t k = 0; k < hints.size(); ++k) {
     const Line l = sites.Bisector(s, hints[k]);
     if (!(l.c > 0)) return false;
@@ -676,7 +680,6 @@ class CellEdges {
   // Site i's cell, poly in the site's local frame.
   template <class Sites>
   void Set(const Sites& sites, size_t i, const CellPolygon& poly) {
-    const typename Sites::Local s = sites.LocalOf(i);
     const int m = poly.size();
     count_[i] = m;
     std::vector<uint32_t>& large = large_[i];
@@ -685,7 +688,7 @@ class CellEdges {
     for (int k = 0; k < m; ++k) {
       const uint32_t id = poly.ids()[k];
       bool inside = false, chord = false;
-      sites.EdgeFlags(s, poly, k, &inside, &chord);
+      sites.EdgeFlags(i, poly, k, &inside, &chord);
       if (m <= kSlots) {
         ids_[i * kSlots + k] = id;
         flags |= (inside ? 1u << k : 0u) | (chord ? 1u << (16 + k) : 0u);
