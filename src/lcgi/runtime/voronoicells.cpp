@@ -800,41 +800,73 @@ enum class KeptResult { kDone, kFailed, kKeysNotUnique };
 // redone cells, the cells of their old and new edges and the cells whose check failed (a redone
 // cell may still lack the site that found it wrong) are checked again.
 template <class Sites>
-KeptResult KeptCells(const Sites& sites, std::span<const uint32_t> keys, std::vector<double>& area,
-                     CellHistory& history) {
-  const size_t n = sites.size();  // sites numbered by grid entry from here on
-  CellHistory::Stats stats;
-  std::vector<uint32_t> keyOf(n);
-  uint32_t maxKey = 0;
-  for (size_t e = 0; e < n; ++e) {
-    keyOf[e] = keys[sites.grid.index[e]];
-    maxKey = std::max(maxKey, keyOf[e]);
-  }
-  std::vector<uint32_t> siteOfKey(static_cast<size_t>(maxKey) + 1, UINT32_MAX);
-  for (size_t e = 0; e < n; ++e) {
-    if (siteOfKey[keyOf[e]] != UINT32_MAX) {  // keys not unique: nothing to keep
-      history.Clear();
+class KeptCells {
+ public:
+  KeptCells(const Sites& sites, CellHistory& history)
+      : sites_(sites),
+        history_(history),
+        n_(sites.size()),
+        edges_(n_),
+        cellArea_(n_, 0.0),
+        searched_(n_, 0),
+        redo_(n_),
+        recheck_(n_) {}
+
+  // The cells' areas (in input order) and the new neighbours in the history.
+  KeptResult Run(std::span<const uint32_t> keys, std::vector<double>& area) {
+    if (!TableKeys(keys)) {  // keys not unique: nothing to keep
+      history_.Clear();
       return KeptResult::kKeysNotUnique;
     }
-    siteOfKey[keyOf[e]] = static_cast<uint32_t>(e);
+    std::vector<uint32_t> all(n_);
+    for (size_t e = 0; e < n_; ++e) all[e] = static_cast<uint32_t>(e);
+    if (history_.Empty()) {
+      Compute(all, Mode::kSearch);
+    } else {
+      Compute(all, Mode::kHistory);
+      Repair(std::move(all));
+    }
+    if (failed_) {
+      history_.Clear();
+      return KeptResult::kFailed;
+    }
+    for (size_t e = 0; e < n_; ++e) {
+      area[sites_.grid.index[e]] = cellArea_[e];
+      (searched_[e] ? stats_.searched : stats_.clipped) += 1;
+    }
+    StoreNeighbours();
+    CellHistoryAccess::Stats(history_) = stats_;
+    return KeptResult::kDone;
   }
 
-  CellEdges edges(n);
-  std::vector<double> cellArea(n, 0.0);
-  std::vector<uint8_t> searched(n, 0);  // exact (no hints)
-  std::vector<std::atomic<uint8_t>> redo(n), recheck(n);
-  std::atomic<bool> failed = false;
-
-  // Computes the cells of the listed sites (ascending): from the last call's neighbours
-  // (kHistory), from the ring hints gathered for them (kRing: ringHints, kRingSlots per site of
-  // the list, their own edges first, ringOwn of them), or searched.
+ private:
+  // How Compute finds a cell: from the last call's neighbours, from the ring hints gathered for
+  // it (ringHints_: kRingSlots per site of the list, its own edges first, ringOwn_ of them), or
+  // searched.
   enum class Mode { kHistory, kRing, kSearch };
-  constexpr int kRingSlots = 64;
-  std::vector<uint32_t> ringHints;
-  std::vector<uint8_t> ringCount, ringOwn;
-  auto compute = [&](const std::vector<uint32_t>& list, Mode mode) {
+  static constexpr int kRingSlots = 64;
+  static constexpr int kMaxRounds = 8;
+
+  // keyOf_ and siteOfKey_ (sites numbered by grid entry from here on); false when two sites
+  // share a key.
+  bool TableKeys(std::span<const uint32_t> keys) {
+    keyOf_.resize(n_);
+    for (size_t e = 0; e < n_; ++e) {
+      keyOf_[e] = keys[sites_.grid.index[e]];
+      maxKey_ = std::max(maxKey_, keyOf_[e]);
+    }
+    siteOfKey_.assign(static_cast<size_t>(maxKey_) + 1, UINT32_MAX);
+    for (size_t e = 0; e < n_; ++e) {
+      if (siteOfKey_[keyOf_[e]] != UINT32_MAX) return false;
+      siteOfKey_[keyOf_[e]] = static_cast<uint32_t>(e);
+    }
+    return true;
+  }
+
+  // Computes the cells of the listed sites (ascending).
+  void Compute(const std::vector<uint32_t>& list, Mode mode) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, list.size(), 128), [&](const auto& r) {
-      if (failed.load(std::memory_order_relaxed)) return;
+      if (failed_.load(std::memory_order_relaxed)) return;
       CellPolygon poly;
       uint32_t hints[kMaxVertices];
       for (size_t t = r.begin(); t < r.end(); ++t) {
@@ -842,204 +874,224 @@ KeptResult KeptCells(const Sites& sites, std::span<const uint32_t> keys, std::ve
         bool clipped = false;
         if (mode == Mode::kHistory) {
           int count = 0;
-          for (const uint32_t key : history.Neighbours(keyOf[e]))
-            if (key <= maxKey && siteOfKey[key] != UINT32_MAX && count < kMaxVertices)
-              hints[count++] = siteOfKey[key];
+          for (const uint32_t key : history_.Neighbours(keyOf_[e]))
+            if (key <= maxKey_ && siteOfKey_[key] != UINT32_MAX && count < kMaxVertices)
+              hints[count++] = siteOfKey_[key];
           const std::span<const uint32_t> h(hints, count);
-          clipped = count > 0 && (FromEdges(sites, e, h, poly) || ClipHints(sites, e, h, poly));
+          clipped = count > 0 && (FromEdges(sites_, e, h, poly) || ClipHints(sites_, e, h, poly));
         } else if (mode == Mode::kRing) {
-          const std::span<const uint32_t> h(&ringHints[t * kRingSlots], ringCount[t]);
-          clipped = !h.empty() && ClipHints(sites, e, h, poly, ringOwn[t]);
+          const std::span<const uint32_t> h(&ringHints_[t * kRingSlots], ringCount_[t]);
+          clipped = !h.empty() && ClipHints(sites_, e, h, poly, ringOwn_[t]);
         }
         bool owned = true;
         if (!clipped) {
-          if (!sites.Search(e, poly, &owned)) {
-            failed = true;
+          if (!sites_.Search(e, poly, &owned)) {
+            failed_ = true;
             return;
           }
-          searched[e] = 1;
+          searched_[e] = 1;
         }
-        cellArea[e] = owned ? sites.Area(e, poly) : 0;
+        cellArea_[e] = owned ? sites_.Area(e, poly) : 0;
         if (owned) {
-          edges.Set(sites, e, poly);
+          edges_.Set(sites_, e, poly);
         } else {
-          edges.SetEmpty(e);
+          edges_.SetEmpty(e);
         }
       }
     });
-  };
-  auto mark = [&](uint32_t e) {  // true when e is a clipped cell (an exact one is not redone)
-    if (e >= n || searched[e]) return false;
-    redo[e].store(1, std::memory_order_relaxed);
-    return true;
-  };
-  // Checks the listed cells' vertices and chords inside the disc; marks the clipped cells
-  // involved in a failure. True when nothing was marked.
-  auto check = [&](const std::vector<uint32_t>& list) {
-    std::atomic<bool> clean = true;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, list.size(), 256), [&](const auto& r) {
-      for (size_t t = r.begin(); t < r.end(); ++t) {
-        const uint32_t i = list[t];
-        const int m = edges.Count(i);
-        bool failedHere = false, marked = false, features = false;
-        auto visit = [&](uint32_t prev, uint32_t cur, bool inside, bool chord) {
-          if (cur == kDomainLine) return;
-          bool ok = true;
-          if (inside) {
-            features = true;
-            if (prev != kDomainLine)
-              ok = edges.Adjacent(prev, i, cur) && edges.Adjacent(cur, i, prev);
-            if (!ok) marked |= mark(prev);
-          }
-          if (ok && chord) {
-            features = true;
-            ok = edges.HasEdge(cur, i);
-          }
-          if (!ok) {
-            failedHere = true;
-            marked |= mark(i);
-            marked |= mark(cur);
-          }
-        };
-        if (m <= CellEdges::kSlots) {  // the row and its flags read once
-          const uint32_t* row = edges.Row(i);
-          const uint32_t flags = edges.Flags(i);
-          for (int k = 0; k < m; ++k)
-            visit(row[k == 0 ? m - 1 : k - 1], row[k], (flags >> k) & 1, (flags >> (16 + k)) & 1);
-        } else {
-          for (int k = 0; k < m; ++k)
-            visit(edges.Id(i, k == 0 ? m - 1 : k - 1), edges.Id(i, k), edges.Inside(i, k),
-                  edges.Chord(i, k));
-        }
-        // A cell with disc area but no vertex or edge inside the disc holds all of it: wrong
-        // unless it is the only site.
-        if (!features && n > 1 && cellArea[i] > 0) failedHere = true, marked |= mark(i);
-        // A failure marks clipped cells only; the cell that found it is checked again once
-        // they are redone (they may come back still wrong, and only its check can tell).
-        if (failedHere) recheck[i].store(1, std::memory_order_relaxed);
-        if (marked) clean = false;
-      }
-    });
-    return clean.load();
-  };
+  }
 
-  std::vector<uint32_t> list(n), toCheck;
-  for (size_t e = 0; e < n; ++e) list[e] = static_cast<uint32_t>(e);
-  const bool hinted = !history.Empty();
-  compute(list, hinted ? Mode::kHistory : Mode::kSearch);
-  if (hinted) toCheck = list;
-  std::vector<uint8_t> listed(n, 0), repaired(n, 0);
-  std::vector<uint32_t> ringList, searchList;
-  size_t stampBase = 0;
-  tbb::enumerable_thread_specific<std::vector<uint32_t>> stamps(std::vector<uint32_t>(n, 0));
-  constexpr int kMaxRounds = 8;
-  for (int round = 0; hinted && !failed; ++round) {
-    list.clear();
-    if (round == kMaxRounds) {  // give up on the hints
-      for (size_t e = 0; e < n; ++e)
-        if (!searched[e]) list.push_back(static_cast<uint32_t>(e)), repaired[e] = 1;
-    } else if (!check(toCheck)) {
-      for (size_t e = 0; e < n; ++e)  // (plain loads: an exchange locks the bus)
-        if (redo[e].load(std::memory_order_relaxed))
-          redo[e].store(0, std::memory_order_relaxed), list.push_back(static_cast<uint32_t>(e));
-    } else {
-      // Consistent: the areas must sum to the disc's once (m = 1 above), else search them all.
-      double sum = 0;
-      for (const double a : cellArea) sum += a;
-      if (sum <= sites.Total() * (1 + 1e-9)) break;
-      ++stats.overlaps;
-      for (size_t e = 0; e < n; ++e)
-        if (!searched[e]) list.push_back(static_cast<uint32_t>(e)), repaired[e] = 1;
-    }
-    if (list.empty()) break;
-    // To check again: the redone cells and the cells of their old and new edges.
-    toCheck.clear();
-    auto addEdges = [&] {
-      for (const uint32_t r : list) {
-        for (int k = -1; k < edges.Count(r); ++k) {
-          const uint32_t c = k < 0 ? r : edges.Id(r, k);
-          if (c < n && !listed[c]) listed[c] = 1, toCheck.push_back(c);
-        }
+  // Marks e to be redone; true when e is a clipped cell (an exact one is not redone).
+  bool Mark(uint32_t e) {
+    if (e >= n_ || searched_[e]) return false;
+    redo_[e].store(1, std::memory_order_relaxed);
+    return true;
+  }
+
+  // Checks cell i's vertices and chords inside the disc; marks the clipped cells involved in a
+  // failure (and i to be checked again). True when something was marked.
+  bool CheckCell(uint32_t i) {
+    const int m = edges_.Count(i);
+    bool failedHere = false, marked = false, features = false;
+    auto visit = [&](uint32_t prev, uint32_t cur, bool inside, bool chord) {
+      if (cur == kDomainLine) return;
+      bool ok = true;
+      if (inside) {
+        features = true;
+        if (prev != kDomainLine)
+          ok = edges_.Adjacent(prev, i, cur) && edges_.Adjacent(cur, i, prev);
+        if (!ok) marked |= Mark(prev);
+      }
+      if (ok && chord) {
+        features = true;
+        ok = edges_.HasEdge(cur, i);
+      }
+      if (!ok) {
+        failedHere = true;
+        marked |= Mark(i);
+        marked |= Mark(cur);
       }
     };
-    addEdges();
-    // A cell is first clipped again by its edges and theirs (after a flip of the diagonal of
-    // two cells the new neighbour is a neighbour's neighbour), then searched if it fails again.
-    ringList.clear(), searchList.clear();
-    // When most cells failed (the light jumped), their rings are no better hints: search.
-    const bool rings = list.size() <= n / 4;
-    for (const uint32_t e : list) (repaired[e] || !rings ? searchList : ringList).push_back(e);
-    ringHints.assign(ringList.size() * kRingSlots, 0);
-    ringCount.assign(ringList.size(), 0), ringOwn.assign(ringList.size(), 0);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, ringList.size(), 64), [&](const auto& r) {
-      std::vector<uint32_t>& stamp = stamps.local();
+    if (m <= CellEdges::kSlots) {  // the row and its flags read once
+      const uint32_t* row = edges_.Row(i);
+      const uint32_t flags = edges_.Flags(i);
+      for (int k = 0; k < m; ++k)
+        visit(row[k == 0 ? m - 1 : k - 1], row[k], (flags >> k) & 1, (flags >> (16 + k)) & 1);
+    } else {
+      for (int k = 0; k < m; ++k)
+        visit(edges_.Id(i, k == 0 ? m - 1 : k - 1), edges_.Id(i, k), edges_.Inside(i, k),
+              edges_.Chord(i, k));
+    }
+    // A cell with disc area but no vertex or edge inside the disc holds all of it: wrong
+    // unless it is the only site.
+    if (!features && n_ > 1 && cellArea_[i] > 0) failedHere = true, marked |= Mark(i);
+    // A failure marks clipped cells only; the cell that found it is checked again once they
+    // are redone (they may come back still wrong, and only its check can tell).
+    if (failedHere) recheck_[i].store(1, std::memory_order_relaxed);
+    return marked;
+  }
+  // CheckCell for the listed cells; true when nothing was marked.
+  bool Check(const std::vector<uint32_t>& list) {
+    std::atomic<bool> clean = true;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, list.size(), 256), [&](const auto& r) {
+      bool marked = false;
+      for (size_t t = r.begin(); t < r.end(); ++t) marked |= CheckCell(list[t]);
+      if (marked) clean = false;
+    });
+    return clean.load();
+  }
+
+  // The ring hints of the cells of ringList_: their edges, then their edges' edges.
+  void GatherRings() {
+    ringHints_.assign(ringList_.size() * kRingSlots, 0);
+    ringCount_.assign(ringList_.size(), 0), ringOwn_.assign(ringList_.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, ringList_.size(), 64), [&](const auto& r) {
+      std::vector<uint32_t>& stamp = stamps_.local();
+      stamp.resize(n_, 0);
       for (size_t t = r.begin(); t < r.end(); ++t) {
-        const uint32_t e = ringList[t];
-        uint32_t* h = &ringHints[t * kRingSlots];
+        const uint32_t e = ringList_[t];
+        uint32_t* h = &ringHints_[t * kRingSlots];
         int count = 0;
-        const auto id = static_cast<uint32_t>(stampBase + t + 1);  // this gather's stamp
+        const auto id = static_cast<uint32_t>(stampBase_ + t + 1);  // this gather's stamp
         stamp[e] = id;
         auto add = [&](uint32_t c) {
-          if (c < n && stamp[c] != id && count < kRingSlots) stamp[c] = id, h[count++] = c;
+          if (c < n_ && stamp[c] != id && count < kRingSlots) stamp[c] = id, h[count++] = c;
         };
-        for (int k = 0; k < edges.Count(e); ++k) add(edges.Id(e, k));
-        ringOwn[t] = static_cast<uint8_t>(count);
-        for (int k = 0; k < ringOwn[t]; ++k)
-          for (int l = 0; l < edges.Count(h[k]); ++l) add(edges.Id(h[k], l));
-        ringCount[t] = static_cast<uint8_t>(count);
-        repaired[e] = 1;
+        for (int k = 0; k < edges_.Count(e); ++k) add(edges_.Id(e, k));
+        ringOwn_[t] = static_cast<uint8_t>(count);
+        for (int k = 0; k < ringOwn_[t]; ++k)
+          for (int l = 0; l < edges_.Count(h[k]); ++l) add(edges_.Id(h[k], l));
+        ringCount_[t] = static_cast<uint8_t>(count);
+        repaired_[e] = 1;
       }
     });
-    stampBase += ringList.size();
-    compute(ringList, Mode::kRing);
-    compute(searchList, Mode::kSearch);
-    addEdges();
-    for (size_t e = 0; e < n; ++e) {
-      if (!recheck[e].load(std::memory_order_relaxed)) continue;
-      recheck[e].store(0, std::memory_order_relaxed);
-      if (!listed[e]) listed[e] = 1, toCheck.push_back(static_cast<uint32_t>(e));
+    stampBase_ += ringList_.size();
+  }
+
+  // Rounds of checking the cells of toCheck and redoing the cells that fail, until every cell
+  // passes and the areas sum to the domain's once.
+  void Repair(std::vector<uint32_t> toCheck) {
+    std::vector<uint32_t> list;
+    std::vector<uint8_t> listed(n_, 0);
+    repaired_.assign(n_, 0);
+    for (int round = 0; !failed_; ++round) {
+      list.clear();
+      if (round == kMaxRounds) {  // give up on the hints
+        for (size_t e = 0; e < n_; ++e)
+          if (!searched_[e]) list.push_back(static_cast<uint32_t>(e)), repaired_[e] = 1;
+      } else if (!Check(toCheck)) {
+        for (size_t e = 0; e < n_; ++e)  // (plain loads: an exchange locks the bus)
+          if (redo_[e].load(std::memory_order_relaxed))
+            redo_[e].store(0, std::memory_order_relaxed), list.push_back(static_cast<uint32_t>(e));
+      } else {
+        // Consistent: the areas must sum to the disc's once (m = 1 above), else search them all.
+        double sum = 0;
+        for (const double a : cellArea_) sum += a;
+        if (sum <= sites_.Total() * (1 + 1e-9)) break;
+        ++stats_.overlaps;
+        for (size_t e = 0; e < n_; ++e)
+          if (!searched_[e]) list.push_back(static_cast<uint32_t>(e)), repaired_[e] = 1;
+      }
+      if (list.empty()) break;
+      // To check again: the redone cells and the cells of their old and new edges.
+      toCheck.clear();
+      auto addEdges = [&] {
+        for (const uint32_t r : list) {
+          for (int k = -1; k < edges_.Count(r); ++k) {
+            const uint32_t c = k < 0 ? r : edges_.Id(r, k);
+            if (c < n_ && !listed[c]) listed[c] = 1, toCheck.push_back(c);
+          }
+        }
+      };
+      addEdges();
+      // A cell is first clipped again by its edges and theirs (after a flip of the diagonal of
+      // two cells the new neighbour is a neighbour's neighbour), then searched if it fails
+      // again. When most cells failed (the light jumped), their rings are no better hints.
+      ringList_.clear(), searchList_.clear();
+      const bool rings = list.size() <= n_ / 4;
+      for (const uint32_t e : list) (repaired_[e] || !rings ? searchList_ : ringList_).push_back(e);
+      GatherRings();
+      Compute(ringList_, Mode::kRing);
+      Compute(searchList_, Mode::kSearch);
+      addEdges();
+      for (size_t e = 0; e < n_; ++e) {
+        if (!recheck_[e].load(std::memory_order_relaxed)) continue;
+        recheck_[e].store(0, std::memory_order_relaxed);
+        if (!listed[e]) listed[e] = 1, toCheck.push_back(static_cast<uint32_t>(e));
+      }
+      for (const uint32_t c : toCheck) listed[c] = 0;
+      std::sort(toCheck.begin(), toCheck.end());
+      stats_.rounds = round + 1;
     }
-    for (const uint32_t c : toCheck) listed[c] = 0;
-    std::sort(toCheck.begin(), toCheck.end());
-    stats.rounds = round + 1;
   }
-  if (failed) {
-    history.Clear();
-    return KeptResult::kFailed;
-  }
-  for (size_t e = 0; e < n; ++e) {
-    area[sites.grid.index[e]] = cellArea[e];
-    (searched[e] ? stats.searched : stats.clipped) += 1;
-  }
+
   // The neighbours' keys of every cell, in this call's grid order, found by key (into the
   // history's own vectors: the last call's neighbours are no longer read).
-  std::vector<uint32_t> offset(n + 1, 0);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const auto& r) {
-    for (size_t e = r.begin(); e < r.end(); ++e) {
-      uint32_t c = 0;
-      for (int k = 0; k < edges.Count(e); ++k) c += edges.Id(e, k) != kDomainLine;
-      offset[e + 1] = c;
-    }
-  });
-  for (size_t e = 0; e < n; ++e) offset[e + 1] += offset[e];
-  std::vector<uint32_t>& begin = CellHistoryAccess::Begin(history);
-  std::vector<uint32_t>& count = CellHistoryAccess::Count(history);
-  std::vector<uint32_t>& neighbours = CellHistoryAccess::Neighbours(history);
-  begin.assign(static_cast<size_t>(maxKey) + 1, 0);
-  count.assign(begin.size(), 0);
-  neighbours.resize(offset[n]);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const auto& r) {
-    for (size_t e = r.begin(); e < r.end(); ++e) {
-      begin[keyOf[e]] = offset[e];  // keys are unique
-      count[keyOf[e]] = offset[e + 1] - offset[e];
-      uint32_t at = offset[e];
-      for (int k = 0; k < edges.Count(e); ++k)
-        if (const uint32_t id = edges.Id(e, k); id != kDomainLine) neighbours[at++] = keyOf[id];
-    }
-  });
-  CellHistoryAccess::Stats(history) = stats;
-  return KeptResult::kDone;
-}
+  void StoreNeighbours() {
+    std::vector<uint32_t> offset(n_ + 1, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n_, 1024), [&](const auto& r) {
+      for (size_t e = r.begin(); e < r.end(); ++e) {
+        uint32_t c = 0;
+        for (int k = 0; k < edges_.Count(e); ++k) c += edges_.Id(e, k) != kDomainLine;
+        offset[e + 1] = c;
+      }
+    });
+    for (size_t e = 0; e < n_; ++e) offset[e + 1] += offset[e];
+    std::vector<uint32_t>& begin = CellHistoryAccess::Begin(history_);
+    std::vector<uint32_t>& count = CellHistoryAccess::Count(history_);
+    std::vector<uint32_t>& neighbours = CellHistoryAccess::Neighbours(history_);
+    begin.assign(static_cast<size_t>(maxKey_) + 1, 0);
+    count.assign(begin.size(), 0);
+    neighbours.resize(offset[n_]);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n_, 1024), [&](const auto& r) {
+      for (size_t e = r.begin(); e < r.end(); ++e) {
+        begin[keyOf_[e]] = offset[e];  // keys are unique
+        count[keyOf_[e]] = offset[e + 1] - offset[e];
+        uint32_t at = offset[e];
+        for (int k = 0; k < edges_.Count(e); ++k)
+          if (const uint32_t id = edges_.Id(e, k); id != kDomainLine) neighbours[at++] = keyOf_[id];
+      }
+    });
+  }
+
+  const Sites& sites_;
+  CellHistory& history_;
+  const size_t n_;
+  CellHistory::Stats stats_;
+  std::vector<uint32_t> keyOf_, siteOfKey_;  // grid entry -> key -> grid entry
+  uint32_t maxKey_ = 0;
+  CellEdges edges_;
+  std::vector<double> cellArea_;
+  std::vector<uint8_t> searched_;  // exact (no hints)
+  std::vector<std::atomic<uint8_t>> redo_, recheck_;
+  std::atomic<bool> failed_ = false;
+  std::vector<uint8_t> repaired_;  // clipped again once already: searched if it fails again
+  std::vector<uint32_t> ringList_, searchList_;
+  std::vector<uint32_t> ringHints_;
+  std::vector<uint8_t> ringCount_, ringOwn_;
+  size_t stampBase_ = 0;
+  tbb::enumerable_thread_specific<std::vector<uint32_t>> stamps_;  // per thread, per site
+};
 
 }  // namespace
 
@@ -1052,7 +1104,7 @@ bool ClipDiscCells(std::span<const Point2> points, std::span<const uint32_t> key
     return keys.size() == n;
   }
   const DiscSites sites(points, radius);
-  const KeptResult r = KeptCells(sites, keys, area, history);
+  const KeptResult r = KeptCells(sites, history).Run(keys, area);
   if (r == KeptResult::kKeysNotUnique) return ClipDiscCells(points, radius, area);
   return r == KeptResult::kDone;
 }
@@ -1079,7 +1131,7 @@ bool ClipSphereCells(std::span<const double> unitXyz, std::span<const uint32_t> 
     return keys.size() == n;
   }
   const SphereSites sites(unitXyz);
-  const KeptResult r = KeptCells(sites, keys, area, history);
+  const KeptResult r = KeptCells(sites, history).Run(keys, area);
   if (r == KeptResult::kKeysNotUnique) return ClipSphereCells(unitXyz, area);
   return r == KeptResult::kDone;
 }
