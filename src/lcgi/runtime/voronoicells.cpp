@@ -810,7 +810,8 @@ class KeptCells {
         cellArea_(n_, 0.0),
         searched_(n_, 0),
         redo_(n_),
-        recheck_(n_) {}
+        recheck_(n_),
+        failedBefore_(n_, 0) {}
 
   // The cells' areas (in input order) and the new neighbours in the history.
   KeptResult Run(std::span<const uint32_t> keys, std::vector<double>& area) {
@@ -908,28 +909,69 @@ class KeptCells {
     return true;
   }
 
+  // Whether a site of the edges of cell prev or cur (other than i, prev and cur) is nearer than
+  // those three to the point of cell i's vertex where the bisectors of prev and cur meet: then
+  // that point is no vertex of the diagram, and i's cell lacks a neighbour.
+  [[nodiscard]] bool NearerSite(uint32_t i, uint32_t prev, uint32_t cur) const {
+    const typename Sites::Local s = sites_.LocalOf(i);
+    const Line p = sites_.Bisector(s, prev), c = sites_.Bisector(s, cur);
+    const double det = p.a * c.b - p.b * c.a;
+    if (!(std::abs(det) > 0)) return false;
+    const double x = (p.c * c.b - c.c * p.b) / det, y = (p.a * c.c - c.a * p.c) / det;
+    for (const uint32_t o : {prev, cur}) {
+      for (int k = 0; k < edges_.Count(o); ++k) {
+        const uint32_t f = edges_.Id(o, k);
+        if (f >= n_ || f == i || f == prev || f == cur) continue;
+        const Line l = sites_.Bisector(s, f);  // f is nearer where a x + b y > c
+        if (l.a * x + l.b * y - l.c > 1e-9 * l.c) return true;
+      }
+    }
+    return false;
+  }
+
   // Checks cell i's vertices and chords inside the disc; marks the clipped cells involved in a
-  // failure (and i to be checked again). True when something was marked.
+  // failure (and i to be checked again). True when something was marked. At a vertex of i
+  // missing from prev's or cur's cell, only the cells found wrong are marked the first time i
+  // fails: i when a nearer site shows that its vertex is none of the diagram's (after a flip
+  // of the diagonal between four cells, the two that gained a neighbour), else those of prev
+  // and cur that lack it. When i fails again, all three are.
   bool CheckCell(uint32_t i) {
     const int m = edges_.Count(i);
+    const bool again = failedBefore_[i] != 0;
     bool failedHere = false, marked = false, features = false;
     auto visit = [&](uint32_t prev, uint32_t cur, bool inside, bool chord) {
       if (cur == kDomainLine) return;
-      bool ok = true;
       if (inside) {
         features = true;
-        if (prev != kDomainLine)
-          ok = edges_.Adjacent(prev, i, cur) && edges_.Adjacent(cur, i, prev);
-        if (!ok) marked |= Mark(prev);
+        if (prev != kDomainLine && !edges_.Adjacent(prev, i, cur)) {
+          failedHere = true;
+          if (!again) {
+            if (NearerSite(i, prev, cur)
+                    ? Mark(i)
+                    : Mark(prev) | (!edges_.Adjacent(cur, i, prev) && Mark(cur))) {
+              marked = true;
+              return;
+            }
+          }
+          marked |= Mark(prev) | Mark(i) | Mark(cur);
+          return;
+        }
+        if (prev != kDomainLine && !edges_.Adjacent(cur, i, prev)) {
+          failedHere = true;
+          if (!again && (NearerSite(i, prev, cur) ? Mark(i) : Mark(cur))) {
+            marked = true;
+            return;
+          }
+          marked |= Mark(prev) | Mark(i) | Mark(cur);
+          return;
+        }
       }
-      if (ok && chord) {
+      if (chord) {
         features = true;
-        ok = edges_.HasEdge(cur, i);
-      }
-      if (!ok) {
-        failedHere = true;
-        marked |= Mark(i);
-        marked |= Mark(cur);
+        if (!edges_.HasEdge(cur, i)) {
+          failedHere = true;
+          marked |= Mark(i) | Mark(cur);
+        }
       }
     };
     if (m <= CellEdges::kSlots) {  // the row and its flags read once
@@ -947,7 +989,7 @@ class KeptCells {
     if (!features && n_ > 1 && cellArea_[i] > 0) failedHere = true, marked |= Mark(i);
     // A failure marks clipped cells only; the cell that found it is checked again once they
     // are redone (they may come back still wrong, and only its check can tell).
-    if (failedHere) recheck_[i].store(1, std::memory_order_relaxed);
+    if (failedHere) recheck_[i].store(1, std::memory_order_relaxed), failedBefore_[i] = 1;
     return marked;
   }
   // CheckCell for the listed cells; true when nothing was marked.
@@ -1084,6 +1126,7 @@ class KeptCells {
   std::vector<double> cellArea_;
   std::vector<uint8_t> searched_;  // exact (no hints)
   std::vector<std::atomic<uint8_t>> redo_, recheck_;
+  std::vector<uint8_t> failedBefore_;  // its check failed (written by its own check only)
   std::atomic<bool> failed_ = false;
   std::vector<uint8_t> repaired_;  // clipped again once already: searched if it fails again
   std::vector<uint32_t> ringList_, searchList_;
