@@ -46,7 +46,9 @@ void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::vector<float>&
   while ((size_t{1} << bits) < 2 * cut.size()) ++bits;
   const uint32_t mask = (1u << bits) - 1;
   const auto home = [&](uint32_t node) { return (node * 0x9e3779b1u) >> (32 - bits); };
-  std::vector<uint32_t> table(size_t{1} << bits, 0);
+  // (Per thread, reused: an allocation per group cost more than the table's use.)
+  thread_local std::vector<uint32_t> table, pair;
+  table.assign(size_t{1} << bits, 0);
   for (size_t i = 0; i < cut.size(); ++i) {
     if (!cut[i].small) continue;
     uint32_t h = home(cut[i].node);
@@ -60,8 +62,8 @@ void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::vector<float>&
   // In pre-order the left child of p is p + 1: a cut node x is a left child exactly when x - 1
   // has children (the node before a right child is the last of its left sibling's subtree, a
   // leaf). A small left child whose sibling is small too becomes their parent, at its place.
-  constexpr uint32_t kMerged = 0xffffffffu;   // an entry's sibling took it along
-  std::vector<uint32_t> pair(cut.size(), 0);  // per entry: its sibling's index + 1, or kMerged
+  constexpr uint32_t kMerged = 0xffffffffu;  // an entry's sibling took it along
+  pair.assign(cut.size(), 0);                // per entry: its sibling's index + 1, or kMerged
   for (size_t i = 0; i < cut.size(); ++i) {
     const uint32_t x = cut[i].node;
     if (!cut[i].small || x == 0 || x > right_.size() || right_[x - 1] == kNoChild) continue;
