@@ -1,9 +1,11 @@
 // Per-frame light tree update: cluster intensities and representatives, bottom-up.
 #include "lcgi/runtime/treerefresh.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -21,11 +23,21 @@ void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
   if (leafIntensity.size() != n)
     throw Error("RefreshTree: " + std::to_string(leafIntensity.size()) +
                 " intensities for a tree of " + std::to_string(n) + " leaves");
-  for (uint32_t i = 0; i < n; ++i) {
-    const Rgb& c = leafIntensity[i];
-    if (!(c.r >= 0 && c.g >= 0 && c.b >= 0) || !std::isfinite(c.r + c.g + c.b))
-      throw Error("RefreshTree: intensity[" + std::to_string(i) + "] is negative or not finite");
-  }
+  // The first bad intensity, found in parallel (65k VPLs a frame).
+  std::atomic<uint32_t> bad = n;
+  tbb::parallel_for(tbb::blocked_range<uint32_t>(0, n, 8192), [&](const auto& range) {
+    for (uint32_t i = range.begin(); i < range.end(); ++i) {
+      const Rgb& c = leafIntensity[i];
+      if (!(c.r >= 0 && c.g >= 0 && c.b >= 0) || !std::isfinite(c.r + c.g + c.b)) {
+        uint32_t first = bad.load();
+        while (i < first && !bad.compare_exchange_weak(first, i)) continue;
+        return;
+      }
+    }
+  });
+  if (bad < n)
+    throw Error("RefreshTree: intensity[" + std::to_string(bad.load()) +
+                "] is negative or not finite");
   const auto count = static_cast<uint32_t>(tree.nodes.size());
   // The static part of the hot nodes (bounds, ranges, links) is written when the tree changes.
   const bool topology = out.tree != &tree || out.nodes.size() != count;
