@@ -50,6 +50,13 @@ void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
                     std::to_string(k) + ")");
     }
   out.lights.Assign(vplsInLeafOrder, leafIntensity);
+  if (topology) {
+    out.links.resize(count);
+    for (uint32_t k = 0; k < count; ++k) {
+      const TreeNode& node = tree.nodes[k];
+      out.links[k] = {node.left, node.right, node.u, node.first};
+    }
+  }
   out.intensity.resize(count);
   out.representative.resize(count);
   out.nodes.resize(count);
@@ -59,19 +66,20 @@ void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
   // later.
   auto sweep = [&](uint32_t begin, uint32_t end) {
     for (uint32_t k = end; k-- > begin;) {
-      const TreeNode& node = tree.nodes[k];
+      const TreeLighting::Link& node = out.links[k];
       CutNode& hot = out.nodes[k];
       if (topology) {
-        hot.geometry = MakeClusterGeometry(node);
-        hot.first = node.first;
-        hot.count = node.count;
-        hot.left = node.left;
-        hot.right = node.right;
-        hot.leftCount = node.IsLeaf() ? 0 : tree.nodes[node.left].count;
+        const TreeNode& full = tree.nodes[k];
+        hot.geometry = MakeClusterGeometry(full);
+        hot.first = full.first;
+        hot.count = full.count;
+        hot.left = full.left;
+        hot.right = full.right;
+        hot.leftCount = full.IsLeaf() ? 0 : tree.nodes[full.left].count;
       }
       uint32_t rep;
       Rgb intensity;
-      if (node.IsLeaf()) {
+      if (node.left == kNoChild) {
         rep = node.first;
         intensity = leafIntensity[rep];
       } else {

@@ -42,6 +42,14 @@ struct TreeLighting {
   std::vector<CutNode> nodes;
   /// The VPLs in leaf order with this frame's intensities (what exact sums over clusters read).
   SoaLights lights;
+  /// What the bottom-up refresh reads of each node, 16 bytes (a TreeNode is 80): its children
+  /// (kNoChild for a leaf), its fixed random number and, for a leaf, its light.
+  struct Link {
+    uint32_t left = kNoChild, right = kNoChild;
+    float u = 0;
+    uint32_t first = 0;
+  };
+  std::vector<Link> links;
   /// The tree whose bounds, ranges and links `nodes` hold: RefreshTree copies them when it is
   /// called with another tree (or one of another size), else only updates the lighting. A tree
   /// edited in place needs a fresh TreeLighting.
