@@ -57,8 +57,6 @@ void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
       out.links[k] = {node.left, node.right, node.u, node.first};
     }
   }
-  out.intensity.resize(count);
-  out.representative.resize(count);
   out.nodes.resize(count);
   out.tree = &tree;
   // Bottom-up over nodes [begin, end) in reverse: the tree is in depth-first pre-order (built so,
@@ -83,14 +81,14 @@ void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
         rep = node.first;
         intensity = leafIntensity[rep];
       } else {
-        const Rgb l = out.intensity[node.left], r = out.intensity[node.right];
-        intensity = l + r;
-        const float ll = l.Luminance(), lr = r.Luminance();
+        // (The children's hot lines were just written: read back from the cache.)
+        const CutNode& l = out.nodes[node.left];
+        const CutNode& r = out.nodes[node.right];
+        intensity = l.intensity + r.intensity;
+        const float ll = l.luminance, lr = r.luminance;
         const float p = ll + lr > 0 ? ll / (ll + lr) : 0.5f;
-        rep = node.u < p ? out.representative[node.left] : out.representative[node.right];
+        rep = node.u < p ? l.representative : r.representative;
       }
-      out.intensity[k] = intensity;
-      out.representative[k] = rep;
       hot.intensity = intensity;
       hot.luminance = intensity.Luminance();
       hot.representative = rep;

@@ -34,11 +34,9 @@ static_assert(sizeof(CutNode) == 128);
 
 /// The per-frame state of the tree.
 struct TreeLighting {
-  /// intensity[k]: the sum of the intensities of node k's leaves, W/sr, RGB.
-  std::vector<Rgb> intensity;
-  /// representative[k]: the leaf (in leaf order) whose position and normal stand for node k.
-  std::vector<uint32_t> representative;
-  /// The hot node array of the cut loop (same indices as LightTree::nodes).
+  /// The hot node array of the cut loop (same indices as LightTree::nodes): node k's intensity
+  /// (the sum of its leaves', W/sr, RGB) and its representative (the leaf, in leaf order, whose
+  /// position and normal stand for it) among what the cuts read.
   std::vector<CutNode> nodes;
   /// The VPLs in leaf order with this frame's intensities (what exact sums over clusters read).
   SoaLights lights;

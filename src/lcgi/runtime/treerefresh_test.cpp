@@ -32,18 +32,18 @@ TEST(TreeRefresh, IntensitiesAreLeafSumsAndRepresentativesAreOwnLeaves) {
       for (int c = 0; c < 3; ++c) sum[c] += leaf[i][c];
       anyPositive = anyPositive || leaf[i].Luminance() > 0;
     }
-    for (int c = 0; c < 3; ++c) EXPECT_NEAR(lit.intensity[k][c], sum[c], 1e-5 * sum[c] + 1e-12);
-    const uint32_t rep = lit.representative[k];
+    for (int c = 0; c < 3; ++c)
+      EXPECT_NEAR(lit.nodes[k].intensity[c], sum[c], 1e-5 * sum[c] + 1e-12);
+    const uint32_t rep = lit.nodes[k].representative;
     EXPECT_GE(rep, node.first);
     EXPECT_LT(rep, node.first + node.count);
     if (anyPositive) {
       EXPECT_GT(leaf[rep].Luminance(), 0.0f) << "a black light represents node " << k;
     }
     const CutNode& hot = lit.nodes[k];
-    EXPECT_EQ(hot.representative, rep);
     EXPECT_EQ(hot.repPosition, vpls[rep].position);
     EXPECT_EQ(hot.repNormal, vpls[rep].normal);
-    EXPECT_EQ(hot.intensity, lit.intensity[k]);
+    EXPECT_EQ(hot.luminance, hot.intensity.Luminance());
     EXPECT_EQ(hot.first, node.first);
     EXPECT_EQ(hot.count, node.count);
     EXPECT_EQ(hot.left, node.left);
@@ -69,7 +69,7 @@ TEST(TreeRefresh, RepresentativeProbabilityIsProportionalToIntensity) {
     std::vector<Rgb> leaf(6);
     for (uint32_t i = 0; i < 6; ++i) leaf[i] = intensity[tree.order[i]];
     const TreeLighting lit = RefreshTree(tree, InLeafOrder(tree, room.vpls), leaf);
-    ++hits[tree.order[lit.representative[0]]];
+    ++hits[tree.order[lit.nodes[0].representative]];
   }
   for (int i = 0; i < 6; ++i) {
     const double p = intensity[i].r / 8.0;
