@@ -943,34 +943,35 @@ class KeptCells {
       if (cur == kDomainLine) return;
       if (inside) {
         features = true;
-        if (prev != kDomainLine && !edges_.Adjacent(prev, i, cur)) {
-          failedHere = true;
-          if (!again) {
-            if (NearerSite(i, prev, cur)
-                    ? Mark(i)
-                    : Mark(prev) | (!edges_.Adjacent(cur, i, prev) && Mark(cur))) {
-              marked = true;
-              return;
+        if (prev != kDomainLine) {
+          const bool inPrev = edges_.Adjacent(prev, i, cur), inCur = edges_.Adjacent(cur, i, prev);
+          if (!inPrev || !inCur) {
+            failedHere = true;
+            bool found = false;  // a wrong cell marked
+            if (!again) {
+              if (NearerSite(i, prev, cur)) {
+                found = Mark(i);
+              } else {
+                if (!inPrev) found = Mark(prev);
+                if (!inCur && Mark(cur)) found = true;
+              }
             }
-          }
-          marked |= Mark(prev) | Mark(i) | Mark(cur);
-          return;
-        }
-        if (prev != kDomainLine && !edges_.Adjacent(cur, i, prev)) {
-          failedHere = true;
-          if (!again && (NearerSite(i, prev, cur) ? Mark(i) : Mark(cur))) {
-            marked = true;
+            if (!found) {
+              found = Mark(prev);
+              if (Mark(i)) found = true;
+              if (Mark(cur)) found = true;
+            }
+            marked |= found;
             return;
           }
-          marked |= Mark(prev) | Mark(i) | Mark(cur);
-          return;
         }
       }
       if (chord) {
         features = true;
         if (!edges_.HasEdge(cur, i)) {
           failedHere = true;
-          marked |= Mark(i) | Mark(cur);
+          marked |= Mark(i);
+          marked |= Mark(cur);
         }
       }
     };
