@@ -27,17 +27,14 @@ std::span<const uint32_t> CutHistory::Start(uint32_t group) const {
 
 const float* CutHistory::Bounds(uint32_t group, size_t i) const {
   const GroupCut& c = cuts_[group];
-  return c.at[i] == kNoBound ? nullptr : &c.bounds[c.at[i]];
+  return c.kept[i].at == kNoBound ? nullptr : &c.bounds[c.kept[i].at];
 }
 
 void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::vector<float>& bounds) {
   if (group >= cuts_.size()) return;
   GroupCut& out = cuts_[group];
   out.nodes.clear();
-  out.at.clear();
-  out.lanes.clear();
-  out.reps.clear();
-  out.repLanes.clear();
+  out.kept.clear();
   out.bounds.swap(bounds);
   // The small entries by node in an open-addressing table (entry index + 1; 0: empty). No sort:
   // the tree's arrays are larger than the caches, and sorting the cut, or looking up the parent
@@ -78,19 +75,14 @@ void CutHistory::Store(uint32_t group, std::span<Entry> cut, std::vector<float>&
     if (pair[i]) {
       const Entry& right = cut[pair[i] - 1];
       out.nodes.push_back(e.node - 1);
-      out.at.push_back(kNoBound);  // computed when it is next evaluated
-      // Its receivers see one of its lights where they see one of either child's (0 stays
-      // unknown).
-      out.lanes.push_back(e.lanes && right.lanes ? e.lanes | right.lanes : 0);
-      out.reps.push_back(kNoRep);
-      out.repLanes.push_back(0);
+      // Its bounds are computed when it is next evaluated; its receivers see one of its lights
+      // where they see one of either child's (0 stays unknown).
+      const auto lanes = static_cast<uint16_t>(e.lanes && right.lanes ? e.lanes | right.lanes : 0);
+      out.kept.push_back({kNoBound, kNoRep, lanes, 0});
       continue;
     }
     out.nodes.push_back(e.node);
-    out.at.push_back(e.bound);
-    out.lanes.push_back(e.lanes);
-    out.reps.push_back(e.rep);
-    out.repLanes.push_back(e.repLanes);
+    out.kept.push_back({e.bound, e.rep, e.lanes, e.repLanes});
   }
 }
 

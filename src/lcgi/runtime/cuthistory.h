@@ -57,13 +57,15 @@ class CutHistory {
   /// its two children).
   [[nodiscard]] const float* Bounds(uint32_t group, size_t i) const;
   /// The visible receivers (Entry::lanes) of Start(group)[i], 0 when not known.
-  [[nodiscard]] uint16_t Lanes(uint32_t group, size_t i) const { return cuts_[group].lanes[i]; }
+  [[nodiscard]] uint16_t Lanes(uint32_t group, size_t i) const {
+    return cuts_[group].kept[i].lanes;
+  }
   /// The receivers that see Start(group)[i]'s representative light, if it is still rep (the
   /// tree's choice of representative is stable from frame to frame, and visibility is static);
   /// -1 when not known.
   [[nodiscard]] int32_t RepLanes(uint32_t group, size_t i, uint32_t rep) const {
-    const GroupCut& c = cuts_[group];
-    return c.reps[i] == rep ? c.repLanes[i] : -1;
+    const Kept& k = cuts_[group].kept[i];
+    return k.rep == rep ? k.repLanes : -1;
   }
   /// Keeps group's final cut for its next frame, coarsened, in the cut's order (a merged pair
   /// at its left child's place); bounds holds 16 floats at each entry's Entry::bound and is
@@ -74,13 +76,17 @@ class CutHistory {
   [[nodiscard]] size_t nodes() const;
 
  private:
+  // What is kept of a node besides its index: one record, read and written as one stream.
+  struct Kept {
+    uint32_t at;        // its bounds' offset in bounds, or kNoBound
+    uint32_t rep;       // Entry::rep
+    uint16_t lanes;     // Entry::lanes
+    uint16_t repLanes;  // Entry::repLanes
+  };
   struct GroupCut {
     std::vector<uint32_t> nodes;
-    std::vector<uint32_t> at;        // per node: its bounds' offset in bounds, or kNoBound
-    std::vector<uint16_t> lanes;     // per node: Entry::lanes
-    std::vector<uint32_t> reps;      // per node: Entry::rep
-    std::vector<uint16_t> repLanes;  // per node: Entry::repLanes
-    std::vector<float> bounds;       // Store's bounds
+    std::vector<Kept> kept;     // per node
+    std::vector<float> bounds;  // Store's bounds
   };
   std::vector<GroupCut> cuts_;
   std::vector<uint32_t> right_;  // per tree node: its right child (the left is node + 1)
