@@ -289,20 +289,24 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
   const size_t numSites = siteIndex.size(), numEscape = escapes.escape.size();
 
   // The VPL sites, as directions and as 3D points for the nearest-site search (disc: z = 0).
-  std::vector<Vec3> vplDir(numSites), vplPoint(numSites);
-  for (size_t k = 0; k < numSites; ++k) {
-    vplDir[k] = Normalize(vpls[siteIndex[k]].position - light.position);
-    const Vec3 w = frame.ToLocal(vplDir[k]);
-    vplPoint[k] = spot ? Vec3(w.x, w.y, 0) : vplDir[k];
-  }
   // In the silhouette band the fine hit/miss samples alone draw the boundary (a VPL there,
   // closer to the silhouette than the samples, would push it outwards): the band's VPLs are
   // left out of the diagram and receive power through the hit samples nearest to them.
+  // (The per-site maps here and below in parallel: tens of thousands of sites a frame.)
+  std::vector<Vec3> vplDir(numSites), vplPoint(numSites);
+  std::vector<uint8_t> inBand(numSites, 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, numSites, 4096), [&](const auto& r) {
+    for (size_t k = r.begin(); k < r.end(); ++k) {
+      vplDir[k] = Normalize(vpls[siteIndex[k]].position - light.position);
+      const Vec3 w = frame.ToLocal(vplDir[k]);
+      vplPoint[k] = spot ? Vec3(w.x, w.y, 0) : vplDir[k];
+      const int64_t cell = escapes.refined.empty() ? -1 : domain.CellOf(vplDir[k]);
+      inBand[k] = cell >= 0 && escapes.refined[cell];
+    }
+  });
   std::vector<uint32_t> inDiagram;  // numbers k of the VPL sites that are diagram sites
-  for (size_t k = 0; k < numSites; ++k) {
-    const int64_t cell = escapes.refined.empty() ? -1 : domain.CellOf(vplDir[k]);
-    if (cell < 0 || !escapes.refined[cell]) inDiagram.push_back(static_cast<uint32_t>(k));
-  }
+  for (size_t k = 0; k < numSites; ++k)
+    if (!inBand[k]) inDiagram.push_back(static_cast<uint32_t>(k));
   const size_t numVplSites = inDiagram.size(), numHit = escapes.hit.size();
   const size_t numKept = numVplSites + numHit;  // sites whose cells' power is kept
   const size_t numAll = numKept + numEscape;
@@ -332,10 +336,12 @@ std::vector<double> LightPowerFractions(const RayTracer& tracer, std::span<const
   }
   if (spot) {
     std::vector<Point2> points(numAll);
-    for (size_t k = 0; k < numAll; ++k) {
-      const Vec3 w = frame.ToLocal(dirs[k]);
-      points[k] = {w.x, w.y};
-    }
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, numAll, 4096), [&](const auto& r) {
+      for (size_t k = r.begin(); k < r.end(); ++k) {
+        const Vec3 w = frame.ToLocal(dirs[k]);
+        points[k] = {w.x, w.y};
+      }
+    });
     local.projectMs = MsSince(clock);
     cells = DiscVoronoiAreas(points, discRadius, voronoi);
     domainArea = std::numbers::pi * discRadius * discRadius;
