@@ -512,6 +512,27 @@ TEST(RenderDirect, KeptPrimaryHitsGiveTheSameImages) {
   EXPECT_EQ(image.pixels, renderer.Render(scene.camera, scene.lights, o, &indirect).pixels);
 }
 
+// count points on the scene's triangles, by area (Shepard radius: about the spacing).
+std::vector<SurfacePoint> PointsOnSurfaces(const Scene& scene, int count, Rng& rng) {
+  double total = 0;
+  std::vector<double> cdf;
+  for (uint32_t t = 0; t < scene.triangles.size(); ++t)
+    cdf.push_back(total += scene.TriangleArea(t));
+  std::vector<SurfacePoint> points(count);
+  for (SurfacePoint& s : points) {
+    const double u = rng.NextFloat() * total;
+    const auto t = static_cast<uint32_t>(std::lower_bound(cdf.begin(), cdf.end(), u) - cdf.begin());
+    const Triangle& tri = scene.triangles[std::min<size_t>(t, scene.triangles.size() - 1)];
+    float a = rng.NextFloat(), b = rng.NextFloat();
+    if (a + b > 1) a = 1 - a, b = 1 - b;
+    s.position = scene.positions[tri.v[0]] * (1 - a - b) + scene.positions[tri.v[1]] * a +
+                 scene.positions[tri.v[2]] * b;
+    s.normal = scene.GeometricNormal(t);
+    s.radius = static_cast<float>(std::sqrt(total / count));
+  }
+  return points;
+}
+
 // With kept hits, a point-set light's lookups are planned once per view (weights of the
 // points' values) and the plan is evaluated with each frame's values: the images are a fresh
 // render's to rounding, for both lookups, new values every frame, and another point set.
@@ -519,29 +540,9 @@ TEST(RenderDirect, PlannedLookupsFollowTheValues) {
   const Scene scene = LoadScene("cornell");
   const RayTracer tracer(scene);
   const Renderer renderer(tracer);
-  // Points on the triangles, by area (Shepard radius: about the spacing).
   Rng rng(11);
-  double total = 0;
-  std::vector<double> cdf;
-  for (uint32_t t = 0; t < scene.triangles.size(); ++t)
-    cdf.push_back(total += scene.TriangleArea(t));
-  auto pointsOf = [&](int count) {
-    std::vector<SurfacePoint> points(count);
-    for (SurfacePoint& s : points) {
-      const double u = rng.NextFloat() * total;
-      const auto t =
-          static_cast<uint32_t>(std::lower_bound(cdf.begin(), cdf.end(), u) - cdf.begin());
-      const Triangle& tri = scene.triangles[std::min<size_t>(t, scene.triangles.size() - 1)];
-      float a = rng.NextFloat(), b = rng.NextFloat();
-      if (a + b > 1) a = 1 - a, b = 1 - b;
-      s.position = scene.positions[tri.v[0]] * (1 - a - b) + scene.positions[tri.v[1]] * a +
-                   scene.positions[tri.v[2]] * b;
-      s.normal = scene.GeometricNormal(t);
-      s.radius = static_cast<float>(std::sqrt(total / count));
-    }
-    return points;
-  };
-  const std::vector<SurfacePoint> points = pointsOf(3000), others = pointsOf(2000);
+  const std::vector<SurfacePoint> points = PointsOnSurfaces(scene, 3000, rng),
+                                  others = PointsOnSurfaces(scene, 2000, rng);
   const PointSet set(points), otherSet(others);
   RenderOptions o;
   o.width = 48;
@@ -571,6 +572,50 @@ TEST(RenderDirect, PlannedLookupsFollowTheValues) {
       EXPECT_GT(sum, 0) << frame;
     }
   }
+}
+
+// The plans count against PrimaryHits' maxBytes with the hits: with room for about half of
+// them, the tiles whose plan does not fit make their lookups every frame, the images are a
+// fresh render's to rounding, and the memory held stays within maxBytes.
+TEST(RenderDirect, PlansBeyondMaxBytesAreNotKept) {
+  const Scene scene = LoadScene("cornell");
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  Rng rng(5);
+  const std::vector<SurfacePoint> points = PointsOnSurfaces(scene, 2000, rng);
+  const PointSet set(points);
+  std::vector<Rgb> values(points.size());
+  RenderOptions o;
+  o.width = 48;
+  o.height = 32;
+  o.terms = LightingTerms::kIndirectOnly;
+  auto frames = [&](PrimaryHits& hits, int count, std::vector<size_t>* bytes) {
+    Image image;
+    for (int frame = 0; frame < count; ++frame) {
+      for (Rgb& v : values) v = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
+      const PointSetLight light(set, values, Lookup::kInterpolate);
+      renderer.RenderInto(image, scene.camera, scene.lights, o, &light, nullptr, &hits);
+      const Image fresh = renderer.Render(scene.camera, scene.lights, o, &light);
+      for (size_t k = 0; k < image.pixels.size(); ++k)
+        for (int c = 0; c < 3; ++c)
+          ASSERT_NEAR(image.pixels[k][c], fresh.pixels[k][c],
+                      1e-5f * std::max(1.0f, fresh.pixels[k][c]))
+              << frame << " " << k;
+      if (bytes) bytes->push_back(hits.bytes());
+    }
+  };
+  // Frame 0 keeps nothing (a new view), frame 1 the hits, frame 2 makes the plans.
+  PrimaryHits probe;
+  std::vector<size_t> bytes;
+  frames(probe, 3, &bytes);
+  const size_t hitsOnly = bytes[1], withPlans = bytes[2];
+  ASSERT_GT(withPlans, hitsOnly + 1000);
+  const size_t limit = hitsOnly + (withPlans - hitsOnly) / 2;
+  PrimaryHits capped(limit);
+  bytes.clear();
+  frames(capped, 5, &bytes);
+  for (const size_t b : bytes) EXPECT_LE(b, limit);
+  EXPECT_GT(bytes.back(), hitsOnly);  // some plans kept
 }
 
 // Bad options are an Error, and so are lights and cameras the library cannot trace (for the

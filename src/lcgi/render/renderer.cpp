@@ -97,6 +97,12 @@ struct alignas(64) TileWork {
 };
 static_assert(sizeof(TileWork) == 82496);
 
+// The memory a plan holds.
+size_t PlanBytes(const LookupPlan& p) {
+  return p.start.capacity() * sizeof(uint32_t) + p.value.capacity() * sizeof(uint32_t) +
+         p.weight.capacity() * sizeof(float);
+}
+
 }  // namespace
 
 /// The hits of every tile and sample of one view, as UnpackHits leaves them in a TileWork.
@@ -118,6 +124,12 @@ struct PrimaryHits::Store {
   uint32_t seed = 0;
   bool complete = false;    ///< tiles hold the view's hits (a render cut short leaves it false)
   std::vector<Tile> tiles;  ///< per tile (row-major), its samples in turn
+  /// Bytes of the tiles' plans, at most planLimit (maxBytes less the hits'): a plan that does
+  /// not fit is not kept, and its tile's lookups are made every frame (Tile::plan.source is
+  /// then kNoPlan).
+  std::atomic<size_t> planBytes{0};
+  size_t planLimit = 0;
+  static constexpr uint64_t kNoPlan = ~uint64_t{0};
 
   [[nodiscard]] bool Is(uint64_t r, const Camera& c, const RenderOptions& o) const {
     return renderer == r && c.position == camera.position && c.target == camera.target &&
@@ -134,9 +146,7 @@ PrimaryHits& PrimaryHits::operator=(PrimaryHits&&) noexcept = default;
 size_t PrimaryHits::bytes() const {
   if (!store_) return 0;
   size_t bytes = store_->tiles.capacity() * sizeof(Store::Tile);
-  for (const Store::Tile& t : store_->tiles)
-    bytes += t.plan.start.capacity() * sizeof(uint32_t) +
-             t.plan.value.capacity() * sizeof(uint32_t) + t.plan.weight.capacity() * sizeof(float);
+  for (const Store::Tile& t : store_->tiles) bytes += PlanBytes(t.plan);
   return bytes;
 }
 
@@ -295,7 +305,7 @@ void SaveHits(const FrameContext& f, const TileWork& w, int lanes, TileHits& t) 
   const Material* materials = f.scene.materials.data();
   for (int i = 0; i < lanes; ++i)
     t.material[i] = w.hit[i] ? static_cast<int32_t>(w.material[i] - materials) : -1;
-  t.plan.source = 0;  // the lookups of other hits
+  t.plan = LookupPlan{};  // the lookups of other hits (and their memory given back)
 }
 
 /// The surfaces at the primary hits from SaveHits, and the sample's radiance started with
@@ -443,10 +453,12 @@ void AddIndirect(TileWork& w, std::span<const int> idx, const Rgb* e) {
 }
 
 /// Indirect light from the plug at every hit: rho * E_ind / pi (thesis §3.3), 16 at a time; or,
-/// with kept hits and a light that plans its lookups, the hits' plan evaluated (made first when
-/// the hits or the light are new).
-void ShadeIndirect(const FrameContext& f, TileWork& w, int lanes, TileHits* hits) {
-  if (const uint64_t source = hits ? f.indirect->PlanSource() : 0; source != 0) {
+/// with kept hits (of store) and a light that plans its lookups, the hits' plan evaluated (made
+/// first when the hits or the light are new, and kept if it fits store's limit).
+void ShadeIndirect(const FrameContext& f, TileWork& w, int lanes, TileHits* hits,
+                   PrimaryHits::Store* store) {
+  const uint64_t source = hits ? f.indirect->PlanSource() : 0;
+  if (source != 0 && hits->plan.source != PrimaryHits::Store::kNoPlan) {
     int idx[kMaxLanes];
     int count = 0;
     for (int i = 0; i < lanes; ++i)
@@ -465,11 +477,19 @@ void ShadeIndirect(const FrameContext& f, TileWork& w, int lanes, TileHits* hits
       plan.value.reserve(size_t{16} * count), plan.weight.reserve(size_t{16} * count);
       f.indirect->Plan(std::span<const Vec3>(ps, count), std::span<const Vec3>(ns, count), plan);
       plan.source = source;
+      const size_t bytes = PlanBytes(plan);
+      if (store->planBytes.fetch_add(bytes) + bytes > store->planLimit) {
+        store->planBytes.fetch_sub(bytes);
+        plan = LookupPlan{};
+        plan.source = PrimaryHits::Store::kNoPlan;
+      }
     }
-    Rgb e[kMaxLanes];
-    f.indirect->Evaluate(plan, std::span<Rgb>(e, count));
-    AddIndirect(w, std::span<const int>(idx, count), e);
-    return;
+    if (plan.source == source) {
+      Rgb e[kMaxLanes];
+      f.indirect->Evaluate(plan, std::span<Rgb>(e, count));
+      AddIndirect(w, std::span<const int>(idx, count), e);
+      return;
+    }
   }
   for (int base = 0; base < lanes; base += kPacket) {
     Vec3 ps[kPacket], ns[kPacket];
@@ -493,7 +513,7 @@ void ShadeIndirect(const FrameContext& f, TileWork& w, int lanes, TileHits* hits
 /// box filter into the tile's pixels. With hits (the tile's samples in turn): the hits are read
 /// from there when reuse, else kept there.
 void RenderTile(const FrameContext& f, TileWork& w, int tx0, int ty0, TileCounters& c,
-                RayCapture* capture, TileHits* hits, bool reuse) {
+                RayCapture* capture, PrimaryHits::Store* store, TileHits* hits, bool reuse) {
   const RenderOptions& o = f.options;
   const int tile = o.tileSize;
   const int packets = (tile / kPacketSide) * (tile / kPacketSide);
@@ -521,7 +541,7 @@ void RenderTile(const FrameContext& f, TileWork& w, int tx0, int ty0, TileCounte
         ShadeLight(f, w, lanes, light, c, capture ? &capture->shadow : nullptr);
     if (f.indirectOn) {
       const uint64_t i0 = Ticks();
-      ShadeIndirect(f, w, lanes, reuse ? &hits[sample] : nullptr);
+      ShadeIndirect(f, w, lanes, reuse ? &hits[sample] : nullptr, store);
       c.indirect += Ticks() - i0;
     }
     const int blocksPerRow = tile / kPacketSide;
@@ -656,6 +676,8 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
       store = &s, reuse = true;
     } else if (count * sizeof(TileHits) <= hits->maxBytes_) {
       s.tiles.resize(count);
+      s.planBytes = 0;  // (SaveHits drops the plans)
+      s.planLimit = hits->maxBytes_ - count * sizeof(TileHits);
       store = &s;
     }
   }
@@ -673,7 +695,7 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
       const uint64_t start = Ticks();
       const int tx0 = (t % tilesX) * tile, ty0 = (t / tilesX) * tile;
       TileCounters c;
-      RenderTile(frame, w, tx0, ty0, c, capture ? &captures[t] : nullptr,
+      RenderTile(frame, w, tx0, ty0, c, capture ? &captures[t] : nullptr, store,
                  store ? &store->tiles[static_cast<size_t>(t) * options.spp] : nullptr, reuse);
       const int xEnd = std::min(tx0 + tile, options.width);
       const int yEnd = std::min(ty0 + tile, options.height);

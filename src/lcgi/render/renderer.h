@@ -92,8 +92,11 @@ struct RayCapture {
 /// point set's interpolation) the hits' lookups are kept too, as weights of its values, and
 /// evaluated with each frame's values (the same to rounding). About 64 bytes a sample for the
 /// hits (59 MB at 1280 x 720 with one sample per pixel) and 8 bytes a weight for the lookups;
-/// a view of more than maxBytes of hits is rendered without it. One render at a time may use
-/// it, and the scene must not change meanwhile (as for the Renderer itself).
+/// a view of more than maxBytes of hits is rendered without it, and the lookups' plans count
+/// against maxBytes too: a tile whose plan does not fit makes its lookups every frame (the
+/// image is the same to rounding; which tiles keep theirs depends on the threads' order). One
+/// render at a time may use it, and the scene must not change meanwhile (as for the Renderer
+/// itself).
 class PrimaryHits {
  public:
   explicit PrimaryHits(size_t maxBytes = size_t{512} << 20);
