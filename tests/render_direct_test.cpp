@@ -576,24 +576,27 @@ TEST(RenderDirect, PlannedLookupsFollowTheValues) {
 
 // The plans count against PrimaryHits' maxBytes with the hits: with room for about half of
 // them, the tiles whose plan does not fit make their lookups every frame, the images are a
-// fresh render's to rounding, and the memory held stays within maxBytes.
+// fresh render's to rounding, and the memory held stays within maxBytes, also when another
+// light's plans replace them.
 TEST(RenderDirect, PlansBeyondMaxBytesAreNotKept) {
   const Scene scene = LoadScene("cornell");
   const RayTracer tracer(scene);
   const Renderer renderer(tracer);
   Rng rng(5);
-  const std::vector<SurfacePoint> points = PointsOnSurfaces(scene, 2000, rng);
-  const PointSet set(points);
+  const std::vector<SurfacePoint> points = PointsOnSurfaces(scene, 2000, rng),
+                                  others = PointsOnSurfaces(scene, 2000, rng);
+  const PointSet set(points), otherSet(others);
   std::vector<Rgb> values(points.size());
   RenderOptions o;
   o.width = 48;
   o.height = 32;
   o.terms = LightingTerms::kIndirectOnly;
-  auto frames = [&](PrimaryHits& hits, int count, std::vector<size_t>* bytes) {
+  // From frame `other` on, another point set (a light of another plan source: planned anew).
+  auto frames = [&](PrimaryHits& hits, int count, int other, std::vector<size_t>* bytes) {
     Image image;
     for (int frame = 0; frame < count; ++frame) {
       for (Rgb& v : values) v = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
-      const PointSetLight light(set, values, Lookup::kInterpolate);
+      const PointSetLight light(frame < other ? set : otherSet, values, Lookup::kInterpolate);
       renderer.RenderInto(image, scene.camera, scene.lights, o, &light, nullptr, &hits);
       const Image fresh = renderer.Render(scene.camera, scene.lights, o, &light);
       for (size_t k = 0; k < image.pixels.size(); ++k)
@@ -607,15 +610,17 @@ TEST(RenderDirect, PlansBeyondMaxBytesAreNotKept) {
   // Frame 0 keeps nothing (a new view), frame 1 the hits, frame 2 makes the plans.
   PrimaryHits probe;
   std::vector<size_t> bytes;
-  frames(probe, 3, &bytes);
+  frames(probe, 3, 3, &bytes);
   const size_t hitsOnly = bytes[1], withPlans = bytes[2];
   ASSERT_GT(withPlans, hitsOnly + 1000);
   const size_t limit = hitsOnly + (withPlans - hitsOnly) / 2;
   PrimaryHits capped(limit);
   bytes.clear();
-  frames(capped, 5, &bytes);
+  frames(capped, 7, 4, &bytes);
   for (const size_t b : bytes) EXPECT_LE(b, limit);
-  EXPECT_GT(bytes.back(), hitsOnly);  // some plans kept
+  EXPECT_GT(bytes[3], hitsOnly);  // some plans kept
+  // Planned anew for the other set, in the same memory: about as many plans kept.
+  EXPECT_GT(bytes[6] - hitsOnly, (bytes[3] - hitsOnly) * 4 / 5);
 }
 
 // Bad options are an Error, and so are lights and cameras the library cannot trace (for the

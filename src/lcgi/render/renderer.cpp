@@ -124,9 +124,9 @@ struct PrimaryHits::Store {
   uint32_t seed = 0;
   bool complete = false;    ///< tiles hold the view's hits (a render cut short leaves it false)
   std::vector<Tile> tiles;  ///< per tile (row-major), its samples in turn
-  /// Bytes of the tiles' plans, at most planLimit (maxBytes less the hits'): a plan that does
-  /// not fit is not kept, and its tile's lookups are made every frame (Tile::plan.source is
-  /// then kNoPlan).
+  /// Bytes of the tiles' plans beyond an empty plan's, at most planLimit (maxBytes less the
+  /// hits' and the empty plans'): a plan that does not fit is not kept, and its tile's lookups
+  /// are made every frame (Tile::plan.source is then kNoPlan).
   std::atomic<size_t> planBytes{0};
   size_t planLimit = 0;
   static constexpr uint64_t kNoPlan = ~uint64_t{0};
@@ -471,15 +471,18 @@ void ShadeIndirect(const FrameContext& f, TileWork& w, int lanes, TileHits* hits
         ps[k] = {w.px[i], w.py[i], w.pz[i]};
         ns[k] = {w.nx[i], w.ny[i], w.nz[i]};
       }
+      const size_t before = PlanBytes(plan);  // (planned for another light, or empty)
       plan.start.assign(1, 0);
       plan.value.clear();
       plan.weight.clear();
       plan.value.reserve(size_t{16} * count), plan.weight.reserve(size_t{16} * count);
       f.indirect->Plan(std::span<const Vec3>(ps, count), std::span<const Vec3>(ns, count), plan);
       plan.source = source;
-      const size_t bytes = PlanBytes(plan);
-      if (store->planBytes.fetch_add(bytes) + bytes > store->planLimit) {
-        store->planBytes.fetch_sub(bytes);
+      // The counted bytes are those beyond an empty plan's (see Store::planLimit); the vectors
+      // only grow, so a new plan adds after - before.
+      const size_t after = PlanBytes(plan), empty = PlanBytes(LookupPlan{});
+      if (store->planBytes.fetch_add(after - before) + (after - before) > store->planLimit) {
+        store->planBytes.fetch_sub(after - empty);  // this tile's, all of them
         plan = LookupPlan{};
         plan.source = PrimaryHits::Store::kNoPlan;
       }
@@ -676,8 +679,9 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
       store = &s, reuse = true;
     } else if (count * sizeof(TileHits) <= hits->maxBytes_) {
       s.tiles.resize(count);
-      s.planBytes = 0;  // (SaveHits drops the plans)
-      s.planLimit = hits->maxBytes_ - count * sizeof(TileHits);
+      s.planBytes = 0;  // (SaveHits empties the plans)
+      const size_t fixed = count * (sizeof(TileHits) + PlanBytes(LookupPlan{}));
+      s.planLimit = hits->maxBytes_ > fixed ? hits->maxBytes_ - fixed : 0;
       store = &s;
     }
   }
