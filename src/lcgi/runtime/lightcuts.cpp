@@ -143,9 +143,9 @@ inline Rgb Estimate(const CutNode& node, const Receiver& r, float clamp) {
 }
 
 // The cluster's error bound (luminance, W/m^2): I_C times the bound of M * G.
-inline float ErrorBound(const CutNode& node, const Receiver& r, const CutOptions& o) {
-  float mg = o.bound == Bound::kSphere ? SphereBound(node.geometry, r.x, r.n)
-                                       : BoxBound(node.geometry, r.x, r.n);
+inline float ErrorBound(const CutNode& node, const ClusterGeometry& g, const Receiver& r,
+                        const CutOptions& o) {
+  float mg = o.bound == Bound::kSphere ? SphereBound(g, r.x, r.n) : BoxBound(g, r.x, r.n);
   if (o.clamp > 0) mg = std::min(mg, o.clamp);
   return node.luminance * mg;
 }
@@ -164,7 +164,10 @@ struct Accum {
 class CutBuilder {
  public:
   CutBuilder(const TreeLighting& lighting, const CutOptions& options)
-      : nodes_(lighting.nodes), o_(options), heap_(options.maxCut + 2) {}
+      : nodes_(lighting.nodes),
+        geometry_(lighting.geometry),
+        o_(options),
+        heap_(options.maxCut + 2) {}
 
   uint64_t evaluated = 0, cutNodes = 0;
 
@@ -224,11 +227,12 @@ class CutBuilder {
     ++cutSize;
     total.Add(Estimate(node, r, o_.clamp));
     if (node.left == kNoChild) return;  // a single light is exact
-    const float b = ErrorBound(node, r, o_);
+    const float b = ErrorBound(node, geometry_[k], r, o_);
     if (b > 0) heap_.Push(b, k);  // a zero bound is exact too (no light reaches the receiver)
   }
 
   const std::vector<CutNode>& nodes_;
+  const std::vector<ClusterGeometry>& geometry_;
   const CutOptions& o_;
   CutHeap heap_;
 };
@@ -271,6 +275,7 @@ class GroupCutter {
               CutHistory* history)
       : history_(history),
         nodes_(lighting.nodes),
+        geometry_(lighting.geometry),
         lights_(lighting.lights),
         exactLeaves_(ExactLeaves(options, lighting.lights.count)),
         o_(options),
@@ -480,13 +485,15 @@ class GroupCutter {
     startVis_.resize(start.size());
     startRep_.resize(start.size());
     for (size_t i = 0; i < start.size(); ++i) {
-      // The nodes (two cache lines each) and then their representatives' visibility words (two
-      // lines) stream in some nodes ahead.
+      // The nodes (one cache line each, and their bounding volumes where the history has no
+      // bounds for them) and then their representatives' visibility words (two lines) stream
+      // in some nodes ahead.
       constexpr size_t kNodeAhead = 16, kWordAhead = 8;
       if (i + kNodeAhead < start.size()) {
-        const char* line = reinterpret_cast<const char*>(&nodes_[start[i + kNodeAhead]]);
-        _mm_prefetch(line, _MM_HINT_T0);
-        _mm_prefetch(line + 64, _MM_HINT_T0);
+        const uint32_t k = start[i + kNodeAhead];
+        _mm_prefetch(reinterpret_cast<const char*>(&nodes_[k]), _MM_HINT_T0);
+        if (!history_->Bounds(group_, i + kNodeAhead))
+          _mm_prefetch(reinterpret_cast<const char*>(&geometry_[k]), _MM_HINT_T0);
       }
       if (i + kWordAhead < start.size()) {  // (not needed where the history knows them)
         const uint32_t rep = nodes_[start[i + kWordAhead]].representative;
@@ -535,7 +542,7 @@ class GroupCutter {
     if (known) {
       mgBound = F16::Load(known);
     } else {
-      mgBound = GroupBound(n.geometry);
+      mgBound = GroupBound(geometry_[k]);
       if (o_.clamp > 0) mgBound = lanes::Min(mgBound, F16(o_.clamp));
       ++boundEvaluations;
     }
@@ -571,12 +578,11 @@ class GroupCutter {
     if (history_) mgBound.Store(d + 32);
     queue_.Push(key / o_.tau, slot);  // refined when > 1, else in the final cut
     if (key > o_.tau) {
-      // It will be refined: its children's nodes (two cache lines each, scattered over a node
-      // array larger than the caches) stream in while other nodes are evaluated.
+      // It will be refined: its children's nodes and bounding volumes (a cache line each,
+      // scattered over arrays larger than the caches) stream in while other nodes are evaluated.
       for (const uint32_t c : {n.left, n.right}) {
-        const char* line = reinterpret_cast<const char*>(&nodes_[c]);
-        _mm_prefetch(line, _MM_HINT_T0);
-        _mm_prefetch(line + 64, _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(&nodes_[c]), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(&geometry_[c]), _MM_HINT_T0);
       }
     }
   }
@@ -835,6 +841,7 @@ class GroupCutter {
   std::vector<F16> startMg_;                // StartFrom's estimates and visible lanes
   std::vector<uint32_t> startVis_, startRep_;
   const std::vector<CutNode>& nodes_;
+  const std::vector<ClusterGeometry>& geometry_;
   const SoaLights& lights_;
   uint32_t exactLeaves_;
   const CutOptions& o_;

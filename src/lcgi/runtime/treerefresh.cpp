@@ -58,6 +58,7 @@ void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
     }
   }
   out.nodes.resize(count);
+  out.geometry.resize(count);
   out.tree = &tree;
   // Bottom-up over nodes [begin, end) in reverse: the tree is in depth-first pre-order (built so,
   // checked by LoadCache), so node k's subtree is [k, k + 2 count - 1) and its children come
@@ -68,7 +69,7 @@ void RefreshTree(const LightTree& tree, std::span<const Vpl> vplsInLeafOrder,
       CutNode& hot = out.nodes[k];
       if (topology) {
         const TreeNode& full = tree.nodes[k];
-        hot.geometry = MakeClusterGeometry(full);
+        out.geometry[k] = MakeClusterGeometry(full);
         hot.first = full.first;
         hot.count = full.count;
         hot.left = full.left;

@@ -15,13 +15,14 @@
 
 namespace lcgi {
 
-/// What the cut loop reads of one node: two cache lines, the first for the bound, the second for
-/// the estimate and the traversal.
+/// What the cut loop reads of one node besides its bounding volumes: one cache line, for the
+/// estimate and the traversal. The bounding volumes (TreeLighting::geometry) are a separate
+/// array: a cut that starts from the last frame's cut takes most of its bounds from there and
+/// reads only this line of most of its nodes.
 struct alignas(64) CutNode {
-  ClusterGeometry geometry;  ///< bounding sphere, box, normal cone, plane-test offset
-  Vec3 repPosition;          ///< representative light position, m
-  uint32_t first = 0;        ///< leaves [first, first + count) in leaf order
-  Vec3 repNormal;            ///< representative light normal (unit)
+  Vec3 repPosition;    ///< representative light position, m
+  uint32_t first = 0;  ///< leaves [first, first + count) in leaf order
+  Vec3 repNormal;      ///< representative light normal (unit)
   uint32_t count = 0;
   Rgb intensity;             ///< total intensity of the cluster, W/sr along the normals, RGB
   float luminance = 0;       ///< intensity.Luminance(), W/sr: the bound's multiplier
@@ -30,7 +31,7 @@ struct alignas(64) CutNode {
   uint32_t representative = 0;  ///< leaf index of the representative light
   uint32_t leftCount = 0;       ///< leaves of the left child (its range starts at first)
 };
-static_assert(sizeof(CutNode) == 128);
+static_assert(sizeof(CutNode) == 64);
 
 /// The per-frame state of the tree.
 struct TreeLighting {
@@ -38,6 +39,8 @@ struct TreeLighting {
   /// (the sum of its leaves', W/sr, RGB) and its representative (the leaf, in leaf order, whose
   /// position and normal stand for it) among what the cuts read.
   std::vector<CutNode> nodes;
+  /// Per node (same indices): its bounding sphere, box and normal cone as the bounds read them.
+  std::vector<ClusterGeometry> geometry;
   /// The VPLs in leaf order with this frame's intensities (what exact sums over clusters read).
   SoaLights lights;
   /// What the bottom-up refresh reads of each node, 16 bytes (a TreeNode is 80): its children
@@ -48,9 +51,9 @@ struct TreeLighting {
     uint32_t first = 0;
   };
   std::vector<Link> links;
-  /// The tree whose bounds, ranges and links `nodes` hold: RefreshTree copies them when it is
-  /// called with another tree (or one of another size), else only updates the lighting. A tree
-  /// edited in place needs a fresh TreeLighting.
+  /// The tree whose bounds (`geometry`), ranges and links `nodes` hold: RefreshTree copies them
+  /// when it is called with another tree (or one of another size), else only updates the lighting.
+  /// A tree edited in place needs a fresh TreeLighting.
   const LightTree* tree = nullptr;
 };
 

@@ -47,7 +47,9 @@ TEST(TreeRefresh, IntensitiesAreLeafSumsAndRepresentativesAreOwnLeaves) {
     EXPECT_EQ(hot.first, node.first);
     EXPECT_EQ(hot.count, node.count);
     EXPECT_EQ(hot.left, node.left);
-    EXPECT_EQ(hot.geometry.radius, node.radius);
+    ASSERT_EQ(lit.geometry.size(), tree.nodes.size());
+    EXPECT_EQ(lit.geometry[k].radius, node.radius);
+    EXPECT_EQ(lit.geometry[k].centre, node.centre);
     if (!node.IsLeaf()) {  // the children's ranges split the node's at first + leftCount
       EXPECT_EQ(hot.leftCount, tree.nodes[node.left].count);
       EXPECT_EQ(tree.nodes[node.left].first, node.first);
