@@ -607,20 +607,67 @@ TEST(RenderDirect, PlansBeyondMaxBytesAreNotKept) {
       if (bytes) bytes->push_back(hits.bytes());
     }
   };
-  // Frame 0 keeps nothing (a new view), frame 1 the hits, frame 2 makes the plans.
-  PrimaryHits probe;
+  // Frame 0 keeps nothing (a new view), frame 1 the hits, frame 2 makes the plans (all of them:
+  // one plan frame).
+  PrimaryHits probe(size_t{512} << 20, 1);
   std::vector<size_t> bytes;
   frames(probe, 3, 3, &bytes);
   const size_t hitsOnly = bytes[1], withPlans = bytes[2];
   ASSERT_GT(withPlans, hitsOnly + 1000);
   const size_t limit = hitsOnly + (withPlans - hitsOnly) / 2;
-  PrimaryHits capped(limit);
+  PrimaryHits capped(limit, 1);
   bytes.clear();
   frames(capped, 7, 4, &bytes);
   for (const size_t b : bytes) EXPECT_LE(b, limit);
   EXPECT_GT(bytes[3], hitsOnly);  // some plans kept
   // Planned anew for the other set, in the same memory: about as many plans kept.
   EXPECT_GT(bytes[6] - hitsOnly, (bytes[3] - hitsOnly) * 4 / 5);
+}
+
+// The plans of a view are made over PrimaryHits' planFrames renders, a share of the tiles in
+// each: the plans' memory grows from frame to frame until it holds all of them (as many bytes
+// as when they are all made at once), and every image is a fresh render's to rounding.
+TEST(RenderDirect, PlansAreSpreadOverFrames) {
+  const Scene scene = LoadScene("cornell");
+  const RayTracer tracer(scene);
+  const Renderer renderer(tracer);
+  Rng rng(7);
+  const std::vector<SurfacePoint> points = PointsOnSurfaces(scene, 2000, rng);
+  const PointSet set(points);
+  std::vector<Rgb> values(points.size());
+  RenderOptions o;
+  o.width = 64;
+  o.height = 48;  // 8 x 6 tiles of 8 pixels
+  o.tileSize = 8;
+  o.terms = LightingTerms::kIndirectOnly;
+  auto frames = [&](PrimaryHits& hits, int count) {
+    std::vector<size_t> bytes;
+    Image image;
+    for (int frame = 0; frame < count; ++frame) {
+      for (Rgb& v : values) v = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
+      const PointSetLight light(set, values, Lookup::kInterpolate);
+      renderer.RenderInto(image, scene.camera, scene.lights, o, &light, nullptr, &hits);
+      const Image fresh = renderer.Render(scene.camera, scene.lights, o, &light);
+      for (size_t k = 0; k < image.pixels.size(); ++k)
+        for (int c = 0; c < 3; ++c)
+          EXPECT_NEAR(image.pixels[k][c], fresh.pixels[k][c],
+                      1e-5f * std::max(1.0f, fresh.pixels[k][c]))
+              << frame << " " << k;
+      bytes.push_back(hits.bytes());
+    }
+    return bytes;
+  };
+  PrimaryHits once(size_t{512} << 20, 1), spread(size_t{512} << 20, 4);
+  const std::vector<size_t> all = frames(once, 4), some = frames(spread, 8);
+  const size_t hitsOnly = all[1], planned = all[2];
+  ASSERT_GT(planned, hitsOnly + 1000);
+  EXPECT_EQ(all[3], planned);
+  EXPECT_EQ(some[1], hitsOnly);
+  // Frames 2-5 plan 12 of the 48 tiles each (which ones depends on the threads' order; every
+  // tile sees the box, so every plan adds bytes), and the last of them completes the plans.
+  for (int f = 2; f <= 5; ++f) EXPECT_GT(some[f], some[f - 1]) << f;
+  EXPECT_LT(some[4], planned);
+  for (int f = 5; f < 8; ++f) EXPECT_EQ(some[f], planned) << f;
 }
 
 // Bad options are an Error, and so are lights and cameras the library cannot trace (for the

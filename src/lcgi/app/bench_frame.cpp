@@ -145,6 +145,7 @@ int Run(const BenchFrameArgs& a) {
       {"render_ms", Median(render)},
       {"gi_ms", Median(vpl) + Median(tree) + Median(cuts)},
       {"gi_ms_max", *std::max_element(update.begin(), update.end())},
+      {"render_ms_max", *std::max_element(render.begin(), render.end())},
       {"mean_cut", Mean(cut)},
       {"cpu_utilisation", wall > 0 ? cpu / wall : 0},
       {"gi_cpu_ms", 1e3 * giCpu / a.frames},

@@ -10,6 +10,8 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 #include "lcgi/render/camera.h"
 #include "lcgi/util/error.h"
@@ -105,6 +107,32 @@ size_t PlanBytes(const LookupPlan& p) {
 
 }  // namespace
 
+namespace {
+
+// An allocator that default-initialises what resize() adds: the hits' arrays are not zeroed
+// first (about 60 MB at 1280 x 720, a serial 40 ms), and their pages are first touched where
+// the render's threads write them (SaveHits).
+template <class T>
+struct DefaultInitAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = DefaultInitAllocator<U>;
+  };
+  DefaultInitAllocator() = default;
+  template <class U>
+  explicit DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+
+}  // namespace
+
 /// The hits of every tile and sample of one view, as UnpackHits leaves them in a TileWork.
 struct PrimaryHits::Store {
   struct alignas(64) Tile {
@@ -122,14 +150,19 @@ struct PrimaryHits::Store {
   Camera camera;
   int width = 0, height = 0, spp = 0, tileSize = 0;
   uint32_t seed = 0;
-  bool complete = false;    ///< tiles hold the view's hits (a render cut short leaves it false)
-  std::vector<Tile> tiles;  ///< per tile (row-major), its samples in turn
+  bool complete = false;  ///< tiles hold the view's hits (a render cut short leaves it false)
+  /// Per tile (row-major), its samples in turn; a tile's hits are written by SaveHits before
+  /// they are read (complete).
+  std::vector<Tile, DefaultInitAllocator<Tile>> tiles;
   /// Bytes of the tiles' plans beyond an empty plan's, at most planLimit (maxBytes less the
   /// hits' and the empty plans'): a plan that does not fit is not kept, and its tile's lookups
   /// are made every frame (Tile::plan.source is then kNoPlan).
   std::atomic<size_t> planBytes{0};
   size_t planLimit = 0;
   static constexpr uint64_t kNoPlan = ~uint64_t{0};
+  /// Tiles this render may still plan (PrimaryHits' planFrames): a tile past them makes its
+  /// lookups and is planned in a later render.
+  std::atomic<int64_t> plansLeft{0};
 
   [[nodiscard]] bool Is(uint64_t r, const Camera& c, const RenderOptions& o) const {
     return renderer == r && c.position == camera.position && c.target == camera.target &&
@@ -138,7 +171,8 @@ struct PrimaryHits::Store {
   }
 };
 
-PrimaryHits::PrimaryHits(size_t maxBytes) : maxBytes_(maxBytes) {}
+PrimaryHits::PrimaryHits(size_t maxBytes, int planFrames)
+    : maxBytes_(maxBytes), planFrames_(std::max(1, planFrames)) {}
 PrimaryHits::~PrimaryHits() = default;
 PrimaryHits::PrimaryHits(PrimaryHits&&) noexcept = default;
 PrimaryHits& PrimaryHits::operator=(PrimaryHits&&) noexcept = default;
@@ -464,7 +498,7 @@ void ShadeIndirect(const FrameContext& f, TileWork& w, int lanes, TileHits* hits
     for (int i = 0; i < lanes; ++i)
       if (w.hit[i]) idx[count++] = i;
     LookupPlan& plan = hits->plan;
-    if (plan.source != source) {
+    if (plan.source != source && store->plansLeft.fetch_sub(1, std::memory_order_relaxed) > 0) {
       Vec3 ps[kMaxLanes], ns[kMaxLanes];
       for (int k = 0; k < count; ++k) {
         const int i = idx[k];
@@ -677,6 +711,8 @@ void Renderer::RenderImpl(Image& image, const Camera& camera, std::span<const Li
       s.spp = options.spp, s.tileSize = options.tileSize, s.seed = options.seed;
     } else if (s.complete) {
       store = &s, reuse = true;
+      const auto count64 = static_cast<int64_t>(count);
+      s.plansLeft = (count64 + hits->planFrames_ - 1) / hits->planFrames_;
     } else if (count * sizeof(TileHits) <= hits->maxBytes_) {
       s.tiles.resize(count);
       s.planBytes = 0;  // (SaveHits empties the plans)

@@ -94,12 +94,14 @@ struct RayCapture {
 /// hits (59 MB at 1280 x 720 with one sample per pixel) and 8 bytes a weight for the lookups;
 /// a view of more than maxBytes of hits is rendered without it, and the lookups' plans count
 /// against maxBytes too: a tile whose plan does not fit makes its lookups every frame (the
-/// image is the same to rounding; which tiles keep theirs depends on the threads' order). One
-/// render at a time may use it, and the scene must not change meanwhile (as for the Renderer
-/// itself).
+/// image is the same to rounding; which tiles keep theirs depends on the threads' order). The
+/// plans of a view are made over planFrames renders, at most 1 / planFrames of its tiles in
+/// each (the others make their lookups), so that no frame pays for all of them (with 8, those
+/// frames cost about what a frame of a moving camera does). One render at a time may use it,
+/// and the scene must not change meanwhile (as for the Renderer itself).
 class PrimaryHits {
  public:
-  explicit PrimaryHits(size_t maxBytes = size_t{512} << 20);
+  explicit PrimaryHits(size_t maxBytes = size_t{512} << 20, int planFrames = 8);
   ~PrimaryHits();
   PrimaryHits(PrimaryHits&&) noexcept;
   PrimaryHits& operator=(PrimaryHits&&) noexcept;
@@ -115,6 +117,7 @@ class PrimaryHits {
   friend class Renderer;
   std::unique_ptr<Store> store_;
   size_t maxBytes_;
+  int planFrames_;
 };
 
 /// Renders one scene through its RayTracer. Shading of a primary hit at x with unit shading
