@@ -105,10 +105,6 @@ size_t PlanBytes(const LookupPlan& p) {
          p.weight.capacity() * sizeof(float);
 }
 
-}  // namespace
-
-namespace {
-
 // An allocator that default-initialises what resize() adds: the hits' arrays are not zeroed
 // first (about 60 MB at 1280 x 720, a serial 40 ms), and their pages are first touched where
 // the render's threads write them (SaveHits).

@@ -729,6 +729,8 @@ class GroupCutter {
     size_t next = 0;                          // the next block to prefetch,
     const char *line = nullptr, *end = line;  // and its lines not prefetched yet
     size_t issued = 0, summed = 0;            // bytes prefetched, bytes of the blocks summed
+    TermSums sums;
+    for (uint32_t k = 0; k < 16; ++k) sums.r[k] = sums.g[k] = sums.b[k] = kernel::Broadcast(0.0f);
     for (const Found& f : found_) {
       summed += (f.terms.size_bytes() + 63) & ~size_t{63};  // whole lines, as prefetched
       while (issued < summed + kTermsAhead) {
@@ -740,21 +742,31 @@ class GroupCutter {
         _mm_prefetch(line, _MM_HINT_T0);
         line += 64, issued += 64;
       }
-      SumTerms(f.terms.data(), f.first, er, eg, eb);
+      SumTerms(f.terms.data(), f.first, sums);
+    }
+    for (uint32_t k = 0; k < 16; ++k) {
+      er[k] += kernel::Total(sums.r[k]) * kTermScale,
+          eg[k] += kernel::Total(sums.g[k]) * kTermScale;
+      eb[k] += kernel::Total(sums.b[k]) * kTermScale;
     }
   }
-  void SumTerms(const uint16_t* t, uint32_t first, float* er, float* eg, float* eb) const {
+  // Per receiver, its sums of stored terms times intensities, lane by lane over all the
+  // clusters: the lanes are added up once, after the last cluster, not once per cluster (about
+  // 40 clusters of a group at 65k VPLs, three horizontal sums per receiver each).
+  struct TermSums {
+    kernel::Reg r[16], g[16], b[16];
+  };
+  void SumTerms(const uint16_t* t, uint32_t first, TermSums& sums) const {
     alignas(64) uint64_t seen[16];
     std::memcpy(seen, t, sizeof(seen));
     const uint16_t* chunk = t + kMaskHalves;
     for (uint32_t k = 0; k < 16; ++k) {
       if (!seen[k]) continue;
-      kernel::Reg r = kernel::Broadcast(0.0f), g = r, b = r;
+      kernel::Reg r = sums.r[k], g = sums.g[k], b = sums.b[k];
       for (uint64_t m = seen[k]; m; m &= m - 1, chunk += 16)
         AccumulateTerms16(lights_, first + 16 * static_cast<uint32_t>(std::countr_zero(m)), chunk,
                           r, g, b);
-      er[k] += kernel::Total(r) * kTermScale, eg[k] += kernel::Total(g) * kTermScale;
-      eb[k] += kernel::Total(b) * kTermScale;
+      sums.r[k] = r, sums.g[k] = g, sums.b[k] = b;
     }
   }
   void SumAndStore(const ExactRange& e, uint32_t first, uint32_t chunks, const uint64_t* seen,
