@@ -609,10 +609,12 @@ struct SphereSites {
 
 // Cell of site e when the bisectors of the given sites are exactly its edges, in
 // counter-clockwise order (its last frame's neighbours, none of them changed): vertex k where
-// the lines of hints k - 1 and k meet, accepted when the lines turn left at every vertex and
-// every vertex keeps to every line and to the starting domain, as the intersection of those
-// half-planes then is this polygon. False otherwise (the caller clips instead): O(m) vertices
-// and one O(m^2) test, against m clips of O(m) each.
+// the lines of hints k - 1 and k meet. Accepted when the lines turn left (by less than half a
+// turn) at every vertex, every edge runs forward along its line (a line that no longer bounds
+// the cell gives an edge of negative length), the edges' directions wind once around, and
+// every vertex keeps to the starting domain: the polygon is then convex with every edge on its
+// line, so it is the intersection of those half-planes (and inside the domain). False
+// otherwise (the caller clips instead): O(m), against m clips of O(m) each.
 template <class Sites>
 bool FromEdges(const Sites& sites, size_t e, std::span<const uint32_t> hints, CellPolygon& poly) {
   constexpr int kLines = 32;
@@ -637,15 +639,19 @@ bool FromEdges(const Sites& sites, size_t e, std::span<const uint32_t> hints, Ce
     x[k] = (c[p] * b[k] - c[k] * b[p]) / det;
     y[k] = (a[p] * c[k] - a[k] * c[p]) / det;
   }
+  // Edge k, from vertex k to vertex k + 1 on line k, runs along (-b, a): the cell (a x + b y <=
+  // c) on its left. Each turn is less than half a turn, so the directions wind once around when
+  // they cross the +x direction (a going from < 0 to >= 0) once.
+  int crossings = 0;
+  double worst = -kInf;
   for (int k = 0; k < m; ++k) {
-    const int p = k == 0 ? m - 1 : k - 1;
-    double worst = -kInf;
-    for (int j = 0; j < lines; ++j) {
-      const double f = a[j] * x[k] + b[j] * y[k] - c[j];
-      worst = std::max(worst, j == k || j == p ? -kInf : f);
-    }
-    if (worst > 0) return false;
+    const int p = k == 0 ? m - 1 : k - 1, q = k + 1 == m ? 0 : k + 1;
+    const double along = (y[q] - y[k]) * a[k] - (x[q] - x[k]) * b[k];
+    if (!(along > 0)) return false;
+    crossings += a[p] < 0 && a[k] >= 0;
+    for (int j = m; j < lines; ++j) worst = std::max(worst, a[j] * x[k] + b[j] * y[k] - c[j]);
   }
+  if (crossings != 1 || worst > 0) return false;
   poly.Set(x, y, hints.data(), m);
   return sites.Acceptable(poly);
 }
