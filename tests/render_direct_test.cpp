@@ -533,6 +533,19 @@ std::vector<SurfacePoint> PointsOnSurfaces(const Scene& scene, int count, Rng& r
   return points;
 }
 
+// The largest difference between a frame rendered with kept hits and a fresh render of it,
+// relative to max(1, the fresh value).
+float DifferenceFromFresh(const Renderer& renderer, const Scene& scene, const RenderOptions& o,
+                          const IndirectLight& light, const Image& image) {
+  const Image fresh = renderer.Render(scene.camera, scene.lights, o, &light);
+  float worst = image.pixels.size() == fresh.pixels.size() ? 0.0f : kInfinity;
+  for (size_t k = 0; k < image.pixels.size() && k < fresh.pixels.size(); ++k)
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(image.pixels[k][c] - fresh.pixels[k][c]) /
+                                  std::max(1.0f, fresh.pixels[k][c]));
+  return worst;
+}
+
 // With kept hits, a point-set light's lookups are planned once per view (weights of the
 // points' values) and the plan is evaluated with each frame's values: the images are a fresh
 // render's to rounding, for both lookups, new values every frame, and another point set.
@@ -598,12 +611,7 @@ TEST(RenderDirect, PlansBeyondMaxBytesAreNotKept) {
       for (Rgb& v : values) v = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
       const PointSetLight light(frame < other ? set : otherSet, values, Lookup::kInterpolate);
       renderer.RenderInto(image, scene.camera, scene.lights, o, &light, nullptr, &hits);
-      const Image fresh = renderer.Render(scene.camera, scene.lights, o, &light);
-      for (size_t k = 0; k < image.pixels.size(); ++k)
-        for (int c = 0; c < 3; ++c)
-          ASSERT_NEAR(image.pixels[k][c], fresh.pixels[k][c],
-                      1e-5f * std::max(1.0f, fresh.pixels[k][c]))
-              << frame << " " << k;
+      EXPECT_LE(DifferenceFromFresh(renderer, scene, o, light, image), 1e-5f) << frame;
       if (bytes) bytes->push_back(hits.bytes());
     }
   };
@@ -647,12 +655,7 @@ TEST(RenderDirect, PlansAreSpreadOverFrames) {
       for (Rgb& v : values) v = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
       const PointSetLight light(set, values, Lookup::kInterpolate);
       renderer.RenderInto(image, scene.camera, scene.lights, o, &light, nullptr, &hits);
-      const Image fresh = renderer.Render(scene.camera, scene.lights, o, &light);
-      for (size_t k = 0; k < image.pixels.size(); ++k)
-        for (int c = 0; c < 3; ++c)
-          EXPECT_NEAR(image.pixels[k][c], fresh.pixels[k][c],
-                      1e-5f * std::max(1.0f, fresh.pixels[k][c]))
-              << frame << " " << k;
+      EXPECT_LE(DifferenceFromFresh(renderer, scene, o, light, image), 1e-5f) << frame;
       bytes.push_back(hits.bytes());
     }
     return bytes;
