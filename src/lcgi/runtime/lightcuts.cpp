@@ -745,8 +745,8 @@ class GroupCutter {
       SumTerms(f.terms.data(), f.first, sums);
     }
     for (uint32_t k = 0; k < 16; ++k) {
-      er[k] += kernel::Total(sums.r[k]) * kTermScale,
-          eg[k] += kernel::Total(sums.g[k]) * kTermScale;
+      er[k] += kernel::Total(sums.r[k]) * kTermScale;
+      eg[k] += kernel::Total(sums.g[k]) * kTermScale;
       eb[k] += kernel::Total(sums.b[k]) * kTermScale;
     }
   }
