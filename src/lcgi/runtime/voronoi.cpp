@@ -166,6 +166,19 @@ std::vector<uint32_t> KeysOf(const VoronoiOptions& options, const std::vector<in
   return keys;
 }
 
+// Whether the cells start from the history's neighbours (ClipDiscCells and ClipSphereCells with
+// a CellHistory): that computes every valid site's cell, where a search computes only the
+// needed ones. When fewer than VoronoiOptions::keptMinNeeded of them are needed the search is
+// cheaper (on the maze at 6.5k VPLs the kept cells took 2.4-2.7 times the search's CPU): the
+// history is then emptied, since the next frame would start from a stale one.
+bool KeepsCells(const VoronoiOptions& options, size_t inputs, size_t needed, size_t valid) {
+  if (!options.history || options.keys.size() != inputs) return false;
+  if (static_cast<double>(needed) >= options.keptMinNeeded * static_cast<double>(valid))
+    return true;
+  options.history->Clear();
+  return false;
+}
+
 // Clamps tiny negatives and rescales so the areas sum to exactly total.
 void Normalise(std::vector<double>& area, double total) {
   double sum = 0;
@@ -648,7 +661,7 @@ VoronoiAreas SphereVoronoiAreas(std::span<const Vec3> directions, const VoronoiO
                            [](int i, size_t n) { return static_cast<size_t>(i) < n; }) -
           valid.begin());
       bool clipped = false;
-      if (options.history && options.keys.size() == directions.size()) {
+      if (KeepsCells(options, directions.size(), needed, valid.size())) {
         clipped = ClipSphereCells(unit, KeysOf(options, valid), local, *options.history);
       } else {
         clipped = ClipSphereCells(unit, local, needed);
@@ -716,7 +729,7 @@ VoronoiAreas DiscVoronoiAreas(std::span<const Point2> points, double radius,
                            [](int i, size_t n) { return static_cast<size_t>(i) < n; }) -
           valid.begin());
       bool clipped = false;
-      if (options.history && options.keys.size() == points.size()) {
+      if (KeepsCells(options, points.size(), needed, valid.size())) {
         clipped = ClipDiscCells(all, KeysOf(options, valid), radius, local, *options.history);
       } else {
         clipped = ClipDiscCells(all, radius, local, needed);

@@ -65,6 +65,11 @@ struct VoronoiOptions {
   /// ignored); the same areas to rounding.
   CellHistory* history = nullptr;
   std::span<const uint32_t> keys;
+  /// The history is used only when at least this share of the valid sites' cells is needed
+  /// (it computes them all, a search only the needed ones: with a light that sees few VPLs
+  /// among its escape samples the search is cheaper); else the cells are searched and the
+  /// history emptied.
+  double keptMinNeeded = 0.5;
 };
 
 /// Cell areas and how they were obtained.

@@ -1,5 +1,6 @@
 // Voronoi areas against closed forms and an independent dense nearest-site assignment.
 #include "lcgi/runtime/voronoi.h"
+#include "lcgi/runtime/voronoicells.h"
 
 #include <gtest/gtest.h>
 
@@ -197,6 +198,40 @@ TEST(Voronoi, DiscAreasMatchNearestSiteAssignment) {
   const std::vector<double> ref = DiscReference(sites, 0.7, 1400);
   for (size_t k = 0; k < sites.size(); ++k)
     EXPECT_NEAR(a.area[k], ref[k], 0.02 * ref[k] + 2e-5) << "site " << k;
+}
+
+// With a cell history, the cells start from it only when at least keptMinNeeded of them are
+// needed (it computes them all, a search only the needed ones); otherwise they are searched and
+// the history is emptied. The areas are the search's either way.
+TEST(Voronoi, HistoryOnlyWhereMostCellsAreNeeded) {
+  Rng rng(9);
+  std::vector<Point2> sites;
+  while (sites.size() < 400) {
+    const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
+    if (x * x + y * y <= 0.64) sites.push_back({x, y});
+  }
+  std::vector<uint32_t> keys(sites.size());
+  for (size_t k = 0; k < keys.size(); ++k) keys[k] = static_cast<uint32_t>(k);
+  for (const size_t needed : {size_t{100}, size_t{300}}) {
+    VoronoiOptions plain;
+    plain.algorithm = VoronoiAlgorithm::kClipping;
+    plain.cellsNeeded = needed;
+    CellHistory history;
+    VoronoiOptions kept = plain;
+    kept.history = &history;
+    kept.keys = keys;
+    for (int frame = 0; frame < 3; ++frame) {
+      for (Point2& p : sites) p.x += 1e-4, p.y -= 5e-5;  // the light moved a little
+      const VoronoiAreas a = DiscVoronoiAreas(sites, 0.8, kept);
+      const VoronoiAreas b = DiscVoronoiAreas(sites, 0.8, plain);
+      EXPECT_EQ(a.method, VoronoiMethod::kClipping);
+      for (size_t k = 0; k < needed; ++k) EXPECT_NEAR(a.area[k], b.area[k], 1e-12) << k;
+      EXPECT_EQ(history.Empty(), needed < 200) << needed << " " << frame;
+      if (frame > 0 && needed >= 200) {
+        EXPECT_GT(history.stats().clipped, sites.size() / 2);
+      }
+    }
+  }
 }
 
 TEST(Voronoi, DiscDegenerateInputs) {

@@ -369,6 +369,8 @@ TEST(VplEnergy, KeptCellsGiveTheSamePowerAsFreshCells) {
   // from the last frame's neighbours.
   const OpenScene open;
   const RayTracer tracer(open.scene);
+  VplEnergyOptions everyCell;  // kept cells even where most sites are escapes
+  everyCell.voronoi.keptMinNeeded = 0;
   for (const bool spot : {true, false}) {
     CellHistory history;
     for (int frame = 0; frame < 7; ++frame) {
@@ -379,7 +381,7 @@ TEST(VplEnergy, KeptCellsGiveTheSamePowerAsFreshCells) {
       VplEnergyStats kept, fresh;
       double escapedKept = 0, escapedFresh = 0;
       const std::vector<double> a =
-          LightPowerFractions(tracer, open.vpls, light, {}, &escapedKept, &kept, &history);
+          LightPowerFractions(tracer, open.vpls, light, everyCell, &escapedKept, &kept, &history);
       const std::vector<double> b =
           LightPowerFractions(tracer, open.vpls, light, {}, &escapedFresh, &fresh);
       ASSERT_EQ(a.size(), b.size());
