@@ -57,6 +57,16 @@ std::vector<double> SphereReference(const std::vector<Vec3>& sites, int ntheta) 
 }
 
 // Independent reference in the disc: a fine square grid, cells inside the disc only.
+// count points uniform in the disc of the given radius about the origin (rejection sampling).
+std::vector<Point2> PointsInDisc(Rng& rng, size_t count, double radius) {
+  std::vector<Point2> points;
+  while (points.size() < count) {
+    const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
+    if (x * x + y * y <= radius * radius) points.push_back({x, y});
+  }
+  return points;
+}
+
 std::vector<double> DiscReference(const std::vector<Point2>& sites, double radius, int n) {
   std::vector<double> area(sites.size(), 0.0);
   const double h = 2 * radius / n;
@@ -185,11 +195,7 @@ TEST(Voronoi, SphereSamplingFallbackAgrees) {
 
 TEST(Voronoi, DiscAreasMatchNearestSiteAssignment) {
   Rng rng(5);
-  std::vector<Point2> sites;
-  while (sites.size() < 120) {
-    const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
-    if (x * x + y * y <= 0.49) sites.push_back({x, y});  // disc of radius 0.7
-  }
+  std::vector<Point2> sites = PointsInDisc(rng, 120, 0.7);
   sites.push_back({0.69, 0.3});  // a few just outside the disc: clipped to what they own inside
   sites.push_back({-0.8, 0.1});
   const VoronoiAreas a = DiscVoronoiAreas(sites, 0.7);
@@ -205,11 +211,7 @@ TEST(Voronoi, DiscAreasMatchNearestSiteAssignment) {
 // the history is emptied. The areas are the search's either way.
 TEST(Voronoi, HistoryOnlyWhereMostCellsAreNeeded) {
   Rng rng(9);
-  std::vector<Point2> sites;
-  while (sites.size() < 400) {
-    const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
-    if (x * x + y * y <= 0.64) sites.push_back({x, y});
-  }
+  std::vector<Point2> sites = PointsInDisc(rng, 400, 0.8);
   std::vector<uint32_t> keys(sites.size());
   for (size_t k = 0; k < keys.size(); ++k) keys[k] = static_cast<uint32_t>(k);
   for (const size_t needed : {size_t{100}, size_t{300}}) {
@@ -279,11 +281,7 @@ TEST(Voronoi, DiscDegenerateInputs) {
 
 TEST(Voronoi, DiscSamplingFallbackAgrees) {
   Rng rng(13);
-  std::vector<Point2> sites;
-  while (sites.size() < 30) {
-    const double x = 2 * rng.NextFloat() - 1, y = 2 * rng.NextFloat() - 1;
-    if (x * x + y * y <= 1) sites.push_back({x, y});
-  }
+  const std::vector<Point2> sites = PointsInDisc(rng, 30, 1);
   const VoronoiAreas exact = DiscVoronoiAreas(sites, 1);
   VoronoiOptions o;
   o.forceSampling = true;
