@@ -7,7 +7,6 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -801,10 +800,8 @@ enum class KeptResult { kDone, kFailed, kKeysNotUnique };
 // of another V_j, so C_i = V_i. (A cell with disc area but no vertex or edge in the disc holds
 // the whole disc: m = 2 unless it is the only site, so such a clipped cell is redone at once.)
 // A searched cell is exact by itself. A failed check marks the clipped cells of its vertex or
-// edge, which are clipped again by their edges and the sites the check named (the sites it found
-// nearer a vertex, or the other cells of the vertex; in the first round only), then by their
-// edges and their edges' edges (after one flip of a diagonal the new neighbour is among them),
-// and searched if they fail once more. The check of
+// edge, which are clipped again by their edges and their edges' edges (after one flip of a
+// diagonal the new neighbour is among them) and searched if they fail once more. The check of
 // a cell depends on its own edges and those of its edges' cells only, so after a round only the
 // redone cells, the cells of their old and new edges and the cells whose check failed (a redone
 // cell may still lack the site that found it wrong) are checked again.
@@ -820,9 +817,7 @@ class KeptCells {
         searched_(n_, 0),
         redo_(n_),
         recheck_(n_),
-        failedBefore_(n_, 0),
-        candidates_(n_),
-        candidateCount_(n_) {}
+        failedBefore_(n_, 0) {}
 
   // The cells' areas (in input order) and the new neighbours in the history.
   KeptResult Run(std::span<const uint32_t> keys, std::vector<double>& area) {
@@ -913,38 +908,31 @@ class KeptCells {
     });
   }
 
-  // Marks e to be redone, with sites that may be missing neighbours of its cell (none:
-  // UINT32_MAX); true when e is a clipped cell (an exact one is not redone).
-  bool Mark(uint32_t e, uint32_t c0 = UINT32_MAX, uint32_t c1 = UINT32_MAX) {
+  // Marks e to be redone; true when e is a clipped cell (an exact one is not redone).
+  bool Mark(uint32_t e) {
     if (e >= n_ || searched_[e]) return false;
     redo_[e].store(1, std::memory_order_relaxed);
-    for (const uint32_t c : {c0, c1}) {
-      if (c >= n_ || candidateCount_[e].load(std::memory_order_relaxed) >= kCandidates) continue;
-      const uint8_t at = candidateCount_[e].fetch_add(1, std::memory_order_relaxed);
-      if (at < kCandidates) candidates_[e][at] = c;
-    }
     return true;
   }
 
-  // A site of the edges of cell prev or cur (other than i, prev and cur) nearer than those three
-  // to the point of cell i's vertex where the bisectors of prev and cur meet, or UINT32_MAX:
-  // with one, that point is no vertex of the diagram, and i's cell lacks a neighbour (most
-  // often that site).
-  [[nodiscard]] uint32_t NearerSite(uint32_t i, uint32_t prev, uint32_t cur) const {
+  // Whether a site of the edges of cell prev or cur (other than i, prev and cur) is nearer than
+  // those three to the point of cell i's vertex where the bisectors of prev and cur meet: then
+  // that point is no vertex of the diagram, and i's cell lacks a neighbour.
+  [[nodiscard]] bool NearerSite(uint32_t i, uint32_t prev, uint32_t cur) const {
     const typename Sites::Local s = sites_.LocalOf(i);
     const Line p = sites_.Bisector(s, prev), c = sites_.Bisector(s, cur);
     const double det = p.a * c.b - p.b * c.a;
-    if (!(std::abs(det) > 0)) return UINT32_MAX;
+    if (!(std::abs(det) > 0)) return false;
     const double x = (p.c * c.b - c.c * p.b) / det, y = (p.a * c.c - c.a * p.c) / det;
     for (const uint32_t o : {prev, cur}) {
       for (int k = 0; k < edges_.Count(o); ++k) {
         const uint32_t f = edges_.Id(o, k);
         if (f >= n_ || f == i || f == prev || f == cur) continue;
         const Line l = sites_.Bisector(s, f);  // f is nearer where a x + b y > c
-        if (l.a * x + l.b * y - l.c > 1e-9 * l.c) return f;
+        if (l.a * x + l.b * y - l.c > 1e-9 * l.c) return true;
       }
     }
-    return UINT32_MAX;
+    return false;
   }
 
   // Checks cell i's vertices and chords inside the disc; marks the clipped cells involved in a
@@ -967,17 +955,17 @@ class KeptCells {
             failedHere = true;
             bool found = false;  // a wrong cell marked
             if (!again) {
-              if (const uint32_t f = NearerSite(i, prev, cur); f != UINT32_MAX) {
-                found = Mark(i, f);
+              if (NearerSite(i, prev, cur)) {
+                found = Mark(i);
               } else {
-                if (!inPrev) found = Mark(prev, i, cur);
-                if (!inCur && Mark(cur, i, prev)) found = true;
+                if (!inPrev) found = Mark(prev);
+                if (!inCur && Mark(cur)) found = true;
               }
             }
             if (!found) {
-              found = Mark(prev, i, cur);
-              if (Mark(i, prev, cur)) found = true;
-              if (Mark(cur, i, prev)) found = true;
+              found = Mark(prev);
+              if (Mark(i)) found = true;
+              if (Mark(cur)) found = true;
             }
             marked |= found;
             return;
@@ -988,8 +976,8 @@ class KeptCells {
         features = true;
         if (!edges_.HasEdge(cur, i)) {
           failedHere = true;
-          marked |= Mark(i, cur);
-          marked |= Mark(cur, i);
+          marked |= Mark(i);
+          marked |= Mark(cur);
         }
       }
     };
@@ -1022,8 +1010,7 @@ class KeptCells {
     return clean.load();
   }
 
-  // The hints of the cells of ringList_: their edges, then, in the first round, the sites their
-  // failed checks named, else (or when they named none) their edges' edges (their ring).
+  // The ring hints of the cells of ringList_: their edges, then their edges' edges.
   void GatherRings() {
     ringHints_.assign(ringList_.size() * kRingSlots, 0);
     ringCount_.assign(ringList_.size(), 0), ringOwn_.assign(ringList_.size(), 0);
@@ -1040,15 +1027,6 @@ class KeptCells {
           if (c < n_ && stamp[c] != id && count < kRingSlots) stamp[c] = id, h[count++] = c;
         };
         for (int k = 0; k < edges_.Count(e); ++k) add(edges_.Id(e, k));
-        const uint8_t found =
-            std::min(candidateCount_[e].load(std::memory_order_relaxed), kCandidates);
-        candidateCount_[e].store(0, std::memory_order_relaxed);
-        if (firstRound_ && found > 0) {  // its edges and the sites its checks found
-          for (uint8_t k = 0; k < found; ++k) add(candidates_[e][k]);
-          ringOwn_[t] = static_cast<uint8_t>(count);  // (all clipped without a test first)
-          ringCount_[t] = static_cast<uint8_t>(count);
-          continue;
-        }
         ringOwn_[t] = static_cast<uint8_t>(count);
         for (int k = 0; k < ringOwn_[t]; ++k)
           for (int l = 0; l < edges_.Count(h[k]); ++l) add(edges_.Id(h[k], l));
@@ -1071,22 +1049,9 @@ class KeptCells {
         for (size_t e = 0; e < n_; ++e)
           if (!searched_[e]) list.push_back(static_cast<uint32_t>(e)), repaired_[e] = 1;
       } else if (!Check(toCheck)) {
-        size_t exact = 0;
-        for (size_t e = 0; e < n_; ++e) {  // (plain loads: an exchange locks the bus)
-          exact += searched_[e];
+        for (size_t e = 0; e < n_; ++e)  // (plain loads: an exchange locks the bus)
           if (redo_[e].load(std::memory_order_relaxed))
             redo_[e].store(0, std::memory_order_relaxed), list.push_back(static_cast<uint32_t>(e));
-        }
-        // When the first check leaves most cells searched or to be redone (many sites new, or
-        // the light jumped), the rounds of repairs would cost more than searching the rest.
-        if (round == 0 && exact + list.size() > n_ / 2) {
-          list.clear();
-          for (size_t e = 0; e < n_; ++e)
-            if (!searched_[e]) list.push_back(static_cast<uint32_t>(e)), repaired_[e] = 1;
-          Compute(list, Mode::kSearch);  // every cell exact: nothing left to check
-          stats_.rounds = 1;
-          return;
-        }
       } else {
         // Consistent: the areas must sum to the disc's once (m = 1 above), else search them all.
         double sum = 0;
@@ -1108,15 +1073,12 @@ class KeptCells {
         }
       };
       addEdges();
-      // A cell the first check found wrong is first clipped again by its edges and the sites
-      // the check named; a cell is then clipped by its edges and theirs (after a flip of the
-      // diagonal of two cells the new neighbour is a neighbour's neighbour), then searched if
-      // it fails again. When most cells failed (the light jumped), their rings are no better
-      // hints.
+      // A cell is first clipped again by its edges and theirs (after a flip of the diagonal of
+      // two cells the new neighbour is a neighbour's neighbour), then searched if it fails
+      // again. When most cells failed (the light jumped), their rings are no better hints.
       ringList_.clear(), searchList_.clear();
       const bool rings = list.size() <= n_ / 4;
       for (const uint32_t e : list) (repaired_[e] || !rings ? searchList_ : ringList_).push_back(e);
-      firstRound_ = round == 0;
       GatherRings();
       Compute(ringList_, Mode::kRing);
       Compute(searchList_, Mode::kSearch);
@@ -1174,11 +1136,6 @@ class KeptCells {
   std::vector<uint8_t> failedBefore_;  // its check failed (written by its own check only)
   std::atomic<bool> failed_ = false;
   std::vector<uint8_t> repaired_;  // clipped again once already: searched if it fails again
-  bool firstRound_ = false;        // GatherRings for the cells the first check found wrong
-  // Per site, sites its failed checks found it may lack as neighbours (the first kCandidates).
-  static constexpr uint8_t kCandidates = 4;
-  std::vector<std::array<uint32_t, kCandidates>> candidates_;
-  std::vector<std::atomic<uint8_t>> candidateCount_;
   std::vector<uint32_t> ringList_, searchList_;
   std::vector<uint32_t> ringHints_;
   std::vector<uint8_t> ringCount_, ringOwn_;
