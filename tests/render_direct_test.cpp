@@ -533,11 +533,29 @@ std::vector<SurfacePoint> PointsOnSurfaces(const Scene& scene, int count, Rng& r
   return points;
 }
 
-// The largest difference between a frame rendered with kept hits and a fresh render of it,
-// relative to max(1, the fresh value).
-float DifferenceFromFresh(const Renderer& renderer, const Scene& scene, const RenderOptions& o,
-                          const IndirectLight& light, const Image& image) {
-  const Image fresh = renderer.Render(scene.camera, scene.lights, o, &light);
+// The cornell box with its tracer and renderer, and two point sets on it (count and otherCount
+// points by area, drawn in that order from rng), for the tests of the planned lookups.
+struct CornellWithPoints {
+  CornellWithPoints(uint64_t seed, int count, int otherCount)
+      : scene(LoadScene("cornell")),
+        tracer(scene),
+        renderer(tracer),
+        rng(seed),
+        points(PointsOnSurfaces(scene, count, rng)),
+        others(PointsOnSurfaces(scene, otherCount, rng)),
+        set(points),
+        otherSet(others) {}
+  const Scene scene;
+  const RayTracer tracer;
+  const Renderer renderer;
+  Rng rng;
+  const std::vector<SurfacePoint> points, others;
+  const PointSet set, otherSet;
+};
+
+// The largest difference between an image and a fresh render's, relative to max(1, the fresh
+// value).
+float DifferenceFrom(const Image& image, const Image& fresh) {
   float worst = image.pixels.size() == fresh.pixels.size() ? 0.0f : kInfinity;
   for (size_t k = 0; k < image.pixels.size() && k < fresh.pixels.size(); ++k)
     for (int c = 0; c < 3; ++c)
@@ -546,42 +564,37 @@ float DifferenceFromFresh(const Renderer& renderer, const Scene& scene, const Re
   return worst;
 }
 
+// The same for a frame rendered with kept hits, against a fresh render of it.
+float DifferenceFromFresh(const Renderer& renderer, const Scene& scene, const RenderOptions& o,
+                          const IndirectLight& light, const Image& image) {
+  return DifferenceFrom(image, renderer.Render(scene.camera, scene.lights, o, &light));
+}
+
 // With kept hits, a point-set light's lookups are planned once per view (weights of the
 // points' values) and the plan is evaluated with each frame's values: the images are a fresh
 // render's to rounding, for both lookups, new values every frame, and another point set.
 TEST(RenderDirect, PlannedLookupsFollowTheValues) {
-  const Scene scene = LoadScene("cornell");
-  const RayTracer tracer(scene);
-  const Renderer renderer(tracer);
-  Rng rng(11);
-  const std::vector<SurfacePoint> points = PointsOnSurfaces(scene, 3000, rng),
-                                  others = PointsOnSurfaces(scene, 2000, rng);
-  const PointSet set(points), otherSet(others);
+  CornellWithPoints f(11, 3000, 2000);
   RenderOptions o;
   o.width = 48;
   o.height = 32;
   for (const Lookup lookup : {Lookup::kInterpolate, Lookup::kNearest}) {
     PrimaryHits hits;
     Image image;
-    std::vector<Rgb> values(points.size()), otherValues(others.size());
+    std::vector<Rgb> values(f.points.size()), otherValues(f.others.size());
     for (int frame = 0; frame < 6; ++frame) {
-      for (Rgb& v : values) v = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
-      for (Rgb& v : otherValues) v = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
+      for (Rgb& v : values) v = {f.rng.NextFloat(), f.rng.NextFloat(), f.rng.NextFloat()};
+      for (Rgb& v : otherValues) v = {f.rng.NextFloat(), f.rng.NextFloat(), f.rng.NextFloat()};
       const bool other = frame == 3;  // another point set in the middle
-      const PointSetLight light(other ? otherSet : set, other ? otherValues : values, lookup);
+      const PointSetLight light(other ? f.otherSet : f.set, other ? otherValues : values, lookup);
       o.terms = LightingTerms::kIndirectOnly;
       RenderStats stats;
-      renderer.RenderInto(image, scene.camera, scene.lights, o, &light, &stats, &hits);
+      f.renderer.RenderInto(image, f.scene.camera, f.scene.lights, o, &light, &stats, &hits);
       EXPECT_EQ(stats.primaryRays == 0, frame > 1) << frame;
-      const Image fresh = renderer.Render(scene.camera, scene.lights, o, &light);
+      const Image fresh = f.renderer.Render(f.scene.camera, f.scene.lights, o, &light);
+      EXPECT_LE(DifferenceFrom(image, fresh), 1e-5f) << frame;
       double sum = 0;
-      for (size_t k = 0; k < image.pixels.size(); ++k)
-        for (int c = 0; c < 3; ++c) {
-          ASSERT_NEAR(image.pixels[k][c], fresh.pixels[k][c],
-                      1e-5f * std::max(1.0f, fresh.pixels[k][c]))
-              << frame << " " << k;
-          sum += fresh.pixels[k][c];
-        }
+      for (const Rgb& p : fresh.pixels) sum += p.r + p.g + p.b;
       EXPECT_GT(sum, 0) << frame;
     }
   }
@@ -592,14 +605,8 @@ TEST(RenderDirect, PlannedLookupsFollowTheValues) {
 // fresh render's to rounding, and the memory held stays within maxBytes, also when another
 // light's plans replace them.
 TEST(RenderDirect, PlansBeyondMaxBytesAreNotKept) {
-  const Scene scene = LoadScene("cornell");
-  const RayTracer tracer(scene);
-  const Renderer renderer(tracer);
-  Rng rng(5);
-  const std::vector<SurfacePoint> points = PointsOnSurfaces(scene, 2000, rng),
-                                  others = PointsOnSurfaces(scene, 2000, rng);
-  const PointSet set(points), otherSet(others);
-  std::vector<Rgb> values(points.size());
+  CornellWithPoints f(5, 2000, 2000);
+  std::vector<Rgb> values(f.points.size());
   RenderOptions o;
   o.width = 48;
   o.height = 32;
@@ -608,10 +615,10 @@ TEST(RenderDirect, PlansBeyondMaxBytesAreNotKept) {
   auto frames = [&](PrimaryHits& hits, int count, int other, std::vector<size_t>* bytes) {
     Image image;
     for (int frame = 0; frame < count; ++frame) {
-      for (Rgb& v : values) v = {rng.NextFloat(), rng.NextFloat(), rng.NextFloat()};
-      const PointSetLight light(frame < other ? set : otherSet, values, Lookup::kInterpolate);
-      renderer.RenderInto(image, scene.camera, scene.lights, o, &light, nullptr, &hits);
-      EXPECT_LE(DifferenceFromFresh(renderer, scene, o, light, image), 1e-5f) << frame;
+      for (Rgb& v : values) v = {f.rng.NextFloat(), f.rng.NextFloat(), f.rng.NextFloat()};
+      const PointSetLight light(frame < other ? f.set : f.otherSet, values, Lookup::kInterpolate);
+      f.renderer.RenderInto(image, f.scene.camera, f.scene.lights, o, &light, nullptr, &hits);
+      EXPECT_LE(DifferenceFromFresh(f.renderer, f.scene, o, light, image), 1e-5f) << frame;
       if (bytes) bytes->push_back(hits.bytes());
     }
   };
